@@ -1,0 +1,1 @@
+"""Alternatives to the key-point method, with the same estimator interface: uniform spline, GMR, DBA, mean."""

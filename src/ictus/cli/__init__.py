@@ -1,0 +1,1 @@
+"""The ``ictus`` command line: thin typer wrappers that parse, call the library and report."""

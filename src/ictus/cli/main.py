@@ -1,0 +1,110 @@
+"""Entry point of the ``ictus`` command.
+
+Command modules import only typer and the standard library at top level, so ``ictus --help`` is instant;
+each command imports the library it needs inside its body. Every :class:`~ictus.errors.IctusError`
+becomes one red line on stderr and exit code 2 (``--verbose`` adds the traceback).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import traceback
+
+import typer
+
+from ictus.cli import _state
+
+# one module per command group; each defines ``register(app)``
+COMMAND_MODULES = (
+    "simulate",
+    "preprocess",
+    "plot",
+    "learn",
+    "benchmark",
+    "beats",
+    "conduct",
+    "info",
+    "serve",
+    "demo",
+)
+
+app = typer.Typer(
+    name="ictus",
+    help="Learn a generalised conducting gesture from demonstrations and beat time to music with it.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from ictus import __version__
+
+        typer.echo(f"ictus {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Show tracebacks and debug logs."),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version."
+    ),
+) -> None:
+    _state.VERBOSE = verbose
+    if verbose:
+        import logging
+
+        logging.basicConfig(level=logging.DEBUG, format="%(name)s: %(message)s")
+
+
+for _name in COMMAND_MODULES:
+    importlib.import_module(f"ictus.cli.{_name}").register(app)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit code (2 for bad input)."""
+    from ictus.errors import IctusError
+
+    try:
+        app(args=argv, prog_name="ictus", standalone_mode=False)
+    except IctusError as exc:
+        return _fail(str(exc))
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+        return _fail(f"{exc.filename or ''}: {exc.strerror or exc}")
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except typer.Abort:
+        typer.echo("Aborted.", err=True)
+        return 1
+    except KeyboardInterrupt:
+        typer.echo("Interrupted.", err=True)
+        return 130
+    except Exception as exc:  # click usage errors carry their own exit code
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            return exc.exit_code
+        raise
+    return 0
+
+
+def _fail(message: str) -> int:
+    if _state.VERBOSE:
+        traceback.print_exc()
+    from rich.console import Console
+
+    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {message}", markup=True)
+    return 2
+
+
+def run() -> None:  # pragma: no cover - console-script shim
+    sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

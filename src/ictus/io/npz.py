@@ -1,0 +1,179 @@
+"""ictus's own ``.npz`` formats for :class:`~ictus.data.Recording` and :class:`~ictus.data.Gestures`.
+
+Loaded with ``allow_pickle=False``; every file carries ``format`` and ``version`` keys (``docs/formats.md``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ictus.data import Gestures, Recording
+from ictus.errors import DataError, FormatError
+from ictus.io.atomic import atomic_path
+
+RECORDING_FORMAT = "ictus.recording"
+GESTURES_FORMAT = "ictus.gestures"
+VERSION = 1
+
+
+def _metadata_json(metadata: dict[str, Any]) -> np.ndarray:
+    try:
+        return np.array(json.dumps(metadata, sort_keys=True, default=_json_default))
+    except (TypeError, ValueError) as exc:
+        raise DataError(f"metadata is not JSON-serialisable: {exc}") from None
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")
+
+
+def _save(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> Path:
+    target = Path(path)
+    if target.suffix != ".npz":
+        raise FormatError(f"{target}: ictus NPZ files must end in .npz")
+    with atomic_path(target) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+    return target
+
+
+def read_npz(
+    path: str | os.PathLike, expected_format: str | None = None
+) -> tuple[str, dict[str, np.ndarray]]:
+    """Read an ictus NPZ file into a dict of arrays, checking its format tag and version.
+
+    Returns ``(format, arrays)``. Never unpickles: object arrays make the file invalid.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{path}: no such file")
+    if not zipfile.is_zipfile(path):
+        raise FormatError(f"{path}: not a readable .npz file (not a zip archive)")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {key: npz[key] for key in npz.files}
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise FormatError(f"{path}: not a readable .npz file ({exc})") from None
+    except ValueError as exc:
+        raise FormatError(f"{path}: holds pickled objects, which ictus refuses to load ({exc})") from None
+    fmt = str(arrays.get("format", ""))
+    if fmt not in (RECORDING_FORMAT, GESTURES_FORMAT):
+        raise FormatError(f"{path}: not an ictus recording or gestures file (format tag {fmt!r})")
+    if expected_format is not None and fmt != expected_format:
+        raise FormatError(f"{path}: holds {fmt}, expected {expected_format}")
+    version = int(arrays.get("version", -1))
+    if version > VERSION:
+        raise FormatError(
+            f"{path}: format version {version} is newer than this ictus ({VERSION}); upgrade ictus"
+        )
+    if version < 1:
+        raise FormatError(f"{path}: missing or invalid version ({version})")
+    return fmt, arrays
+
+
+def _need(arrays: dict[str, np.ndarray], key: str, path: str | os.PathLike) -> np.ndarray:
+    if key not in arrays:
+        raise FormatError(f"{path}: missing array {key!r}")
+    return arrays[key]
+
+
+def _metadata(arrays: dict[str, np.ndarray], path: str | os.PathLike) -> dict[str, Any]:
+    try:
+        meta = json.loads(str(arrays.get("metadata_json", "{}")))
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"{path}: metadata_json is not valid JSON ({exc})") from None
+    if not isinstance(meta, dict):
+        raise FormatError(f"{path}: metadata_json must hold a JSON object")
+    return meta
+
+
+def save_recording(recording: Recording, path: str | os.PathLike) -> Path:
+    """Write ``recording`` to ``path`` (``.npz``), atomically."""
+    return _save(
+        path,
+        {
+            "format": np.array(RECORDING_FORMAT),
+            "version": np.array(VERSION),
+            "hand": recording.hand,
+            "chest": recording.chest,
+            "sample_rate": np.array(recording.sample_rate),
+            "beat_times": recording.beat_times,
+            "meter": np.array(recording.meter),
+            "metadata_json": _metadata_json(recording.metadata),
+        },
+    )
+
+
+def recording_from_arrays(arrays: dict[str, np.ndarray], path: str | os.PathLike) -> Recording:
+    """Build a :class:`Recording` from the arrays of an ictus recording NPZ file."""
+    return Recording(
+        hand=_need(arrays, "hand", path),
+        chest=_need(arrays, "chest", path),
+        sample_rate=float(_need(arrays, "sample_rate", path)),
+        beat_times=_need(arrays, "beat_times", path),
+        meter=int(_need(arrays, "meter", path)),
+        metadata=_metadata(arrays, path),
+    )
+
+
+def load_recording(path: str | os.PathLike) -> Recording:
+    """Read a recording written by :func:`save_recording`."""
+    _, arrays = read_npz(path, RECORDING_FORMAT)
+    return recording_from_arrays(arrays, path)
+
+
+def save_gestures(gestures: Gestures, path: str | os.PathLike) -> Path:
+    """Write ``gestures`` to ``path`` (``.npz``), atomically."""
+    return _save(
+        path,
+        {
+            "format": np.array(GESTURES_FORMAT),
+            "version": np.array(VERSION),
+            "data": gestures.data,
+            "t": gestures.t,
+            "channels": np.array(gestures.channels),
+            "bars": gestures.bars,
+            "bar_duration": np.array(gestures.bar_duration),
+            "meter": np.array(gestures.meter),
+            "normalisation": np.array(gestures.normalisation),
+            "metadata_json": _metadata_json(gestures.metadata),
+        },
+    )
+
+
+def gestures_from_arrays(arrays: dict[str, np.ndarray], path: str | os.PathLike) -> Gestures:
+    """Build :class:`Gestures` from the arrays of an ictus gestures NPZ file."""
+    return Gestures(
+        data=_need(arrays, "data", path),
+        t=_need(arrays, "t", path),
+        channels=tuple(str(c) for c in _need(arrays, "channels", path)),
+        bars=_need(arrays, "bars", path),
+        bar_duration=float(_need(arrays, "bar_duration", path)),
+        meter=int(_need(arrays, "meter", path)),
+        normalisation=str(_need(arrays, "normalisation", path)),
+        metadata=_metadata(arrays, path),
+    )
+
+
+def load_gestures(path: str | os.PathLike) -> Gestures:
+    """Read gestures written by :func:`save_gestures`."""
+    _, arrays = read_npz(path, GESTURES_FORMAT)
+    return gestures_from_arrays(arrays, path)
+
+
+def load_any(path: str | os.PathLike) -> Recording | Gestures:
+    """Read either kind of ictus NPZ file, whichever ``path`` holds."""
+    fmt, arrays = read_npz(path)
+    if fmt == RECORDING_FORMAT:
+        return recording_from_arrays(arrays, path)
+    return gestures_from_arrays(arrays, path)

@@ -1,0 +1,1 @@
+"""Learning the generalised gesture: DPGMM → Bakis HMM → key points → DTW → periodic non-uniform spline."""

@@ -1,0 +1,270 @@
+"""The product of learning: a smooth (periodic) trajectory of target position and velocity over one bar.
+
+A :class:`GeneralisedGesture` is a cubic B-spline per channel, evaluated at any time (periodic beyond one bar)
+and saved as versioned, checksummed JSON (``docs/formats.md``); it never needs pickle.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from ictus._validate import as_float_array, positive_float, positive_int, strictly_increasing
+from ictus.data import CHANNELS_2D, CHANNELS_3D
+from ictus.errors import DataError, FormatError, ParameterError
+from ictus.io.atomic import atomic_open
+
+SCHEMA = "ictus.gesture"
+SCHEMA_VERSION = 1
+VELOCITY_SOURCES = ("fitted", "derivative")
+
+
+@dataclass(frozen=True, eq=False)
+class GeneralisedGesture:
+    """One bar of target position and velocity, as cubic B-splines (paper §3.5).
+
+    Parameters
+    ----------
+    knots : array, shape (n_knots,)
+        Full B-spline knot vector in seconds (as returned by ``scipy.interpolate.splrep``).
+    coefs : array, shape (n_knots - degree - 1, n_dims)
+        B-spline coefficients of every channel.
+    period : float
+        Bar duration in seconds; the trajectory is defined on ``[0, period)`` and repeats if ``periodic``.
+    channels : tuple of str
+        ``pos_x, pos_y, vel_x, vel_y`` or the 3-D names.
+    meter : int
+        Beats per bar; the goal points are at ``k * period / meter``.
+    keypoint_times : array, shape (n_keypoints,)
+        The time vector (state transitions) in seconds within the bar.
+    degree : int
+        Spline degree (3).
+    periodic : bool
+        Whether the trajectory joins itself at the bar line (value, slope and curvature).
+    velocity_source : {"fitted", "derivative"}
+        Which velocity :meth:`velocity` returns: the separately fitted velocity channels (paper) or the
+        time derivative of the position spline (consistent with the position by construction).
+    method : str
+        Name of the generaliser that produced it (``keypoint``, ``uniform_spline`` …).
+    metadata : dict
+        Free JSON-serialisable information (training set, hyper-parameters, scores).
+    """
+
+    knots: np.ndarray
+    coefs: np.ndarray
+    period: float
+    channels: tuple[str, ...] = CHANNELS_2D
+    meter: int = 4
+    keypoint_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    degree: int = 3
+    periodic: bool = True
+    velocity_source: str = "derivative"
+    method: str = "keypoint"
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        degree = positive_int(self.degree, "degree")
+        knots = as_float_array(self.knots, "knots", ndim=1)
+        strictly = np.diff(knots)
+        if (strictly < 0).any():
+            raise DataError("knots must be non-decreasing")
+        coefs = as_float_array(self.coefs, "coefs", ndim=2)
+        n_coef = knots.size - degree - 1
+        if n_coef < degree + 1 or coefs.shape[0] != n_coef:
+            raise DataError(
+                f"coefs must have {n_coef} rows for {knots.size} knots of degree {degree}, got {coefs.shape[0]}"
+            )
+        channels = tuple(str(c) for c in self.channels)
+        if channels not in (CHANNELS_2D, CHANNELS_3D) or len(channels) != coefs.shape[1]:
+            raise DataError(f"channels {channels} do not match coefs with {coefs.shape[1]} columns")
+        period = positive_float(self.period, "period")
+        kp = as_float_array(self.keypoint_times, "keypoint_times", ndim=1, allow_empty=True)
+        strictly_increasing(kp, "keypoint_times")
+        if self.velocity_source not in VELOCITY_SOURCES:
+            raise ParameterError(
+                f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
+            )
+        if not isinstance(self.metadata, dict):
+            raise ParameterError("metadata must be a dict")
+        for name, arr in (("knots", knots), ("coefs", coefs), ("keypoint_times", kp)):
+            arr = arr.copy()
+            arr.flags.writeable = False
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "degree", degree)
+        object.__setattr__(self, "channels", channels)
+        object.__setattr__(self, "period", period)
+        object.__setattr__(self, "meter", positive_int(self.meter, "meter"))
+        object.__setattr__(self, "periodic", bool(self.periodic))
+        object.__setattr__(self, "metadata", dict(self.metadata))
+
+    # -- evaluation ---------------------------------------------------------------------------------------
+    @cached_property
+    def _spline(self) -> BSpline:
+        return BSpline(
+            self.knots, self.coefs, self.degree, extrapolate="periodic" if self.periodic else False
+        )
+
+    @property
+    def n_dims(self) -> int:
+        return len(self.channels)
+
+    @property
+    def n_spatial(self) -> int:
+        return self.n_dims // 2
+
+    @property
+    def goal_times(self) -> np.ndarray:
+        """Beat instants in the bar, seconds, shape (meter,) (paper §4 goal points)."""
+        return np.arange(self.meter) * self.period / self.meter
+
+    def _times(self, t: Any) -> np.ndarray:
+        t = as_float_array(t, "t", allow_empty=True)
+        if self.periodic:
+            # BSpline's periodic extrapolation wraps on [knots[k], knots[-k-1]], which splrep sets to the data range
+            return t
+        return np.clip(t, self.knots[self.degree], self.knots[-self.degree - 1])
+
+    def evaluate(self, t: Any, *, nu: int = 0) -> np.ndarray:
+        """All channels (or their ``nu``-th time derivative) at times ``t`` (s), shape ``t.shape + (n_dims,)``."""
+        return self._spline(self._times(t), nu=nu)
+
+    def position(self, t: Any) -> np.ndarray:
+        """Target position (metres, normalised) at times ``t``, shape ``t.shape + (n_spatial,)``."""
+        return self.evaluate(t)[..., : self.n_spatial]
+
+    def fitted_velocity(self, t: Any) -> np.ndarray:
+        """The velocity channels as fitted (m/s), shape ``t.shape + (n_spatial,)``."""
+        return self.evaluate(t)[..., self.n_spatial :]
+
+    def derivative_velocity(self, t: Any) -> np.ndarray:
+        """Time derivative of the position spline (m/s), shape ``t.shape + (n_spatial,)``."""
+        return self.evaluate(t, nu=1)[..., : self.n_spatial]
+
+    def velocity(self, t: Any) -> np.ndarray:
+        """Target velocity for a robot (m/s): fitted or derivative, as ``velocity_source`` says."""
+        if self.velocity_source == "fitted":
+            return self.fitted_velocity(t)
+        return self.derivative_velocity(t)
+
+    def at_phase(self, phase: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity at bar phase(s) in [0, 1) (wrapped when periodic)."""
+        t = as_float_array(phase, "phase", allow_empty=True) * self.period
+        return self.position(t), self.velocity(t)
+
+    def sample(
+        self, n_samples: int | None = None, *, rate: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sample one bar: ``(t, values)`` with ``values`` of shape (n, n_dims) (position, then velocity).
+
+        Give either ``n_samples`` or ``rate`` (Hz); the velocity columns follow ``velocity_source``.
+        """
+        if (n_samples is None) == (rate is None):
+            raise ParameterError("give exactly one of n_samples or rate")
+        if rate is not None:
+            n_samples = round(self.period * positive_float(rate, "rate"))
+        n = positive_int(n_samples, "n_samples", minimum=2)
+        t = np.arange(n) * self.period / n
+        return t, np.concatenate([self.position(t), self.velocity(t)], axis=-1)
+
+    def keypoints(self) -> np.ndarray:
+        """Values of every channel at the key-point times, shape (n_keypoints, n_dims)."""
+        return self.evaluate(self.keypoint_times)
+
+    def with_velocity_source(self, source: str) -> GeneralisedGesture:
+        """A copy that returns the other kind of velocity target."""
+        return GeneralisedGesture(**{**self._fields(), "velocity_source": source})
+
+    # -- persistence --------------------------------------------------------------------------------------
+    def _fields(self) -> dict[str, Any]:
+        return {
+            "knots": self.knots,
+            "coefs": self.coefs,
+            "period": self.period,
+            "channels": self.channels,
+            "meter": self.meter,
+            "keypoint_times": self.keypoint_times,
+            "degree": self.degree,
+            "periodic": self.periodic,
+            "velocity_source": self.velocity_source,
+            "method": self.method,
+            "metadata": self.metadata,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict with schema, version and a SHA-256 checksum of the payload."""
+        payload = {
+            key: (
+                value.tolist()
+                if isinstance(value, np.ndarray)
+                else list(value)
+                if isinstance(value, tuple)
+                else value
+            )
+            for key, value in self._fields().items()
+        }
+        return {
+            "schema": SCHEMA,
+            "version": SCHEMA_VERSION,
+            "checksum": _checksum(payload),
+            "gesture": payload,
+        }
+
+    @classmethod
+    def from_dict(cls, doc: Any, *, source: str = "gesture") -> GeneralisedGesture:
+        """Rebuild from :meth:`to_dict` output, refusing other schemas, newer versions and bad checksums."""
+        if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+            raise FormatError(
+                f"{source}: not an ictus gesture (schema {doc.get('schema') if isinstance(doc, dict) else None!r})"
+            )
+        version = doc.get("version")
+        if not isinstance(version, int) or version < 1:
+            raise FormatError(f"{source}: invalid schema version {version!r}")
+        if version > SCHEMA_VERSION:
+            raise FormatError(
+                f"{source}: schema version {version} is newer than this ictus ({SCHEMA_VERSION}); upgrade ictus"
+            )
+        payload = doc.get("gesture")
+        if not isinstance(payload, dict):
+            raise FormatError(f"{source}: missing 'gesture' object")
+        if doc.get("checksum") != _checksum(payload):
+            raise FormatError(f"{source}: checksum mismatch; the file was modified or corrupted")
+        try:
+            payload = dict(payload)
+            payload["channels"] = tuple(payload["channels"])
+            return cls(**payload)
+        except (TypeError, KeyError) as exc:
+            raise FormatError(f"{source}: malformed gesture fields ({exc})") from None
+        except DataError as exc:
+            raise FormatError(f"{source}: invalid gesture ({exc})") from None
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the gesture as JSON to ``path``, atomically."""
+        with atomic_open(path, "w") as fh:
+            json.dump(self.to_dict(), fh, indent=1)
+            fh.write("\n")
+        return Path(path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> GeneralisedGesture:
+        """Read a gesture JSON written by :meth:`save`."""
+        path = Path(path)
+        if not path.is_file():
+            raise FormatError(f"{path}: no such file")
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise FormatError(f"{path}: not valid JSON ({exc})") from None
+        return cls.from_dict(doc, source=str(path))
+
+
+def _checksum(payload: dict[str, Any]) -> str:
+    canonical = json.dumps(payload, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()

@@ -1,0 +1,1 @@
+"""Robot side: PD tracking simulation (paper Eq. 1) and target export."""

@@ -1,0 +1,1 @@
+"""The demonstration simulator: five 4/4 conducting models, human variability and the ground truth."""

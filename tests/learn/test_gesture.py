@@ -1,0 +1,70 @@
+import json
+
+import numpy as np
+import pytest
+from scipy.interpolate import splrep
+
+from ictus.errors import FormatError
+from ictus.learn.gesture import GeneralisedGesture
+
+
+def _gesture(**changes):
+    t = np.arange(200) / 100.0
+    ys = [
+        np.sin(2 * np.pi * t / 2),
+        np.cos(4 * np.pi * t / 2),
+        np.cos(2 * np.pi * t / 2),
+        -np.sin(4 * np.pi * t / 2),
+    ]
+    knots = np.linspace(0.1, 1.9, 12)
+    fits = [splrep(np.r_[t, 2.0], np.r_[y, y[0]], t=knots, k=3, per=True) for y in ys]
+    full = fits[0][0]
+    coefs = np.column_stack([f[1][: full.size - 4] for f in fits])
+    fields = {"knots": full, "coefs": coefs, "period": 2.0, "keypoint_times": knots}
+    fields.update(changes)
+    return GeneralisedGesture(**fields)
+
+
+def test_periodic_evaluation_and_goal_times():
+    g = _gesture()
+    t = np.linspace(0, 2, 17)
+    np.testing.assert_allclose(g.evaluate(t + 2.0), g.evaluate(t), atol=1e-12)
+    np.testing.assert_allclose(g.evaluate(0.0), g.evaluate(2.0), atol=1e-12)
+    np.testing.assert_allclose(g.goal_times, [0, 0.5, 1, 1.5])
+    assert g.position(t).shape == (17, 2)
+    np.testing.assert_allclose(g.velocity(t), g.evaluate(t, nu=1)[:, :2])
+    ts, values = g.sample(rate=100)
+    assert ts.shape == (200,) and values.shape == (200, 4)
+
+
+def test_json_round_trip(tmp_path):
+    g = _gesture(metadata={"model": 1})
+    back = GeneralisedGesture.load(g.save(tmp_path / "g.json"))
+    t = np.linspace(-3, 5, 101)
+    np.testing.assert_array_equal(back.evaluate(t), g.evaluate(t))
+    assert back.metadata == {"model": 1}
+
+
+@pytest.mark.parametrize(
+    ("mutate", "match"),
+    [
+        (lambda d: d["gesture"]["coefs"][0].__setitem__(0, 1.5), "checksum"),
+        (lambda d: d.__setitem__("version", 7), "newer"),
+        (lambda d: d.__setitem__("schema", "other"), "not an ictus gesture"),
+        (lambda d: d.pop("gesture"), "missing 'gesture'"),
+    ],
+)
+def test_json_rejects_tampering(tmp_path, mutate, match):
+    path = _gesture().save(tmp_path / "g.json")
+    doc = json.loads(path.read_text())
+    mutate(doc)
+    path.write_text(json.dumps(doc))
+    with pytest.raises(FormatError, match=match):
+        GeneralisedGesture.load(path)
+
+
+def test_json_rejects_non_json(tmp_path):
+    path = tmp_path / "g.json"
+    path.write_text("{ not json")
+    with pytest.raises(FormatError, match="not valid JSON"):
+        GeneralisedGesture.load(path)
