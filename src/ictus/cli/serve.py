@@ -1,9 +1,29 @@
-"""`ictus serve`: (not yet implemented)."""
+"""`ictus serve`: serve a web player folder on http://127.0.0.1 (loopback only) until Ctrl+C."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 
 
 def register(app: typer.Typer) -> None:
-    """Add the command(s) of this module to ``app``."""
+    """Add ``ictus serve`` to ``app``."""
+
+    @app.command("serve")
+    def serve(
+        directory: Path = typer.Argument(
+            ..., metavar="DIR", help="Player folder written by `ictus conduct --html`."
+        ),
+        port: int = typer.Option(0, "--port", "-p", help="TCP port on 127.0.0.1 (0 picks a free one)."),
+    ) -> None:
+        """Serve a player folder on 127.0.0.1 only (files inside DIR only, with seeking audio); Ctrl+C stops."""
+        from ictus.render.serve import serve as serve_folder
+
+        def ready(url: str) -> None:
+            typer.echo(f"Serving {directory} at {url}  (Ctrl+C to stop)")
+
+        try:
+            serve_folder(directory, port=port, ready=ready)
+        except KeyboardInterrupt:
+            typer.echo("Stopped.")
