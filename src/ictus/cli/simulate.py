@@ -1,9 +1,103 @@
-"""`ictus simulate`: (not yet implemented)."""
+"""`ictus simulate`: write a simulated conducting take (and optionally its ground truth) to disk."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 
 
+def _parse_params(items: list[str] | None) -> dict:
+    """``["warp=0.1", "warm_up=false"]`` → ``{"warp": 0.1, "warm_up": False}``."""
+    from ictus.errors import ParameterError
+
+    out: dict = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or not key:
+            raise ParameterError(f"--param must look like name=value, got {item!r}")
+        low = value.strip().lower()
+        if low in ("true", "yes", "on"):
+            out[key] = True
+        elif low in ("false", "no", "off"):
+            out[key] = False
+        elif low in ("none", ""):
+            out[key] = None
+        else:
+            try:
+                out[key] = float(value)
+            except ValueError:
+                raise ParameterError(f"--param {key} needs a number or true/false, got {value!r}") from None
+    return out
+
+
 def register(app: typer.Typer) -> None:
-    """Add the command(s) of this module to ``app``."""
+    """Add ``ictus simulate`` to ``app``."""
+
+    @app.command("simulate")
+    def simulate_cmd(
+        out: Path = typer.Option(..., "--out", "-o", help="Recording to write (.npz)."),
+        model: int = typer.Option(1, "--model", "-m", help="Conducting model 1–5."),
+        subject: int = typer.Option(1, "--subject", "-s", help="Subject whose style is simulated."),
+        bars: int = typer.Option(40, "--bars", help="Number of metronome bars (>= 3)."),
+        seed: int = typer.Option(0, "--seed", help="Seed of the take's random variations."),
+        tempo: float = typer.Option(120.0, "--tempo", help="Metronome tempo, BPM."),
+        rate: float = typer.Option(100.0, "--rate", help="Frame rate, Hz."),
+        lag: float = typer.Option(0.25, "--lag", help="Seconds by which the beat points precede the beats."),
+        dropouts: float = typer.Option(
+            0.0, "--dropouts", help="Marker drop-outs per second per marker (0 = off)."
+        ),
+        ideal: bool = typer.Option(
+            False, "--ideal", help="Switch every random variation off (noise-free take)."
+        ),
+        param: list[str] = typer.Option(
+            None, "--param", "-p", help="Any realism parameter as name=value (repeatable), e.g. warp=0.1."
+        ),
+        truth: Path | None = typer.Option(
+            None, "--truth", help="Also write the ground-truth template (CSV: t,pos_x,pos_y,vel_x,vel_y)."
+        ),
+        csv: Path | None = typer.Option(
+            None, "--csv", help="Also write the markers as CSV (one row per frame)."
+        ),
+    ) -> None:
+        """Simulate a conducting take to a metronome, with its ground truth."""
+        from ictus.cli._progress import console
+        from ictus.errors import ParameterError
+        from ictus.io.csv_export import recording_to_csv, trajectory_to_csv
+        from ictus.io.npz import save_recording
+        from ictus.simulate import NO_VARIABILITY, simulate
+
+        if out.suffix != ".npz":
+            raise ParameterError(f"--out {out} must end in .npz")
+        outputs = [p for p in (out, truth, csv) if p is not None]
+        if len({p.resolve() for p in outputs}) != len(outputs):
+            raise ParameterError("--out, --truth and --csv must be different files")
+        realism = dict(NO_VARIABILITY) if ideal else {}
+        if dropouts:
+            realism["dropout_rate"] = dropouts
+        realism.update(_parse_params(param))
+        sim = simulate(
+            model=model,
+            subject=subject,
+            n_bars=bars,
+            tempo_bpm=tempo,
+            sample_rate=rate,
+            lag=lag,
+            random_state=seed,
+            **realism,
+        )
+        save_recording(sim.recording, out)
+        if truth is not None:
+            trajectory_to_csv(truth, sim.truth.t, sim.truth.template, sim.truth.channels)
+        if csv is not None:
+            recording_to_csv(sim.recording, csv)
+        rec = sim.recording
+        con = console()
+        con.print(
+            f"[bold]simulated[/] model {rec.metadata['model']} ({rec.metadata['model_name']}), subject {subject}, "
+            f"seed {seed}: {rec.n_bars} bars at {tempo:g} BPM, {rec.n_frames} frames at {rate:g} Hz "
+            f"({rec.duration:.1f} s), hand {rec.hand.shape[1]} + chest {rec.chest.shape[1]} markers"
+        )
+        for path in outputs:
+            con.print(f"  wrote {path}")

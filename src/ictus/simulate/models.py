@@ -1,0 +1,219 @@
+"""The five 4/4 conducting models: smooth periodic curves in the coronal plane through four beat points.
+
+A model maps the *template phase* ``phi`` (one bar = 1) to a hand position relative to the pattern centre,
+in metres; its beat points (the pattern's extremities) sit at ``phi = k / 4``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+from ictus.errors import ParameterError
+
+# Axis whose derivative is zero at a beat point (the coordinate that is extreme there).
+_AXIS = {"x": 0, "y": 1, "-": None}
+
+
+_N_FFT = 512  # samples of the knot curve used to compute its Fourier series
+_N_HARMONICS = 24  # harmonics kept (the taper makes the rest negligible)
+
+
+@dataclass(frozen=True)
+class ConductingModel:
+    """A four-beat conducting pattern as a smooth periodic curve.
+
+    The knots are joined by a periodic cubic Hermite spline (zero slope of the extreme coordinate at the
+    beat points, slopes scaled by ``bounce`` there); the result is then low-passed by a Gaussian taper
+    ``exp(-(h / smoothness)² / 2)`` on its Fourier harmonics ``h``, so the curve is band-limited
+    (infinitely smooth, about 3 Hz at 120 BPM for ``smoothness = 6``) like a human movement, and the
+    paper's 0.1 s derivative filter reproduces its velocity to within 3 %.
+
+    Parameters
+    ----------
+    number : int
+        Model number (1–5).
+    name : str
+        Short name.
+    description : str
+        One line saying how the hand moves.
+    knots : tuple of (phase, x, y)
+        Knots over one bar: phase in [0, 1), x lateral (subject's right +) and y vertical (up +), metres.
+        The beat points are the knots at phases 0, 0.25, 0.5, 0.75.
+    beat_axes : str
+        Four letters (``x``, ``y`` or ``-``), one per beat: the coordinate that is extreme at that beat
+        (its derivative is set to zero there, so the beat point is a true extremity of that coordinate).
+    bounce : float
+        Factor in (0, 1] on the curve's velocity at the beat points: small values give a marcato/staccato
+        ictus (the hand nearly stops), 1 a legato pass.
+    depth : float
+        Amplitude (metres) of the forward movement of the hand at each ictus (for 3-D output).
+    smoothness : float
+        Width of the harmonic taper, harmonics of the bar.
+    """
+
+    number: int
+    name: str
+    description: str
+    knots: tuple[tuple[float, float, float], ...]
+    beat_axes: str
+    bounce: float
+    depth: float = 0.02
+    smoothness: float = 6.0
+
+    @cached_property
+    def _spline(self) -> CubicHermiteSpline:
+        k = np.asarray(self.knots, dtype=np.float64)
+        phase, xy = k[:, 0], k[:, 1:]
+        # close the curve: repeat the first knot one period later
+        phase_c = np.append(phase, 1.0)
+        xy_c = np.vstack([xy, xy[:1]])
+        slopes = CubicSpline(phase_c, xy_c, bc_type="periodic", axis=0)(phase_c, 1)
+        for beat, axis_name in enumerate(self.beat_axes):
+            idx = np.flatnonzero(np.isclose(phase_c, beat / 4))
+            axis = _AXIS[axis_name]
+            slopes[idx] *= self.bounce
+            if axis is not None:
+                slopes[idx, axis] = 0.0
+        return CubicHermiteSpline(phase_c, xy_c, slopes, axis=0)
+
+    @cached_property
+    def _coefs(self) -> np.ndarray:
+        """Complex Fourier coefficients, shape (_N_HARMONICS + 1, 2): ``xy(φ) = Re Σ_h c_h exp(2πihφ)``."""
+        phi = np.arange(_N_FFT) / _N_FFT
+        spectrum = np.fft.rfft(self._spline(phi), axis=0)[: _N_HARMONICS + 1] / _N_FFT
+        h = np.arange(_N_HARMONICS + 1)
+        spectrum[1:] *= 2.0
+        return spectrum * np.exp(-0.5 * (h / self.smoothness) ** 2)[:, None]
+
+    def _series(self, phase: np.ndarray, deriv: int) -> np.ndarray:
+        h = np.arange(_N_HARMONICS + 1)
+        coefs = self._coefs * (2j * np.pi * h[:, None]) ** deriv
+        arg = (2 * np.pi * phase)[..., None] * h  # (..., H + 1)
+        # Re(c e^{iθ}) = Re(c) cos θ − Im(c) sin θ, in real arithmetic
+        return np.cos(arg) @ coefs.real - np.sin(arg) @ coefs.imag
+
+    @property
+    def beat_points(self) -> np.ndarray:
+        """The four beat points (x, y) in metres, shape (4, 2)."""
+        return self.position(np.arange(4) / 4)[:, :2]
+
+    def position(self, phase: np.ndarray) -> np.ndarray:
+        """Position at template phase ``phase`` (any shape, periodic with period 1).
+
+        Returns
+        -------
+        array, shape (*phase.shape, 3)
+            x lateral, y vertical, z depth (forward), metres, relative to the pattern centre.
+        """
+        phase = np.mod(np.asarray(phase, dtype=np.float64), 1.0)
+        xy = self._series(phase, 0)
+        z = self.depth * np.cos(8 * np.pi * phase)[..., None]
+        return np.concatenate([xy, z], axis=-1)
+
+    def derivative(self, phase: np.ndarray) -> np.ndarray:
+        """Derivative of :meth:`position` with respect to phase, metres per bar, shape (*phase.shape, 3)."""
+        phase = np.mod(np.asarray(phase, dtype=np.float64), 1.0)
+        dxy = self._series(phase, 1)
+        dz = (-8 * np.pi * self.depth * np.sin(8 * np.pi * phase))[..., None]
+        return np.concatenate([dxy, dz], axis=-1)
+
+
+def _lemniscate(n: int = 16) -> tuple[tuple[float, float, float], ...]:
+    # x = A sin(2π(φ + 1/8)), y = -B cos(4πφ): y minimum at beats 1 and 3, maximum at beats 2 and 4
+    phi = np.arange(n) / n
+    x = 0.22 * np.sin(2 * np.pi * (phi + 1 / 8))
+    y = -0.12 * np.cos(4 * np.pi * phi)
+    return tuple((float(p), float(a), float(b)) for p, a, b in zip(phi, x, y, strict=True))
+
+
+def _circle(n: int = 16) -> tuple[tuple[float, float, float], ...]:
+    # clockwise from the conductor's view: bottom (1) → left (2) → top (3) → right (4)
+    phi = np.arange(n) / n
+    x = -0.19 * np.sin(2 * np.pi * phi)
+    y = -0.16 * np.cos(2 * np.pi * phi) + 0.03 * np.cos(4 * np.pi * phi)
+    return tuple((float(p), float(a), float(b)) for p, a, b in zip(phi, x, y, strict=True))
+
+
+MODELS: dict[int, ConductingModel] = {
+    1: ConductingModel(
+        number=1,
+        name="classical",
+        description="classical 4/4: down to beat 1, left to beat 2, right to beat 3, up to beat 4; marcato bounce",
+        knots=(
+            (0.000, 0.00, -0.20),
+            (0.125, -0.04, -0.08),
+            (0.250, -0.19, -0.12),
+            (0.375, -0.02, -0.09),
+            (0.500, 0.21, -0.11),
+            (0.625, 0.13, 0.02),
+            (0.750, 0.03, 0.20),
+            (0.875, 0.01, 0.02),
+        ),
+        beat_axes="yxxy",
+        bounce=0.35,
+    ),
+    2: ConductingModel(
+        number=2,
+        name="figure-eight",
+        description="legato wide horizontal figure-eight: beats at the bottom-right, top-right, bottom-left, top-left",
+        knots=_lemniscate(),
+        beat_axes="yyyy",
+        bounce=1.0,
+    ),
+    3: ConductingModel(
+        number=3,
+        name="box",
+        description="staccato box: the hand stops at the four corners, bottom-left, bottom-right, top-right, top-left",
+        knots=(
+            (0.000, -0.16, -0.16),
+            (0.125, 0.00, -0.18),
+            (0.250, 0.16, -0.16),
+            (0.375, 0.18, 0.00),
+            (0.500, 0.16, 0.16),
+            (0.625, 0.00, 0.18),
+            (0.750, -0.16, 0.16),
+            (0.875, -0.18, 0.00),
+        ),
+        beat_axes="----",
+        bounce=0.05,
+        depth=0.03,
+    ),
+    4: ConductingModel(
+        number=4,
+        name="circle",
+        description="legato circle, clockwise from the conductor's view: bottom, left, top, right",
+        knots=_circle(),
+        beat_axes="yxyx",
+        bounce=1.0,
+        depth=0.015,
+    ),
+    5: ConductingModel(
+        number=5,
+        name="wave",
+        description="W-wave: three bounces at the bottom travelling left to right, then a high arch back for beat 4",
+        knots=(
+            (0.000, -0.18, -0.15),
+            (0.125, -0.10, 0.01),
+            (0.250, 0.00, -0.15),
+            (0.375, 0.10, 0.01),
+            (0.500, 0.19, -0.15),
+            (0.625, 0.15, 0.10),
+            (0.750, 0.00, 0.22),
+            (0.875, -0.16, 0.08),
+        ),
+        beat_axes="yyyy",
+        bounce=0.25,
+        depth=0.025,
+    ),
+}
+
+
+def get_model(model: int) -> ConductingModel:
+    """Return model number ``model`` (1–5) or raise :class:`ParameterError`."""
+    if isinstance(model, bool) or not isinstance(model, int | np.integer) or int(model) not in MODELS:
+        raise ParameterError(f"model must be one of {sorted(MODELS)}, got {model!r}")
+    return MODELS[int(model)]

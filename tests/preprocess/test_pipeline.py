@@ -1,0 +1,120 @@
+import time
+
+import numpy as np
+import pytest
+
+from ictus.data import CHANNELS_3D, Recording
+from ictus.errors import DataError, ParameterError
+from ictus.preprocess import extract_cycles, preprocess
+from ictus.simulate import simulate
+
+
+@pytest.fixture(scope="module")
+def take():
+    return simulate(model=1, subject=1, n_bars=40, random_state=0).recording
+
+
+def test_forty_bars_give_38_cycles(take):
+    g = preprocess(take)
+    assert g.shape == (38, 200, 4)
+    assert g.bars.tolist() == list(range(1, 39))
+    np.testing.assert_allclose(g.t[:3], [0.0, 0.01, 0.02])
+    assert g.bar_duration == pytest.approx(2.0)
+    assert g.metadata["model"] == 1 and g.metadata["preprocess"]["excluded_bars"] == {
+        "0": "first",
+        "39": "last",
+    }
+    np.testing.assert_allclose(g.data.mean(axis=1), 0, atol=1e-12)
+    means = np.asarray(g.metadata["preprocess"]["cycle_means"])
+    assert means.shape == (38, 4)
+
+
+def test_options(take):
+    g3 = preprocess(take, three_d=True, drop_first=0, n_samples=100, normalisation="detrend-scale")
+    assert g3.shape == (39, 100, 6) and g3.channels == CHANNELS_3D and g3.normalisation == "detrend_scale"
+    assert g3.bars[0] == 0
+    depth = preprocess(take, three_d=True, normalisation="none").positions[..., 2]
+    assert 0.2 < depth.mean() < 0.6  # the hand is in front of the chest
+
+
+def test_raw_cycles_are_in_the_chest_frame(take):
+    cyc = extract_cycles(take)
+    assert cyc.data.shape == (38, 200, 4)
+    assert 0.15 < cyc.data[..., 0].mean() < 0.45  # right hand: to the subject's right of the chest centre
+
+
+def test_preprocessing_takes_milliseconds(take):
+    preprocess(take)
+    start = time.perf_counter()
+    preprocess(take)
+    assert time.perf_counter() - start < 0.5  # typically ~20 ms; generous for a loaded machine
+
+
+def _rec(**changes):
+    base = {
+        "hand": np.zeros((700, 3, 3)),
+        "chest": np.tile(np.array([[-0.1, 0, 0], [0.1, 0, 0], [0, 0, -0.1]]), (700, 1, 1)),
+        "sample_rate": 100.0,
+        "beat_times": np.arange(13) * 0.5,
+    }
+    base.update(changes)
+    return Recording(**base)
+
+
+@pytest.mark.parametrize(
+    ("changes", "error", "match"),
+    [
+        ({"hand": np.zeros((700, 3))}, DataError, "hand markers must have 3 dimensions"),
+        ({"chest": np.zeros((600, 3, 3))}, DataError, "same number of frames"),
+        ({"beat_times": np.r_[np.arange(12) * 0.5, np.nan]}, DataError, "beat_times contains 1 NaN"),
+        ({"beat_times": np.arange(12) * 0.5}, DataError, "at least 3 whole bars"),
+        ({"beat_times": np.r_[0.0, 1.0, 0.5, np.arange(3, 13) * 0.5]}, DataError, "strictly increasing"),
+        ({"sample_rate": 0.0}, ParameterError, "sample_rate must be a positive"),
+    ],
+)
+def test_bad_recordings(changes, error, match):
+    with pytest.raises(error, match=match):
+        _rec(**changes)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"n_samples": 4}, ParameterError, "n_samples must be >= 8"),
+        ({"normalisation": "zscore"}, ParameterError, "normalisation must be one of"),
+        ({"window": 0.0}, ParameterError, "window must be a positive"),
+        ({"drop_first": -1}, ParameterError, "drop_first must be >= 0"),
+        ({"drop_first": 2, "drop_last": 1}, DataError, "only 0 of 3 bars are usable"),
+    ],
+)
+def test_bad_parameters(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        preprocess(_rec(), **kwargs)
+
+
+def test_not_a_recording():
+    with pytest.raises(ParameterError, match="must be an ictus.data.Recording"):
+        preprocess(np.zeros((10, 3, 3)))
+
+
+def test_lab_up_from_metadata_undoes_a_swapped_chest_marker_order(take):
+    swapped = Recording(
+        hand=take.hand,
+        chest=take.chest[:, [1, 0, 2]],
+        sample_rate=take.sample_rate,
+        beat_times=take.beat_times,
+        metadata=take.metadata,  # lab_up = "z"
+    )
+    np.testing.assert_allclose(preprocess(swapped).data, preprocess(take).data, atol=1e-9)
+    mirrored = preprocess(swapped, up=None)  # trusting the marker order: a half turn in the plane
+    np.testing.assert_allclose(mirrored.data, -preprocess(take).data, atol=1e-9)
+
+
+def test_first_and_last_are_counted_among_recorded_bars(take):
+    # beats running two bars past the end of the take (as a --bpm metronome would)
+    beats = np.r_[take.beat_times, take.beat_times[-1] + 0.5 * np.arange(1, 9)]
+    longer = Recording(hand=take.hand, chest=take.chest, sample_rate=take.sample_rate, beat_times=beats)
+    g = preprocess(longer)
+    assert g.bars.tolist() == list(range(1, 39))
+    reasons = g.metadata["preprocess"]["excluded_bars"]
+    assert reasons == {"0": "first", "39": "last", "40": "outside recording", "41": "outside recording"}
