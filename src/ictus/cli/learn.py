@@ -1,9 +1,101 @@
-"""`ictus learn`: (not yet implemented)."""
+"""`ictus learn`: gestures (or a recording) → a generalised gesture JSON, with the paper's figures (§3.3–3.5)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 
 
 def register(app: typer.Typer) -> None:
-    """Add the command(s) of this module to ``app``."""
+    """Add ``ictus learn`` to ``app``."""
+
+    @app.command("learn")
+    def learn_cmd(
+        source: Path = typer.Argument(
+            ..., help="Gestures (.npz from `ictus preprocess`) or a recording (.npz, .csv, .tsv, .c3d)."
+        ),
+        out: Path = typer.Option(..., "--out", "-o", help="Generalised gesture to write (.json)."),
+        report: Path | None = typer.Option(None, "--report", help="Folder for the Figs. 5–9 PNGs."),
+        csv: Path | None = typer.Option(
+            None, "--csv", help="One bar of the trajectory at the recording rate (t,pos_x,pos_y,vel_x,vel_y)."
+        ),
+        seed: int = typer.Option(0, "--seed", help="Random seed of the DPGMM."),
+        states: int | None = typer.Option(None, "--states", help="Force the number of HMM states."),
+        components: int = typer.Option(10, "--components", help="Upper bound on DPGMM components."),
+        window: int | None = typer.Option(None, "--dtw-window", help="DTW band, samples (default: none)."),
+        velocity: str = typer.Option(
+            "fitted", "--velocity", help="Velocity target: fitted (paper) or derivative (of the position)."
+        ),
+        open_shape: bool = typer.Option(False, "--open", help="Non-periodic shape (e.g. LASA handwriting)."),
+        retime: bool = typer.Option(
+            False,
+            "--retime",
+            help="Fit the spline on the cycles' mean timing, not the reference's (ictus addition).",
+        ),
+    ) -> None:
+        """Learn the generalised gesture: DPGMM → Bakis HMM → key points → DTW → periodic spline."""
+        from ictus.cli._progress import console, progress_bar
+        from ictus.data import Recording
+        from ictus.errors import ParameterError
+        from ictus.io.atomic import refuse_overwrite_inputs
+
+        if out.suffix != ".json":
+            raise ParameterError(f"--out {out} must end in .json")
+        if csv is not None and csv.suffix != ".csv":
+            raise ParameterError(f"--csv {csv} must end in .csv")
+        targets = [p for p in (out, csv) if p is not None]
+        for target in targets:
+            refuse_overwrite_inputs(target, [source])
+        if csv is not None and csv.resolve() == out.resolve():
+            raise ParameterError("--out and --csv must be different files")
+        if not source.is_file():
+            raise ParameterError(f"{source}: no such file")
+
+        from ictus.io.csv_export import trajectory_to_csv
+        from ictus.learn.generaliser import KeypointGeneraliser
+
+        if source.suffix == ".npz":
+            from ictus.io.npz import load_any
+
+            data = load_any(source)
+        else:
+            from ictus.io.readers import read_recording
+
+            data = read_recording(source)
+        con = console()
+        if isinstance(data, Recording):
+            from ictus.preprocess import preprocess
+
+            rate = data.sample_rate
+            gestures = preprocess(data)
+            con.print(f"preprocessed {source} → gestures {gestures.shape}")
+        else:
+            gestures = data
+            rate = float(gestures.metadata.get("preprocess", {}).get("sample_rate", gestures.sample_rate))
+        est = KeypointGeneraliser(
+            max_components=components,
+            n_states=states,
+            dtw_window=window,
+            velocity_source=velocity,
+            periodic=not open_shape,
+            retime=retime,
+            random_state=seed,
+        )
+        with progress_bar() as cb:
+            est.fit(gestures, progress=cb)
+        gesture = est.gesture_
+        gesture.save(out)
+        con.print(
+            f"[bold]learned[/] {est.n_states_} states ({est.dpgmm_.n_components} DPGMM components) from "
+            f"{gestures.n_cycles} cycles in {est.fit_times_['total'] * 1e3:.0f} ms; wrote {out}"
+        )
+        if csv is not None:
+            t, values = gesture.sample(rate=rate)
+            trajectory_to_csv(csv, t, values, gesture.channels)
+            con.print(f"  wrote {csv} ({t.size} samples at {rate:g} Hz)")
+        if report is not None:
+            from ictus.render.learn_figures import write_report
+
+            paths = write_report(est, gestures, report)
+            con.print(f"  wrote {len(paths)} figures to {report}")

@@ -1,0 +1,213 @@
+"""Speed of the key-point learner: per-stage and total fit time, scaling with the number of cycles, alternatives.
+
+Every timing is a fresh fit on fresh arrays (nothing cached). Run from the repository root:
+``.venv/bin/python -m benchmarks.bench_learn`` → ``benchmarks/results/learn.json`` (numbers quoted in
+``docs/method.md``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results" / "learn.json"
+STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline", "total")
+
+
+def _gestures(n_cycles: int, model: int = 1, seed: int = 0):
+    """``n_cycles`` preprocessed cycles of one model (several takes glued together beyond 160 cycles)."""
+    from ictus.data import Gestures
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    parts = []
+    take = 0
+    while sum(p.n_cycles for p in parts) < n_cycles:
+        bars = min(162, n_cycles - sum(p.n_cycles for p in parts) + 2)
+        parts.append(
+            preprocess(
+                simulate(model=model, subject=1, n_bars=max(bars, 5), random_state=seed + take).recording
+            )
+        )
+        take += 1
+    data = np.concatenate([p.data for p in parts])[:n_cycles]
+    g = parts[0]
+    return Gestures(
+        data=data, t=g.t, channels=g.channels, bars=np.arange(n_cycles), bar_duration=g.bar_duration
+    )
+
+
+def _fit_times(gestures, repeats: int, seed0: int = 0) -> dict[str, dict[str, float]]:
+    from ictus.learn.generaliser import KeypointGeneraliser
+
+    runs = {s: [] for s in STAGES}
+    cpu = {s: [] for s in STAGES}
+    extra = {"n_states": [], "hmm_iter": [], "dpgmm_iter": [], "hmm_cpu_s_per_iter": []}
+    for r in range(repeats):
+        est = KeypointGeneraliser(random_state=seed0 + r).fit(gestures)
+        for s in STAGES:
+            runs[s].append(est.fit_times_[s])
+            cpu[s].append(est.fit_cpu_times_[s])
+        extra["n_states"].append(est.n_states_)
+        extra["hmm_iter"].append(est.hmm_.n_iter)
+        extra["dpgmm_iter"].append(est.dpgmm_.n_iter)
+        # E-steps run = iterations + 1 (the last one scores the final parameters)
+        extra["hmm_cpu_s_per_iter"].append(est.fit_cpu_times_["hmm"] / (est.hmm_.n_iter + 1))
+    out = {
+        s: {
+            "median_s": float(np.median(v)),
+            "min_s": float(np.min(v)),
+            "max_s": float(np.max(v)),
+            "cpu_median_s": float(np.median(cpu[s])),
+        }
+        for s, v in runs.items()
+    }
+    out["fit"] = {k: float(np.median(v)) for k, v in extra.items()}
+    return out
+
+
+def _timeit(fn, repeats: int) -> float:
+    best = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best.append(time.perf_counter() - t0)
+    return float(np.median(best))
+
+
+def _dtw_alternatives(gestures) -> dict[str, float]:
+    """One 200×4 against 200×4 alignment, milliseconds (median)."""
+    from dtaidistance import dtw_ndim
+
+    from ictus.learn.dtw import dtw_brute_force, dtw_path
+
+    x = np.array(gestures.data[0])
+    y = np.array(gestures.data[1])
+    out = {
+        "ictus_dtw_path_euclidean_ms": 1e3 * _timeit(lambda: dtw_path(x, y), 200),
+        "dtaidistance_c_warping_path_sqeuclidean_ms": 1e3
+        * _timeit(lambda: dtw_ndim.warping_path(x, y, use_c=True), 200),
+        "dtaidistance_python_warping_path_ms": 1e3
+        * _timeit(lambda: dtw_ndim.warping_path(x, y, use_c=False, inner_dist="euclidean"), 2),
+        "ictus_brute_force_python_ms": 1e3 * _timeit(lambda: dtw_brute_force(x, y), 1),
+    }
+    try:  # dtw-python is not an ictus dependency; measured only if present
+        import dtw as dtw_python
+
+        out["dtw_python_ms"] = 1e3 * _timeit(lambda: dtw_python.dtw(x, y, dist_method="euclidean"), 20)
+    except ImportError:
+        out["dtw_python_ms"] = None
+    return out
+
+
+def _hmm_alternatives(gestures) -> dict[str, float]:
+    """Ten Baum–Welch iterations from the same start: the numpy forward–backward vs hmmlearn 0.3."""
+    from ictus.learn.generaliser import KeypointGeneraliser
+    from ictus.learn.hmm import baum_welch
+
+    est = KeypointGeneraliser(random_state=0).fit(gestures)
+    x = np.array(gestures.data)
+    init = est.hmm_init_
+    return {
+        "n_states": est.n_states_,
+        "numpy_10_iter_s": _timeit(lambda: baum_welch(x, init, n_iter=10, tol=-np.inf), 3),
+        "hmmlearn_10_iter_s": _timeit(
+            lambda: baum_welch(x, init, n_iter=10, tol=-np.inf, backend="hmmlearn"), 3
+        ),
+    }
+
+
+def _blas_threads(gestures) -> dict[str, float]:
+    """The DPGMM with OpenBLAS's default threads vs one thread (what ictus uses)."""
+    from sklearn.mixture import BayesianGaussianMixture
+    from threadpoolctl import threadpool_limits
+
+    z = np.array(gestures.data).reshape(-1, gestures.n_dims)[::4]
+    z = (z - z.mean(0)) / z.std(0)
+
+    def fit():
+        BayesianGaussianMixture(
+            n_components=10,
+            weight_concentration_prior_type="dirichlet_process",
+            init_params="k-means++",
+            max_iter=50,
+            tol=0.0,
+            random_state=0,
+        ).fit(z)
+
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        default = _timeit(fit, 3)
+        with threadpool_limits(limits=1, user_api="blas"):
+            one = _timeit(fit, 3)
+    return {"dpgmm_50_iter_default_threads_s": default, "dpgmm_50_iter_one_thread_s": one}
+
+
+def main(repeats: int = 5) -> dict:
+    from ictus.learn.generaliser import KeypointGeneraliser
+
+    g38 = _gestures(38)
+    t0 = time.perf_counter()
+    KeypointGeneraliser(random_state=99).fit(g38)  # first fit in this process: imports + library warm-up
+    first = time.perf_counter() - t0
+    results = {
+        "benchmark": "bench_learn",
+        "machine": {
+            "cpus": os.cpu_count(),
+            "load_average_1min": os.getloadavg()[0],
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+            "note": "shared 2-core machine with other jobs running: timings are noisy",
+        },
+        "first_fit_in_process_s": first,
+        "fit_38_cycles": _fit_times(g38, repeats),
+        "scaling": {},
+    }
+    for n in (10, 40, 160, 640):
+        g = _gestures(n)
+        results["scaling"][str(n)] = _fit_times(g, max(2, repeats // 2))
+    results["dtw_one_pair"] = _dtw_alternatives(g38)
+    results["baum_welch"] = _hmm_alternatives(g38)
+    results["blas_threads"] = _blas_threads(g38)
+    results["machine"]["load_average_1min_end"] = os.getloadavg()[0]
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+    return results
+
+
+def _summary(r: dict) -> str:
+    lines = [f"first fit in process: {r['first_fit_in_process_s']:.3f} s"]
+    f = r["fit_38_cycles"]
+    lines.append(
+        "38 cycles, median of fresh fits (wall): "
+        + ", ".join(f"{s} {f[s]['median_s'] * 1e3:.1f} ms" for s in STAGES)
+    )
+    lines.append(
+        "38 cycles, median of fresh fits (CPU): "
+        + ", ".join(f"{s} {f[s]['cpu_median_s'] * 1e3:.1f} ms" for s in STAGES)
+    )
+    for n, v in r["scaling"].items():
+        lines.append(
+            f"{n:>4} cycles: total {v['total']['median_s']:.3f} s wall, {v['total']['cpu_median_s']:.3f} s CPU ("
+            + ", ".join(f"{s} {v[s]['cpu_median_s']:.3f}" for s in STAGES[:-1])
+            + f" s CPU), {v['fit']['n_states']:.0f} states, {v['fit']['hmm_iter']:.0f} HMM iterations at "
+            + f"{v['fit']['hmm_cpu_s_per_iter'] * 1e3:.1f} ms CPU each"
+        )
+    lines.append(
+        "DTW one pair: " + ", ".join(f"{k} {v:.2f}" for k, v in r["dtw_one_pair"].items() if v is not None)
+    )
+    lines.append("Baum–Welch: " + json.dumps(r["baum_welch"]))
+    lines.append("BLAS threads: " + json.dumps(r["blas_threads"]))
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(_summary(main()))

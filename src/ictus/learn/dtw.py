@@ -1,0 +1,271 @@
+"""Multivariate dynamic time warping (paper §3.4, Eq. 5) and warping of cycles onto a reference.
+
+The accumulated-cost matrix comes from dtaidistance's C code; the path is traced back here (see ``docs/method.md``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ictus._validate import as_float_array
+from ictus.errors import DataError, ParameterError
+
+__all__ = ["dtw_brute_force", "dtw_path", "mean_path_time", "retime", "warp_to_reference", "warping_paths"]
+
+
+def _check_pair(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    x = as_float_array(x, "x")
+    y = as_float_array(y, "y")
+    if x.ndim == 1:
+        x = x[:, None]
+    if y.ndim == 1:
+        y = y[:, None]
+    if x.ndim != 2 or y.ndim != 2:
+        raise DataError(f"x and y must be (n, d) arrays, got shapes {x.shape} and {y.shape}")
+    if x.shape[1] != y.shape[1]:
+        raise DataError(f"x and y must have the same number of channels, got {x.shape[1]} and {y.shape[1]}")
+    # writable C-ordered copies: dtaidistance's C code refuses read-only buffers (Gestures data are read-only)
+    return np.array(x, order="C"), np.array(y, order="C")
+
+
+def _check_options(window: int | None, slope: float | None, n: int, m: int) -> tuple[int, float]:
+    if window is None:
+        band = 0  # dtaidistance: 0 means no band
+    else:
+        if isinstance(window, bool) or not isinstance(window, int | np.integer) or window < 0:
+            raise ParameterError(f"window must be a non-negative integer number of samples, got {window!r}")
+        band = int(window) + 1  # dtaidistance allows |i - j| < band + |n - m|
+    if slope is None:
+        penalty = 0.0
+    else:
+        penalty = float(slope)
+        if not np.isfinite(penalty) or penalty < 0:
+            raise ParameterError(f"slope (non-diagonal step penalty) must be >= 0, got {slope!r}")
+    return band, penalty
+
+
+def warping_paths(
+    x: np.ndarray, y: np.ndarray, *, window: int | None = None, slope: float | None = None
+) -> np.ndarray:
+    """Accumulated-cost matrix of the DTW of ``x`` onto ``y`` (dtaidistance C, Euclidean local distance).
+
+    Parameters
+    ----------
+    x : array, shape (n, d)
+    y : array, shape (m, d)
+    window, slope
+        As in :func:`dtw_path`.
+
+    Returns
+    -------
+    acc : array, shape (n + 1, m + 1)
+        ``acc[i + 1, j + 1]`` is the cheapest cost of aligning ``x[:i+1]`` with ``y[:j+1]``; row and column 0
+        are the boundary (0 at the origin, inf elsewhere).
+    """
+    from dtaidistance import dtw_ndim
+
+    x, y = _check_pair(x, y)
+    band, penalty = _check_options(window, slope, len(x), len(y))
+    _, acc = dtw_ndim.warping_paths(
+        x, y, use_c=True, inner_dist="euclidean", window=band or None, penalty=penalty or None
+    )
+    return acc
+
+
+def _backtrack(acc: np.ndarray, penalty: float) -> np.ndarray:
+    # a plain loop over at most n + m steps: element access through .item is ~100 ns, cheaper than any
+    # vectorised alternative for a path that must be traced sequentially
+    i, j = acc.shape[0] - 1, acc.shape[1] - 1
+    item = acc.item
+    path = [(i - 1, j - 1)]
+    while i > 1 or j > 1:
+        if i == 1:
+            j -= 1
+        elif j == 1:
+            i -= 1
+        else:
+            diag = item(i - 1, j - 1)
+            up = item(i - 1, j) + penalty
+            left = item(i, j - 1) + penalty
+            if diag <= up and diag <= left:
+                i -= 1
+                j -= 1
+            elif up <= left:
+                i -= 1
+            else:
+                j -= 1
+        path.append((i - 1, j - 1))
+    return np.array(path[::-1], dtype=np.int64)
+
+
+def dtw_path(
+    x: np.ndarray, y: np.ndarray, *, window: int | None = None, slope: float | None = None
+) -> tuple[np.ndarray, float]:
+    """Optimal DTW alignment of two multivariate series with the Euclidean local distance (paper Eq. 5).
+
+    The cost of a path ``P`` is ``sum_{(i, j) in P} ||x[i] - y[j]||_2 + slope * (number of non-diagonal steps)``;
+    steps are (1, 1), (1, 0) and (0, 1); the path runs from (0, 0) to (n - 1, m - 1).
+
+    Parameters
+    ----------
+    x : array, shape (n, d)
+        Series to warp (e.g. one cycle).
+    y : array, shape (m, d)
+        Series to warp onto (e.g. the reference).
+    window : int, optional
+        Sakoe–Chiba band in samples: the path keeps ``-window - max(0, n - m) <= j - i <= window + max(0, m - n)``
+        (dtaidistance's band). ``None`` = no band.
+    slope : float, optional
+        Penalty added to every horizontal or vertical step, in units of the local distance: a soft
+        shape-preserving (slope) constraint that discourages long runs of one-sided warping. ``None`` = 0.
+
+    Returns
+    -------
+    path : array of int, shape (n_steps, 2)
+        Index pairs ``(i, j)``, monotone in both columns.
+    cost : float
+        Total path cost as defined above.
+
+    Raises
+    ------
+    DataError
+        Wrong shapes, channel mismatch, NaN.
+    ParameterError
+        Negative window or slope.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> path, cost = dtw_path(np.array([[0.0], [1.0], [2.0]]), np.array([[0.0], [2.0]]))
+    >>> path.tolist(), round(cost, 6)
+    ([[0, 0], [1, 0], [2, 1]], 1.0)
+    """
+    x, y = _check_pair(x, y)
+    _, penalty = _check_options(window, slope, len(x), len(y))
+    acc = warping_paths(x, y, window=window, slope=slope)
+    cost = float(acc[-1, -1])
+    if not np.isfinite(cost):
+        raise ParameterError(f"no warping path fits in window={window} for lengths {len(x)} and {len(y)}")
+    return _backtrack(acc, penalty), cost
+
+
+def dtw_brute_force(
+    x: np.ndarray, y: np.ndarray, *, window: int | None = None, slope: float | None = None
+) -> tuple[np.ndarray, float]:
+    """Textbook O(n m) dynamic programme in pure Python, the reference for :func:`dtw_path` in the tests.
+
+    Same definition, parameters and return values as :func:`dtw_path`; slow, use only on small inputs.
+    """
+    x, y = _check_pair(x, y)
+    _, penalty = _check_options(window, slope, len(x), len(y))
+    n, m = len(x), len(y)
+    lo = -np.inf if window is None else -(window + max(0, n - m))
+    hi = np.inf if window is None else window + max(0, m - n)
+    acc = np.full((n + 1, m + 1), np.inf)
+    acc[0, 0] = 0.0
+    for i in range(n):
+        for j in range(m):
+            if not lo <= j - i <= hi:
+                continue
+            d = float(np.sqrt(np.sum((x[i] - y[j]) ** 2)))
+            acc[i + 1, j + 1] = d + min(acc[i, j], acc[i, j + 1] + penalty, acc[i + 1, j] + penalty)
+    return _backtrack(acc, penalty), float(acc[-1, -1])
+
+
+def warp_to_reference(
+    cycles: np.ndarray,
+    reference: np.ndarray,
+    *,
+    window: int | None = None,
+    slope: float | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Warp every cycle onto the reference's time axis by DTW (paper §3.4).
+
+    Rule: after aligning cycle ``c`` to the reference, ``warped[c, j]`` is the **mean of the cycle samples
+    mapped to reference index** ``j`` by the path (every ``j`` gets at least one sample, so the result has the
+    reference's length and no gaps; where the cycle is stretched one sample is repeated, where it is
+    compressed several are averaged).
+
+    Parameters
+    ----------
+    cycles : array, shape (n_cycles, n, d)
+    reference : array, shape (m, d)
+    window, slope
+        As in :func:`dtw_path`.
+    progress : callable, optional
+        ``progress(description, completed, total)`` after each cycle.
+
+    Returns
+    -------
+    warped : array, shape (n_cycles, m, d)
+        Cycles on the reference time axis.
+    paths : list of arrays of int, shape (n_steps, 2)
+        The DTW path of every cycle (cycle index, reference index).
+    """
+    cycles = as_float_array(cycles, "cycles", ndim=3)
+    reference = as_float_array(reference, "reference", ndim=2)
+    if cycles.shape[2] != reference.shape[1]:
+        raise DataError(f"cycles have {cycles.shape[2]} channels but the reference has {reference.shape[1]}")
+    m = reference.shape[0]
+    warped = np.empty((cycles.shape[0], m, cycles.shape[2]))
+    counts = np.empty(m)
+    paths = []
+    for c, cycle in enumerate(cycles):
+        path, _ = dtw_path(cycle, reference, window=window, slope=slope)
+        sums = np.zeros((m, cycles.shape[2]))
+        np.add.at(sums, path[:, 1], cycle[path[:, 0]])
+        counts[:] = np.bincount(path[:, 1], minlength=m)
+        warped[c] = sums / counts[:, None]
+        paths.append(path)
+        if progress is not None:
+            progress("DTW", c + 1, cycles.shape[0])
+    return warped, paths
+
+
+def mean_path_time(paths: list[np.ndarray], n_reference: int) -> np.ndarray:
+    """Mean cycle time of every reference sample over the DTW paths, shape (n_reference,), in samples.
+
+    For each path, reference index ``j`` is matched to the mean of the cycle indices the path pairs with it;
+    averaging that over cycles gives the population's own timing of each reference sample (non-decreasing,
+    as an average of monotone maps).
+    """
+    if not paths:
+        raise DataError("need at least one DTW path")
+    total = np.zeros(n_reference)
+    for path in paths:
+        counts = np.bincount(path[:, 1], minlength=n_reference)
+        total += np.bincount(path[:, 1], weights=path[:, 0], minlength=n_reference) / counts
+    return total / len(paths)
+
+
+def retime(warped: np.ndarray, mean_time: np.ndarray) -> np.ndarray:
+    """Move warped cycles from the reference's timing to the population's mean timing.
+
+    ``out[c, n] = warped[c, j(n)]`` with ``j`` the inverse of :func:`mean_path_time` (linear interpolation):
+    the shape is the DTW-aligned one, the timing the average of all cycles instead of the reference's own.
+    This removes the single reference cycle's timing bias between key points (an ictus addition to the paper,
+    ``docs/method.md``).
+
+    Parameters
+    ----------
+    warped : array, shape (n_cycles, m, d)
+    mean_time : array, shape (m,)
+        Non-decreasing, in samples.
+
+    Returns
+    -------
+    retimed : array, shape (n_cycles, m, d)
+    """
+    warped = as_float_array(warped, "warped", ndim=3)
+    mean_time = as_float_array(mean_time, "mean_time", shape=(warped.shape[1],))
+    if (np.diff(mean_time) < 0).any():
+        raise DataError("mean_time must be non-decreasing")
+    grid = np.arange(warped.shape[1], dtype=np.float64)
+    j = np.interp(grid, mean_time, grid)
+    lo = np.clip(np.floor(j).astype(np.int64), 0, grid.size - 1)
+    hi = np.minimum(lo + 1, grid.size - 1)
+    frac = (j - lo)[None, :, None]
+    return warped[:, lo] * (1 - frac) + warped[:, hi] * frac

@@ -1,0 +1,447 @@
+"""The key-point generaliser: DPGMM → Bakis HMM → key points → DTW → periodic non-uniform spline (§3.3–3.5).
+
+:class:`KeypointGeneraliser` chains the pure functions of :mod:`ictus.learn` in scikit-learn style; every
+intermediate is a fitted attribute, so each stage can be inspected and plotted (``ictus.render.learn_figures``).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ictus._validate import as_float_array, check_random_state, positive_float, positive_int, seed_int
+from ictus.data import CHANNELS_2D, CHANNELS_3D, Gestures
+from ictus.errors import DataError, NotFittedError, ParameterError
+from ictus.learn.dpgmm import best_gesture, fit_dpgmm, merge_flicker, segments_of
+from ictus.learn.dtw import mean_path_time, warp_to_reference
+from ictus.learn.dtw import retime as retime_cycles
+from ictus.learn.gesture import VELOCITY_SOURCES
+from ictus.learn.hmm import HMMParams, bakis_transmat, baum_welch, viterbi
+from ictus.learn.keypoints import dtw_keypoints, state_boundaries, stretch_reference, time_vector
+from ictus.learn.spline import fit_periodic_spline, gesture_from_spline
+
+__all__ = ["KeypointGeneraliser", "as_gestures"]
+
+logger = logging.getLogger(__name__)
+STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
+
+
+def as_gestures(gestures: Any, *, bar_duration: float | None = None) -> Gestures:
+    """Accept :class:`~ictus.data.Gestures` or an array (n_cycles, n_samples, 4 or 6) with ``bar_duration`` (s)."""
+    if isinstance(gestures, Gestures):
+        return gestures
+    data = as_float_array(gestures, "gestures", ndim=3)
+    if bar_duration is None:
+        raise ParameterError(
+            "bar_duration (s) is required when fitting a plain array; or pass ictus Gestures"
+        )
+    duration = positive_float(bar_duration, "bar_duration")
+    channels = {4: CHANNELS_2D, 6: CHANNELS_3D}.get(data.shape[2])
+    if channels is None:
+        raise DataError(
+            f"a gestures array needs 4 or 6 channels (positions then velocities), got {data.shape[2]}"
+        )
+    n = data.shape[1]
+    return Gestures(
+        data=data,
+        t=np.arange(n) * duration / n,
+        channels=channels,
+        bars=np.arange(data.shape[0]),
+        bar_duration=duration,
+        normalisation="none",
+    )
+
+
+def _equal_segments(n_samples: int, n_states: int) -> tuple[np.ndarray, np.ndarray]:
+    edges = np.round(np.linspace(0, n_samples, n_states + 1)).astype(np.int64)
+    return edges[:-1], np.diff(edges)
+
+
+class KeypointGeneraliser:
+    """Learn a generalised gesture with the paper's key-point method.
+
+    Parameters
+    ----------
+    max_components : int
+        Upper bound on DPGMM components (truncation of the Dirichlet process); see
+        :func:`~ictus.learn.dpgmm.fit_dpgmm`.
+    n_states : int, optional
+        Force the number of HMM states. Default: the number of segments of the best gesture (Eq. 3). When
+        forced, the best gesture is cut into ``n_states`` equal segments whose pooled samples (over all cycles)
+        initialise the emissions, and Eq. 4 uses their durations.
+    min_segment : int
+        Runs of the best gesture's labels shorter than this (samples) are merged into a neighbour
+        (:func:`~ictus.learn.dpgmm.merge_flicker`).
+    dtw_window : int, optional
+        Sakoe–Chiba band in samples for the DTW (``None`` = unconstrained).
+    dtw_slope : float, optional
+        Non-diagonal step penalty of the DTW (soft slope constraint); ``None`` = 0.
+    velocity_source : {"fitted", "derivative"}
+        Velocity target the gesture gives a robot: the separately fitted velocity channels (default, as in the
+        paper) or the time derivative of the position spline. On the simulator the fitted channels are 30–50 %
+        closer to the true velocity and a PD-tracked robot ends closer to the true gesture with less jerk;
+        the derivative is consistent with the position target by construction (``docs/method.md``).
+    periodic : bool
+        Periodic spline (conducting bars) or open (non-periodic shapes such as LASA).
+    hmm_iter : int
+        Maximum Baum–Welch iterations.
+    hmm_backend : {"numpy", "hmmlearn"}
+        Baum–Welch implementation (same result; numpy is faster).
+    retime : bool
+        ictus addition, off by default (the paper's method): after DTW, move the warped cycles from the
+        reference cycle's own timing to the population's mean timing (:func:`~ictus.learn.dtw.retime`) before
+        the spline fit, and the knots with them. On the simulator this cuts the shape RMSE 2–3× (``docs/method.md``).
+    random_state : None, int or numpy Generator
+        Seeds the DPGMM (the only random step).
+
+    Attributes
+    ----------
+    dpgmm_ : Mixture
+        Effective DPGMM components.
+    best_index_ : int
+        m*, the best gesture by Eq. 3; ``best_scores_`` (n_cycles,) its criterion for every cycle.
+    segments_ : Segments
+        Segments of m* (after the flicker guard).
+    n_states_ : int
+    hmm_ : BaumWelchResult
+        Trained Bakis HMM (``hmm_.params``) and its training history.
+    states_ : array of int, shape (n_cycles, n_samples)
+        Viterbi path of every cycle.
+    keypoints_ : array of int, shape (n_cycles, n_states_ - 1)
+        HMM key points: sample index where each state after the first begins, per cycle.
+    time_vector_ : array, shape (n_states_ - 1,)
+        Mean transition times in seconds inside the bar.
+    reference_index_ : int
+        Cycle with the highest HMM log-likelihood; ``reference_`` (n_samples, n_dims) its time-stretched copy.
+    warped_ : array, shape (n_cycles, n_samples, n_dims)
+        Every cycle DTW-warped onto the reference; ``paths_`` the DTW paths.
+    mean_time_ : array, shape (n_samples,) or None
+        With ``retime``: the population's mean time (samples) of every reference sample.
+    fit_values_ : array, shape (n_cycles, n_samples, n_dims)
+        What the spline was fitted to: ``warped_``, or its retimed version.
+    dtw_keypoints_ : array, shape (n_cycles, n_states_ - 1, n_dims)
+        Values of ``fit_values_`` at the knots (the time vector, retimed with ``retime``).
+    gesture_ : GeneralisedGesture
+        The result (``method='keypoint'``).
+    fit_times_ : dict of str to float
+        Wall-clock seconds spent in each stage and ``total``.
+    fit_cpu_times_ : dict of str to float
+        The same in CPU seconds of this process (less sensitive to other jobs on a shared machine).
+    """
+
+    def __init__(
+        self,
+        *,
+        max_components: int = 10,
+        n_states: int | None = None,
+        min_segment: int = 3,
+        dtw_window: int | None = None,
+        dtw_slope: float | None = None,
+        velocity_source: str = "fitted",
+        periodic: bool = True,
+        hmm_iter: int = 50,
+        hmm_backend: str = "numpy",
+        retime: bool = False,
+        random_state: Any = None,
+    ) -> None:
+        self.max_components = max_components
+        self.n_states = n_states
+        self.min_segment = min_segment
+        self.dtw_window = dtw_window
+        self.dtw_slope = dtw_slope
+        self.velocity_source = velocity_source
+        self.periodic = periodic
+        self.hmm_iter = hmm_iter
+        self.hmm_backend = hmm_backend
+        self.retime = retime
+        self.random_state = random_state
+
+    def get_params(self) -> dict[str, Any]:
+        """Hyper-parameters as a dict (scikit-learn convention)."""
+        return {
+            name: getattr(self, name)
+            for name in (
+                "max_components",
+                "n_states",
+                "min_segment",
+                "dtw_window",
+                "dtw_slope",
+                "velocity_source",
+                "periodic",
+                "hmm_iter",
+                "hmm_backend",
+                "retime",
+                "random_state",
+            )
+        }
+
+    def set_params(self, **params: Any) -> KeypointGeneraliser:
+        """Change hyper-parameters (scikit-learn convention); unknown names raise :class:`ParameterError`."""
+        known = self.get_params()
+        for name, value in params.items():
+            if name not in known:
+                raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(known)}")
+            setattr(self, name, value)
+        return self
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"KeypointGeneraliser({args})"
+
+    # -- fitting ------------------------------------------------------------------------------------------
+    def fit(
+        self,
+        gestures: Gestures | np.ndarray,
+        *,
+        bar_duration: float | None = None,
+        progress: Callable[[str, int, int], None] | None = None,
+    ) -> KeypointGeneraliser:
+        """Learn the generalised gesture from the cycles.
+
+        Parameters
+        ----------
+        gestures : Gestures or array, shape (n_cycles, n_samples, n_dims)
+            Preprocessed cycles (``ictus.preprocess.preprocess``); an array needs ``bar_duration``.
+        bar_duration : float, optional
+            Seconds per bar, for an array input.
+        progress : callable, optional
+            ``progress(stage, completed, total)`` once per stage.
+
+        Returns
+        -------
+        self
+
+        Raises
+        ------
+        DataError
+            Constant signal, or a best gesture with a single segment (give ``n_states``).
+        ParameterError
+            Bad hyper-parameters.
+        """
+        from threadpoolctl import threadpool_limits
+
+        # every matrix here is tiny (4x4 covariances, 10x10 transitions): OpenBLAS's thread hand-off costs more
+        # than the arithmetic, 8x more for the DPGMM on a busy 2-core machine (docs/method.md)
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self._fit(gestures, bar_duration=bar_duration, progress=progress)
+
+    def _fit(
+        self,
+        gestures: Gestures | np.ndarray,
+        *,
+        bar_duration: float | None,
+        progress: Callable[[str, int, int], None] | None,
+    ) -> KeypointGeneraliser:
+        g = as_gestures(gestures, bar_duration=bar_duration)
+        if self.velocity_source not in VELOCITY_SOURCES:
+            raise ParameterError(
+                f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
+            )
+        min_segment = positive_int(self.min_segment, "min_segment")
+        hmm_iter = positive_int(self.hmm_iter, "hmm_iter")
+        if self.hmm_backend not in ("numpy", "hmmlearn"):
+            raise ParameterError(f"hmm_backend must be 'numpy' or 'hmmlearn', got {self.hmm_backend!r}")
+        if self.n_states is not None:
+            positive_int(self.n_states, "n_states", minimum=2)
+            if self.n_states > g.n_samples // 2:
+                raise ParameterError(
+                    f"n_states={self.n_states} is too many for {g.n_samples} samples per cycle"
+                )
+        rng = check_random_state(self.random_state)
+        x = np.array(g.data)  # (n_cycles, n, d), writable
+        n_cycles, n_samples, n_dims = x.shape
+        dt = g.bar_duration / n_samples  # [s/sample]
+        times: dict[str, float] = {}
+        cpu: dict[str, float] = {}
+        done = 0
+        cpu_start = cpu0 = time.process_time()
+
+        def tick(stage: str, start: float) -> float:
+            nonlocal done, cpu_start
+            now = time.perf_counter()
+            times[stage] = now - start
+            cpu_now = time.process_time()
+            cpu[stage] = cpu_now - cpu_start
+            cpu_start = cpu_now
+            done += 1
+            if progress is not None:
+                progress("learn", done, len(STAGES))
+            return now
+
+        t0 = start = time.perf_counter()
+        # 1. DPGMM, best gesture (Eq. 3), segments → number of states
+        mixture = fit_dpgmm(
+            x.reshape(-1, n_dims), max_components=self.max_components, random_state=seed_int(rng)
+        )
+        best, scores = best_gesture(x, mixture)
+        log_prob = mixture.log_prob(x[best])
+        labels = merge_flicker(np.argmax(log_prob, axis=1), log_prob, min_length=min_segment)
+        segments = segments_of(labels)
+        if self.n_states is None:
+            n_states = segments.n_segments
+            if n_states < 2:
+                raise DataError(
+                    f"the best gesture has a single segment (DPGMM found {mixture.n_components} effective "
+                    "component(s)); pass n_states (ictus learn --states N) or raise max_components"
+                )
+            lengths = segments.lengths
+            means = mixture.means[segments.labels]
+            covars = mixture.covariances[segments.labels]
+        else:
+            n_states = int(self.n_states)
+            starts, lengths = _equal_segments(n_samples, n_states)
+            means = np.empty((n_states, n_dims))
+            covars = np.empty((n_states, n_dims, n_dims))
+            for i, (s0, ln) in enumerate(zip(starts, lengths, strict=True)):
+                pool = x[:, s0 : s0 + ln].reshape(-1, n_dims)
+                means[i] = pool.mean(axis=0)
+                covars[i] = np.cov(pool, rowvar=False) + 1e-6 * np.diag(x.reshape(-1, n_dims).var(axis=0))
+        start = tick("dpgmm", start)
+
+        # 2. Bakis HMM: pi fixed, Eq. 4 transitions, emissions from the DPGMM, Baum–Welch on all cycles
+        init = HMMParams(
+            startprob=np.eye(n_states)[0], transmat=bakis_transmat(lengths), means=means, covars=covars
+        )
+        hmm = baum_welch(x, init, n_iter=hmm_iter, backend=self.hmm_backend)
+        start = tick("hmm", start)
+
+        # 3. Viterbi key points and the time vector
+        states, _ = viterbi(x, hmm.params)
+        keypoints = state_boundaries(states, n_states)
+        markers = time_vector(states, n_states, dt)  # [s]
+        start = tick("viterbi", start)
+
+        # 4. Reference: the most likely cycle, stretched so its key points land on the time vector
+        ref_index = int(np.argmax(hmm.cycle_log_likelihood))
+        reference = stretch_reference(
+            x[ref_index], keypoints[ref_index], markers / dt, periodic=self.periodic
+        )
+        start = tick("reference", start)
+
+        # 5. DTW of every cycle onto the reference; DTW key points
+        warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+        if self.retime:
+            mean_time = mean_path_time(paths, n_samples)  # [samples]
+            fit_values = retime_cycles(warped, mean_time)
+            grid = np.arange(n_samples, dtype=np.float64)
+            knot_times = np.interp(markers / dt, grid, mean_time) * dt  # [s]
+        else:
+            mean_time = None
+            fit_values = warped
+            knot_times = markers
+        dtw_kp = dtw_keypoints(fit_values, knot_times / dt)
+        start = tick("dtw", start)
+
+        # 6. Periodic cubic spline with knots at the time vector, fitted to the warped cycles
+        period = g.bar_duration if self.periodic else float(g.t[-1] - g.t[0])
+        params = self.get_params()
+        if not isinstance(params["random_state"], int | None):
+            params["random_state"] = None  # a Generator is not JSON
+        knots, coefs = fit_periodic_spline(
+            g.t,
+            fit_values,
+            knot_times + g.t[0],
+            g.bar_duration if self.periodic else None,
+            periodic=self.periodic,
+        )
+        gesture = gesture_from_spline(
+            knots,
+            coefs,
+            period=period,
+            channels=g.channels,
+            meter=g.meter,
+            keypoint_times=knot_times,
+            periodic=self.periodic,
+            velocity_source=self.velocity_source,
+            method="keypoint",
+            metadata={
+                "n_cycles": n_cycles,
+                "n_states": n_states,
+                "dpgmm_components": mixture.n_components,
+                "best_gesture": best,
+                "reference_cycle": ref_index,
+                "params": params,
+            },
+        )
+        tick("spline", start)
+        times["total"] = time.perf_counter() - t0
+        cpu["total"] = time.process_time() - cpu0
+
+        self.gestures_shape_ = (n_cycles, n_samples, n_dims)
+        self.t_ = np.array(g.t)
+        self.bar_duration_ = g.bar_duration
+        self.channels_ = g.channels
+        self.dpgmm_ = mixture
+        self.best_index_ = best
+        self.best_scores_ = scores
+        self.segments_ = segments
+        self.n_states_ = n_states
+        self.hmm_init_ = init
+        self.hmm_ = hmm
+        self.states_ = states
+        self.keypoints_ = keypoints
+        self.time_vector_ = markers
+        self.reference_index_ = ref_index
+        self.reference_ = reference
+        self.warped_ = warped
+        self.paths_ = paths
+        self.mean_time_ = mean_time
+        self.fit_values_ = fit_values
+        self.dtw_keypoints_ = dtw_kp
+        self.gesture_ = gesture
+        self.fit_times_ = times
+        self.fit_cpu_times_ = cpu
+        logger.info("learned %d states from %d cycles in %.3f s", n_states, n_cycles, times["total"])
+        return self
+
+    # -- after fitting ------------------------------------------------------------------------------------
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "gesture_"):
+            raise NotFittedError("this KeypointGeneraliser is not fitted yet; call fit(gestures) first")
+
+    def transform(self, t: Any) -> np.ndarray:
+        """The generalised trajectory (position, then velocity) at times ``t`` (s), shape ``t.shape + (n_dims,)``."""
+        self._check_fitted()
+        g = self.gesture_
+        return np.concatenate([g.position(t), g.velocity(t)], axis=-1)
+
+    def score(self, gestures: Gestures | np.ndarray, *, bar_duration: float | None = None) -> float:
+        """Mean HMM log-likelihood per sample of ``gestures`` under the trained model (higher is better)."""
+        self._check_fitted()
+        from ictus.learn.hmm import emission_log_prob, forward_backward
+
+        g = as_gestures(gestures, bar_duration=bar_duration)
+        if g.data.shape[2] != self.gestures_shape_[2]:
+            raise DataError(f"gestures have {g.data.shape[2]} channels, the model {self.gestures_shape_[2]}")
+        p = self.hmm_.params
+        ll, _, _ = forward_backward(emission_log_prob(np.array(g.data), p), p.startprob, p.transmat)
+        return float(ll.sum() / (g.n_cycles * g.n_samples))
+
+    def velocity_consistency(self) -> dict[str, float]:
+        """How far the fitted velocity channels are from the derivative of the position spline.
+
+        Returns RMS of each (m/s) over one bar sampled at the training rate, their RMS difference, and that
+        difference relative to the RMS speed (the numbers behind ``velocity_source``; ``docs/method.md``).
+        """
+        self._check_fitted()
+        g = self.gesture_
+        t = self.t_
+        fitted = g.fitted_velocity(t)
+        deriv = g.derivative_velocity(t)
+        diff = float(np.sqrt(np.mean(np.sum((fitted - deriv) ** 2, axis=-1))))
+        speed = float(np.sqrt(np.mean(np.sum(deriv**2, axis=-1))))
+        data_vel = self.warped_[..., g.n_spatial :].mean(axis=0)
+        return {
+            "rms_fitted": float(np.sqrt(np.mean(np.sum(fitted**2, axis=-1)))),
+            "rms_derivative": speed,
+            "rms_difference": diff,
+            "relative_difference": diff / speed if speed > 0 else float("nan"),
+            "rmse_fitted_vs_warped_mean": float(np.sqrt(np.mean(np.sum((fitted - data_vel) ** 2, axis=-1)))),
+            "rmse_derivative_vs_warped_mean": float(
+                np.sqrt(np.mean(np.sum((deriv - data_vel) ** 2, axis=-1)))
+            ),
+        }

@@ -1,0 +1,468 @@
+"""Bakis (left-to-right) Gaussian HMM over equal-length cycles: Eq. 4 initialisation, Baum–Welch, Viterbi (§3.3).
+
+All cycles have the same length, so forward–backward and Viterbi run on every cycle at once: a loop over the
+time steps only, on (n_cycles, n_states) arrays. hmmlearn is the cross-check (tests) and an optional backend.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ictus._validate import as_float_array, positive_int
+from ictus.errors import DataError, ParameterError
+from ictus.learn.dpgmm import gaussian_log_density
+
+__all__ = [
+    "BaumWelchResult",
+    "HMMParams",
+    "bakis_transmat",
+    "baum_welch",
+    "default_covars_prior",
+    "emission_log_prob",
+    "forward_backward",
+    "to_hmmlearn",
+    "viterbi",
+]
+
+logger = logging.getLogger(__name__)
+BACKENDS = ("numpy", "hmmlearn")
+
+
+@dataclass(frozen=True, eq=False)
+class HMMParams:
+    """Parameters of a Gaussian HMM with full covariances.
+
+    Parameters
+    ----------
+    startprob : array, shape (K,)
+        Initial state distribution (``[1, 0, …, 0]`` for a Bakis model).
+    transmat : array, shape (K, K)
+        Row-stochastic transition matrix; zeros are structural and stay zero under Baum–Welch.
+    means : array, shape (K, d)
+    covars : array, shape (K, d, d)
+    """
+
+    startprob: np.ndarray
+    transmat: np.ndarray
+    means: np.ndarray
+    covars: np.ndarray
+
+    def __post_init__(self) -> None:
+        k = np.asarray(self.startprob).shape[0]
+        shapes = {
+            "transmat": (k, k),
+            "means": (k, np.asarray(self.means).shape[-1]),
+            "covars": (k, np.asarray(self.means).shape[-1], np.asarray(self.means).shape[-1]),
+        }
+        for name, shape in shapes.items():
+            arr = np.asarray(getattr(self, name), dtype=np.float64)
+            if arr.shape != shape:
+                raise DataError(f"HMM {name} must have shape {shape}, got {arr.shape}")
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "startprob", np.asarray(self.startprob, dtype=np.float64))
+
+    @property
+    def n_states(self) -> int:
+        return int(self.startprob.size)
+
+
+def bakis_transmat(durations: Any) -> np.ndarray:
+    """Transition matrix of paper Eq. 4 from the segment durations of the best gesture.
+
+    ``A[i, i] = (1 - 1/tau_i)/Z``, ``A[i, i+1] = (1/tau_i)/Z``, ``A[i, i+2] = (1/(4 tau_i))/Z``, every other entry
+    0, ``Z`` normalising each row (entries past the last state are dropped). A row that would be all zero (the
+    last state with ``tau = 1``) gets ``A[i, i] = 1``.
+
+    Parameters
+    ----------
+    durations : array, shape (K,)
+        tau_i in samples, each >= 1.
+
+    Returns
+    -------
+    transmat : array, shape (K, K)
+
+    Examples
+    --------
+    >>> bakis_transmat([2, 4, 5]).round(3).tolist()
+    [[0.444, 0.444, 0.111], [0.0, 0.75, 0.25], [0.0, 0.0, 1.0]]
+    """
+    tau = as_float_array(durations, "durations", ndim=1)
+    if (tau < 1).any():
+        raise DataError(f"segment durations must be >= 1 sample, got {tau.tolist()}")
+    k = tau.size
+    a = np.zeros((k, k))
+    idx = np.arange(k)
+    a[idx, idx] = 1 - 1 / tau
+    a[idx[:-1], idx[:-1] + 1] = 1 / tau[:-1]
+    a[idx[:-2], idx[:-2] + 2] = 1 / (4 * tau[:-2])
+    sums = a.sum(axis=1)
+    a[sums == 0, sums == 0] = 1.0
+    return a / a.sum(axis=1, keepdims=True)
+
+
+def emission_log_prob(x: np.ndarray, params: HMMParams) -> np.ndarray:
+    """``log N(x[c, t] | mu_k, Sigma_k)`` for every cycle, time and state, shape (n_cycles, T, K)."""
+    return gaussian_log_density(x, params.means, params.covars)
+
+
+class _Underflow(Exception):
+    """The linear-domain recursion lost every state of a cycle to underflow; redo it in log space."""
+
+
+def forward_backward(
+    log_b: np.ndarray, startprob: np.ndarray, transmat: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forward–backward on all cycles at once (scaled; log-space fallback).
+
+    The emissions are rescaled per sample by their largest density and the forward variables normalised at every
+    step (the likelihood is rebuilt from those factors); the backward variables are normalised by their own
+    maximum, and state and transition posteriors are normalised per sample, so no factor can overflow. If a
+    cycle's reachable states all underflow (emission log-densities ~745 nats below an unreachable state's),
+    everything is recomputed in log space (logsumexp recursions, as hmmlearn's ``implementation="log"``).
+
+    Parameters
+    ----------
+    log_b : array, shape (n_cycles, T, K)
+        Emission log-densities.
+    startprob : array, shape (K,)
+    transmat : array, shape (K, K)
+
+    Returns
+    -------
+    log_likelihood : array, shape (n_cycles,)
+        ``log p(x_c)`` of every cycle.
+    gamma : array, shape (n_cycles, T, K)
+        State posteriors.
+    xi_sum : array, shape (K, K)
+        Expected transition counts summed over cycles and time.
+
+    Raises
+    ------
+    DataError
+        A cycle has zero probability under the model (no allowed state sequence).
+    """
+    try:
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return _forward_backward_scaled(log_b, startprob, transmat)
+    except _Underflow:
+        return _forward_backward_log(log_b, startprob, transmat)
+
+
+def _forward_backward_scaled(
+    log_b: np.ndarray, startprob: np.ndarray, transmat: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    n_cycles, n_t, k = log_b.shape
+    shift = log_b.max(axis=2)  # per-sample rescaling keeps exp() in range; added back to the likelihood
+    b = np.exp(log_b - shift[..., None]).transpose(1, 0, 2).copy()  # (T, C, K): contiguous time slices
+    alpha = np.empty_like(b)
+    scale = np.empty((n_t, n_cycles))
+    np.multiply(startprob, b[0], out=alpha[0])
+    for t in range(n_t):
+        a = alpha[t]
+        if t:
+            np.matmul(alpha[t - 1], transmat, out=a)
+            a *= b[t]
+        s = a.sum(axis=1, out=scale[t])
+        a /= s[:, None]
+    if not (scale > 0).all():
+        raise _Underflow
+    beta = np.empty_like(b)
+    beta[-1] = 1.0
+    transmat_t = transmat.T
+    for t in range(n_t - 1, 0, -1):
+        nxt = beta[t - 1]
+        np.matmul(b[t] * beta[t], transmat_t, out=nxt)
+        nxt /= nxt.max(axis=1, keepdims=True)  # any per-sample factor cancels in the posteriors
+    log_likelihood = np.log(scale).sum(axis=0) + shift.sum(axis=1)
+    gamma = alpha * beta
+    norm = gamma.sum(axis=2, keepdims=True)
+    if not (np.isfinite(norm) & (norm > 0)).all():
+        raise _Underflow
+    gamma /= norm
+    # xi_t(i, j) ∝ alpha_t(i) A_ij b_{t+1}(j) beta_{t+1}(j), normalised to sum 1 over (i, j) for every (t, c)
+    w_next = (b[1:] * beta[1:]).reshape(-1, k)
+    a_prev = alpha[:-1].reshape(-1, k)
+    per_sample = np.einsum("nj,nj->n", a_prev @ transmat, w_next)
+    xi_sum = transmat * ((a_prev / per_sample[:, None]).T @ w_next)
+    return log_likelihood, gamma.transpose(1, 0, 2), xi_sum
+
+
+def _forward_backward_log(
+    log_b: np.ndarray, startprob: np.ndarray, transmat: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from scipy.special import logsumexp
+
+    n_t = log_b.shape[1]
+    with np.errstate(divide="ignore"):
+        log_a = np.log(transmat)
+        log_pi = np.log(startprob)
+    lb = log_b.transpose(1, 0, 2)  # (T, C, K)
+    log_alpha = np.empty_like(lb)
+    log_alpha[0] = log_pi + lb[0]
+    for t in range(1, n_t):
+        log_alpha[t] = logsumexp(log_alpha[t - 1][:, :, None] + log_a[None], axis=1) + lb[t]
+    log_beta = np.empty_like(lb)
+    log_beta[-1] = 0.0
+    for t in range(n_t - 1, 0, -1):
+        log_beta[t - 1] = logsumexp(log_a[None] + (lb[t] + log_beta[t])[:, None, :], axis=2)
+    log_likelihood = logsumexp(log_alpha[-1], axis=1)
+    if not np.isfinite(log_likelihood).all():
+        raise DataError("a cycle has zero probability under the HMM (no allowed state sequence)")
+    gamma = np.exp(log_alpha + log_beta - log_likelihood[None, :, None])
+    log_xi = (
+        log_alpha[:-1, :, :, None] + log_a[None, None] + (lb[1:] + log_beta[1:])[:, :, None, :]
+    ) - log_likelihood[None, :, None, None]
+    xi_sum = np.exp(log_xi).sum(axis=(0, 1))
+    return log_likelihood, gamma.transpose(1, 0, 2), xi_sum
+
+
+def default_covars_prior(x: np.ndarray, strength: float = 1e-2) -> np.ndarray:
+    """Covariance regularisation: ``strength`` times the diagonal of every channel's variance, shape (d, d)."""
+    flat = x.reshape(-1, x.shape[-1])
+    return strength * np.diag(flat.var(axis=0))
+
+
+def _m_step(
+    x: np.ndarray, gamma: np.ndarray, xi_sum: np.ndarray, params: HMMParams, covars_prior: np.ndarray
+) -> HMMParams:
+    k, d = gamma.shape[2], x.shape[2]
+    g = gamma.reshape(-1, k)
+    flat = x.reshape(-1, d)
+    post = g.sum(axis=0)  # (K,)
+    obs = g.T @ flat  # (K, d)
+    obs_obs = (g.T @ (flat[:, :, None] * flat[:, None, :]).reshape(-1, d * d)).reshape(k, d, d)
+    live = post > 1e-10  # a state no sample visits keeps its previous emission
+    means = params.means.copy()
+    means[live] = obs[live] / post[live, None]
+    c_n = obs_obs - np.einsum("kd,ke->kde", obs, means) - np.einsum("kd,ke->kde", means, obs)
+    c_n += np.einsum("kd,ke->kde", means, means) * post[:, None, None]
+    covars = params.covars.copy()
+    covars[live] = (covars_prior + c_n[live]) / post[live, None, None]
+    covars = 0.5 * (covars + covars.transpose(0, 2, 1))
+    row = xi_sum.sum(axis=1, keepdims=True)
+    transmat = np.where(row > 0, xi_sum / np.where(row > 0, row, 1.0), params.transmat)
+    return replace(params, transmat=transmat, means=means, covars=covars)
+
+
+def _log_prior(params: HMMParams, covars_prior: np.ndarray) -> float:
+    # the M-step is the MAP estimate under p(Sigma) ∝ exp(-tr(Sigma^-1 P) / 2); EM never decreases loglik + this
+    if not covars_prior.any():
+        return 0.0
+    inv = np.linalg.inv(params.covars)
+    return float(-0.5 * np.einsum("kde,ed->", inv, covars_prior))
+
+
+@dataclass(frozen=True, eq=False)
+class BaumWelchResult:
+    """Output of :func:`baum_welch`.
+
+    Parameters
+    ----------
+    params : HMMParams
+        Trained parameters.
+    log_likelihood : array, shape (n_iter,)
+        Total log-likelihood of all cycles before each M-step (the last entry is for the final parameters).
+    objective : array, shape (n_iter,)
+        ``log_likelihood`` plus the covariance log-prior: the quantity EM never decreases.
+    cycle_log_likelihood : array, shape (n_cycles,)
+        Log-likelihood of every cycle under the final parameters.
+    converged : bool
+    """
+
+    params: HMMParams
+    log_likelihood: np.ndarray
+    objective: np.ndarray
+    cycle_log_likelihood: np.ndarray
+    converged: bool
+
+    @property
+    def n_iter(self) -> int:
+        return int(self.log_likelihood.size - 1)
+
+
+def baum_welch(
+    x: np.ndarray,
+    init: HMMParams,
+    *,
+    n_iter: int = 50,
+    tol: float = 5e-4,
+    covars_prior: float | np.ndarray | None = None,
+    backend: str = "numpy",
+    progress: Callable[[str, int, int], None] | None = None,
+) -> BaumWelchResult:
+    """Baum–Welch (EM) on all cycles with the start distribution fixed (paper §3.3, step 5).
+
+    The transition zeros of ``init`` stay exactly zero (expected counts of a zero transition are zero).
+    Covariances are regularised as ``Sigma_k = (P + S_k) / N_k`` (``S_k`` the posterior-weighted scatter,
+    ``N_k`` the state occupancy), which cannot become singular as long as ``P`` is positive definite;
+    this is hmmlearn's ``covars_prior`` rule with ``covars_weight=1``.
+
+    Parameters
+    ----------
+    x : array, shape (n_cycles, T, d)
+    init : HMMParams
+    n_iter : int
+        Maximum number of EM iterations.
+    tol : float
+        Stop when the objective gains less than ``tol`` nats per sample and iteration. On the simulator's
+        models the default stops after 3–21 iterations; running on to full convergence (1e-5) takes 30–250
+        iterations, moves the time vector by up to 90 ms and does not systematically change the learned
+        shape's error (``docs/method.md``).
+    covars_prior : float or array (d, d), optional
+        ``P``; default :func:`default_covars_prior` (1 % of each channel's variance on the diagonal).
+        A scalar is added to every entry, as hmmlearn does.
+    backend : {"numpy", "hmmlearn"}
+        The vectorised implementation here (default), or hmmlearn 0.3 (slower; same result).
+    progress : callable, optional
+
+    Returns
+    -------
+    BaumWelchResult
+    """
+    x = as_float_array(x, "cycles", ndim=3)
+    n_iter = positive_int(n_iter, "n_iter")
+    if backend not in BACKENDS:
+        raise ParameterError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if covars_prior is None:
+        prior = default_covars_prior(x)
+    else:
+        prior = np.broadcast_to(np.asarray(covars_prior, dtype=np.float64), (x.shape[2], x.shape[2])).copy()
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):  # tiny matrices: threads cost more than they save
+        if backend == "hmmlearn":
+            return _baum_welch_hmmlearn(x, init, n_iter=n_iter, tol=tol, prior=prior)
+        return _baum_welch_numpy(x, init, n_iter=n_iter, tol=tol, prior=prior, progress=progress)
+
+
+def _baum_welch_numpy(
+    x: np.ndarray,
+    init: HMMParams,
+    *,
+    n_iter: int,
+    tol: float,
+    prior: np.ndarray,
+    progress: Callable[[str, int, int], None] | None,
+) -> BaumWelchResult:
+    params = init
+    n_samples = x.shape[0] * x.shape[1]
+    history: list[float] = []
+    objective: list[float] = []
+    converged = False
+    cycle_ll = np.zeros(x.shape[0])
+    for it in range(n_iter + 1):
+        cycle_ll, gamma, xi_sum = forward_backward(
+            emission_log_prob(x, params), params.startprob, params.transmat
+        )
+        history.append(float(cycle_ll.sum()))
+        objective.append(history[-1] + _log_prior(params, prior))
+        if progress is not None:
+            progress("Baum-Welch", it, n_iter)
+        if it and objective[-1] - objective[-2] < tol * n_samples:
+            converged = True
+            break
+        if it == n_iter:
+            break
+        params = _m_step(x, gamma, xi_sum, params, prior)
+    if not converged:
+        logger.info("Baum-Welch did not converge in %d iterations", n_iter)
+    return BaumWelchResult(
+        params=params,
+        log_likelihood=np.asarray(history),
+        objective=np.asarray(objective),
+        cycle_log_likelihood=cycle_ll,
+        converged=converged,
+    )
+
+
+def to_hmmlearn(
+    params: HMMParams,
+    *,
+    covars_prior: Any = 1e-2,
+    n_iter: int = 10,
+    tol: float = 1e-2,
+    implementation: str = "scaling",
+):
+    """An hmmlearn ``GaussianHMM`` (full covariances) holding ``params``, set to keep them as the start of training."""
+    from hmmlearn.hmm import GaussianHMM
+
+    model = GaussianHMM(
+        n_components=params.n_states,
+        covariance_type="full",
+        init_params="",
+        params="tmc",
+        covars_prior=covars_prior,
+        n_iter=n_iter,
+        tol=tol,
+        implementation=implementation,
+    )
+    model.startprob_ = params.startprob.copy()
+    model.transmat_ = params.transmat.copy()
+    model.means_ = params.means.copy()
+    model.covars_ = params.covars.copy()
+    return model
+
+
+def _baum_welch_hmmlearn(x: np.ndarray, init: HMMParams, *, n_iter: int, tol: float, prior: np.ndarray):
+    import warnings
+
+    n_cycles, n_t, d = x.shape
+    model = to_hmmlearn(init, covars_prior=prior, n_iter=n_iter, tol=tol * n_cycles * n_t)
+    flat = x.reshape(-1, d)
+    lengths = [n_t] * n_cycles
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.fit(flat, lengths)
+    params = HMMParams(
+        startprob=model.startprob_, transmat=model.transmat_, means=model.means_, covars=model.covars_
+    )
+    history = np.asarray(model.monitor_.history, dtype=np.float64)
+    cycle_ll, _, _ = forward_backward(emission_log_prob(x, params), params.startprob, params.transmat)
+    return BaumWelchResult(
+        params=params,
+        log_likelihood=history,
+        objective=history,
+        cycle_log_likelihood=cycle_ll,
+        converged=bool(model.monitor_.converged),
+    )
+
+
+def viterbi(x: np.ndarray, params: HMMParams) -> tuple[np.ndarray, np.ndarray]:
+    """Most likely state path of every cycle (paper §3.3, step 6), all cycles at once.
+
+    Parameters
+    ----------
+    x : array, shape (n_cycles, T, d)
+    params : HMMParams
+
+    Returns
+    -------
+    states : array of int, shape (n_cycles, T)
+    log_prob : array, shape (n_cycles,)
+        Log joint probability of every cycle with its best path.
+    """
+    x = as_float_array(x, "cycles", ndim=3)
+    log_b = emission_log_prob(x, params)
+    n_cycles, n_t, k = log_b.shape
+    with np.errstate(divide="ignore"):
+        log_a = np.log(params.transmat)
+        log_pi = np.log(params.startprob)
+    psi = np.empty((n_cycles, n_t, k), dtype=np.int64)
+    delta = log_pi[None, :] + log_b[:, 0]
+    for t in range(1, n_t):
+        cand = delta[:, :, None] + log_a[None]  # (c, from, to)
+        psi[:, t] = np.argmax(cand, axis=1)
+        delta = np.take_along_axis(cand, psi[:, t, None, :], axis=1)[:, 0] + log_b[:, t]
+    states = np.empty((n_cycles, n_t), dtype=np.int64)
+    states[:, -1] = np.argmax(delta, axis=1)
+    log_prob = delta[np.arange(n_cycles), states[:, -1]]
+    rows = np.arange(n_cycles)
+    for t in range(n_t - 1, 0, -1):
+        states[:, t - 1] = psi[rows, t, states[:, t]]
+    return states, log_prob

@@ -1,0 +1,206 @@
+"""Cubic spline regression with given (non-uniform) knots, periodic or not (paper §3.5).
+
+One least-squares B-spline per channel through FITPACK (``scipy.interpolate.splrep``), fitted to every sample of
+every cycle; :func:`gesture_from_spline` wraps the result as a :class:`~ictus.learn.gesture.GeneralisedGesture`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ictus._validate import as_float_array, positive_float
+from ictus.data import CHANNELS_2D
+from ictus.errors import DataError, ParameterError
+from ictus.learn.gesture import GeneralisedGesture
+
+__all__ = ["clean_knots", "evaluate_spline", "fit_periodic_spline", "gesture_from_spline"]
+
+DEGREE = 3
+
+
+def clean_knots(interior_knots: Any, start: float, end: float, *, min_gap: float) -> np.ndarray:
+    """Sorted interior knots strictly inside ``(start, end)``, at least ``min_gap`` apart and from the ends.
+
+    A knot closer than ``min_gap`` (s) to the previous kept knot or to either end is dropped, so that every knot
+    interval holds data (Schoenberg–Whitney) and the least-squares problem stays well conditioned.
+
+    Parameters
+    ----------
+    interior_knots : array, shape (n_knots,)
+        Candidate knots in seconds (e.g. the time vector; values at the bar line are dropped).
+    start, end : float
+        Data range in seconds.
+    min_gap : float
+        Smallest allowed distance in seconds.
+
+    Returns
+    -------
+    knots : array, shape (n_kept,)
+    """
+    knots = np.sort(as_float_array(interior_knots, "interior_knots", ndim=1, allow_empty=True))
+    kept: list[float] = []
+    last = start
+    for k in knots:
+        if k - last >= min_gap and end - k >= min_gap:
+            kept.append(float(k))
+            last = k
+    return np.asarray(kept, dtype=np.float64)
+
+
+def _as_cycles(values: Any, n: int) -> np.ndarray:
+    values = as_float_array(values, "values")
+    if values.ndim == 1:
+        values = values[None, :, None]
+    elif values.ndim == 2:
+        values = values[None]
+    if values.ndim != 3 or values.shape[1] != n:
+        raise DataError(
+            f"values must have shape (n_cycles, {n}, n_dims), ({n}, n_dims) or ({n},), got {values.shape}"
+        )
+    return values
+
+
+def fit_periodic_spline(
+    t: Any,
+    values: Any,
+    interior_knots: Any,
+    period: float | None = None,
+    *,
+    periodic: bool = True,
+    min_gap: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares cubic spline with the given interior knots, one per channel, over all cycles.
+
+    Minimises ``sum_c sum_n ||values[c, n] - s(t[n])||^2``. Because every cycle shares the time axis, this equals a
+    weighted fit to the cycle mean with weights ``sqrt(n_cycles)`` (FITPACK's periodic fit refuses repeated
+    abscissae), which is what is computed. With ``periodic=True`` the data range is ``[t[0], t[0] + period]``
+    and the spline joins itself there with equal value, slope and curvature (``splrep(..., per=True)``;
+    evaluate with ``BSpline(..., extrapolate='periodic')``). With ``periodic=False`` the range is
+    ``[t[0], t[-1]]`` with free ends (for non-periodic shapes such as the LASA handwriting set).
+
+    Parameters
+    ----------
+    t : array, shape (n,)
+        Sample times in seconds, strictly increasing, all in ``[t[0], t[0] + period)``.
+    values : array, shape (n_cycles, n, n_dims), (n, n_dims) or (n,)
+        Samples of every cycle (e.g. the DTW-warped cycles).
+    interior_knots : array, shape (n_knots,)
+        Knot times in seconds (e.g. the key-point time vector); cleaned by :func:`clean_knots`.
+    period : float, optional
+        Bar duration in seconds; required when ``periodic``.
+    periodic : bool
+        Periodic (default) or open spline.
+    min_gap : float, optional
+        Minimum knot spacing in seconds; default two sample steps.
+
+    Returns
+    -------
+    knots : array, shape (n_total_knots,)
+        Full knot vector in seconds.
+    coefs : array, shape (n_total_knots - 4, n_dims)
+        B-spline coefficients.
+
+    Raises
+    ------
+    DataError
+        Bad shapes, NaN, samples outside one period, or FITPACK rejecting the knots.
+    ParameterError
+        Missing or non-positive period.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(100) / 100
+    >>> knots, coefs = fit_periodic_spline(t, np.sin(2 * np.pi * t), [0.25, 0.5, 0.75], 1.0)
+    >>> float(np.round(evaluate_spline(knots, coefs, 0.25)[0], 1))
+    1.0
+    """
+    t = as_float_array(t, "t", ndim=1)
+    if t.size > 1 and (np.diff(t) <= 0).any():
+        raise DataError("t must be strictly increasing")
+    cycles = _as_cycles(values, t.size)
+    n_dims = cycles.shape[2]
+    step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    gap = 2 * step if min_gap is None else positive_float(min_gap, "min_gap")
+    if periodic:
+        if period is None:
+            raise ParameterError("period is required for a periodic spline; pass the bar duration in seconds")
+        period = positive_float(period, "period")
+        end = t[0] + period
+        if t[-1] >= end - 1e-12:
+            raise DataError(f"samples must lie in one period [{t[0]:g}, {end:g}), last is at {t[-1]:g}")
+        x = np.r_[t, end]
+    else:
+        end = t[-1]
+        x = t
+    if t.size < 2 * (DEGREE + 1):
+        raise DataError(f"need at least {2 * (DEGREE + 1)} samples for a cubic spline, got {t.size}")
+    inner = clean_knots(interior_knots, t[0], end, min_gap=gap)
+    mean = cycles.mean(axis=0)  # (n, n_dims)
+    weight = np.full(x.size, np.sqrt(cycles.shape[0]))
+    from scipy.interpolate import splrep
+
+    coefs = []
+    knots = None
+    for dim in range(n_dims):
+        y = np.r_[mean[:, dim], mean[0, dim]] if periodic else mean[:, dim]
+        try:
+            knots, c, _ = splrep(x, y, w=weight, t=inner, k=DEGREE, per=periodic)
+        except ValueError as exc:
+            raise DataError(
+                f"spline fit failed for channel {dim} with knots {inner.round(4).tolist()}: {exc}"
+            ) from None
+        coefs.append(c[: knots.size - DEGREE - 1])
+    return np.asarray(knots, dtype=np.float64), np.stack(coefs, axis=1)
+
+
+def evaluate_spline(knots: Any, coefs: Any, t: Any, *, nu: int = 0, periodic: bool = True) -> np.ndarray:
+    """Evaluate the spline of :func:`fit_periodic_spline` (or its ``nu``-th derivative) at ``t`` (s).
+
+    Returns an array of shape ``t.shape + (n_dims,)``; periodic splines wrap beyond the data range, open ones
+    are clamped to it.
+    """
+    from scipy.interpolate import BSpline
+
+    knots = np.asarray(knots, dtype=np.float64)
+    t = np.asarray(t, dtype=np.float64)
+    if not periodic:
+        t = np.clip(t, knots[DEGREE], knots[-DEGREE - 1])
+    spline = BSpline(knots, np.asarray(coefs), DEGREE, extrapolate="periodic" if periodic else False)
+    return spline(t, nu=nu)
+
+
+def gesture_from_spline(
+    knots: np.ndarray,
+    coefs: np.ndarray,
+    *,
+    period: float,
+    channels: tuple[str, ...] = CHANNELS_2D,
+    meter: int = 4,
+    keypoint_times: Any = (),
+    periodic: bool = True,
+    velocity_source: str = "derivative",
+    method: str = "keypoint",
+    metadata: dict[str, Any] | None = None,
+) -> GeneralisedGesture:
+    """Wrap a fitted spline as a :class:`~ictus.learn.gesture.GeneralisedGesture`.
+
+    ``keypoint_times`` are stored sorted and de-duplicated (seconds inside the bar). For an open spline,
+    ``period`` is the length of the data range.
+    """
+    kp = np.unique(np.asarray(keypoint_times, dtype=np.float64))
+    return GeneralisedGesture(
+        knots=knots,
+        coefs=coefs,
+        period=period,
+        channels=channels,
+        meter=meter,
+        keypoint_times=kp,
+        degree=DEGREE,
+        periodic=periodic,
+        velocity_source=velocity_source,
+        method=method,
+        metadata=dict(metadata or {}),
+    )

@@ -1,0 +1,121 @@
+"""DTW: equals a brute-force dynamic programme; warping onto a reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ictus.errors import DataError, ParameterError
+from ictus.learn.dtw import dtw_brute_force, dtw_path, warp_to_reference
+
+
+def _path_cost(x, y, path, slope=0.0):
+    local = np.linalg.norm(x[path[:, 0]] - y[path[:, 1]], axis=1).sum()
+    steps = np.diff(path, axis=0)
+    return local + slope * int((steps.sum(axis=1) == 1).sum())
+
+
+@pytest.mark.parametrize(
+    ("n", "m", "d", "window", "slope"),
+    [
+        (12, 12, 4, None, None),
+        (9, 14, 2, None, 0.3),
+        (15, 10, 3, 2, None),
+        (13, 13, 4, 3, 0.5),
+        (7, 7, 1, 0, None),
+    ],
+)
+def test_dtw_matches_brute_force(n, m, d, window, slope):
+    rng = np.random.default_rng(n * 100 + m)
+    x, y = rng.normal(size=(n, d)), rng.normal(size=(m, d))
+    path, cost = dtw_path(x, y, window=window, slope=slope)
+    bpath, bcost = dtw_brute_force(x, y, window=window, slope=slope)
+    assert cost == pytest.approx(bcost, rel=1e-12)
+    assert _path_cost(x, y, path, slope or 0.0) == pytest.approx(cost, rel=1e-12)
+    np.testing.assert_array_equal(path, bpath)
+    # a valid path: starts and ends at the corners, monotone unit steps
+    assert tuple(path[0]) == (0, 0) and tuple(path[-1]) == (n - 1, m - 1)
+    steps = np.diff(path, axis=0)
+    assert ((steps == 0) | (steps == 1)).all() and (steps.sum(axis=1) >= 1).all()
+    if window is not None:
+        assert (path[:, 1] - path[:, 0] <= window + max(0, m - n)).all()
+        assert (path[:, 0] - path[:, 1] <= window + max(0, n - m)).all()
+
+
+def test_window_zero_equal_lengths_is_diagonal():
+    rng = np.random.default_rng(1)
+    x, y = rng.normal(size=(10, 2)), rng.normal(size=(10, 2))
+    path, cost = dtw_path(x, y, window=0)
+    np.testing.assert_array_equal(path, np.c_[np.arange(10), np.arange(10)])
+    assert cost == pytest.approx(np.linalg.norm(x - y, axis=1).sum())
+
+
+def test_slope_penalty_reduces_warping():
+    t = np.linspace(0, 1, 60)
+    x = np.sin(2 * np.pi * t**1.5)[:, None]
+    y = np.sin(2 * np.pi * t)[:, None]
+    free, _ = dtw_path(x, y)
+    stiff, _ = dtw_path(x, y, slope=5.0)
+    assert len(stiff) < len(free)
+
+
+def test_warp_to_reference_recovers_a_time_warp():
+    t = np.arange(100) / 100
+    ref = np.c_[np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)]
+    warp = t + 0.05 * np.sin(2 * np.pi * t)  # monotone time warp
+    cycles = np.stack([np.c_[np.sin(2 * np.pi * warp), np.cos(2 * np.pi * warp)], ref])
+    warped, paths = warp_to_reference(cycles, ref)
+    assert warped.shape == (2, 100, 2) and len(paths) == 2
+    np.testing.assert_allclose(warped[1], ref)
+    before = np.sqrt(np.mean((cycles[0] - ref) ** 2))
+    after = np.sqrt(np.mean((warped[0] - ref) ** 2))
+    assert after < 0.2 * before
+
+
+def test_warp_identity_each_reference_index_is_mean_of_mapped_samples():
+    x = np.array([[0.0], [1.0], [1.0], [2.0]])
+    ref = np.array([[0.0], [1.0], [2.0]])
+    warped, (path,) = warp_to_reference(x[None], ref)
+    np.testing.assert_allclose(warped[0, :, 0], [0.0, 1.0, 2.0])
+    assert path.tolist() == [[0, 0], [1, 1], [2, 1], [3, 2]]
+
+
+@pytest.mark.parametrize(
+    ("x", "y", "kwargs", "error", "match"),
+    [
+        (np.zeros((5, 2)), np.zeros((5, 3)), {}, DataError, "same number of channels"),
+        (np.zeros((5, 2)), np.zeros((5, 2)), {"window": -1}, ParameterError, "window"),
+        (np.zeros((5, 2)), np.zeros((5, 2)), {"slope": -0.1}, ParameterError, "slope"),
+        (np.full((5, 2), np.nan), np.zeros((5, 2)), {}, DataError, "NaN"),
+    ],
+)
+def test_dtw_bad_input(x, y, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        dtw_path(x, y, **kwargs)
+
+
+def test_warp_channel_mismatch():
+    with pytest.raises(DataError, match="channels"):
+        warp_to_reference(np.zeros((3, 5, 2)), np.zeros((5, 4)))
+
+
+def test_mean_path_time_and_retime():
+    from ictus.learn.dtw import mean_path_time, retime
+
+    t = np.arange(100) / 100
+    ref = np.sin(2 * np.pi * t)[:, None]
+    early = np.sin(2 * np.pi * (t + 0.04 * np.sin(2 * np.pi * t)))[:, None]
+    late = np.sin(2 * np.pi * (t - 0.04 * np.sin(2 * np.pi * t)))[:, None]
+    warped, paths = warp_to_reference(np.stack([early, late]), ref)
+    mean_time = mean_path_time(paths, 100)
+    assert (np.diff(mean_time) >= 0).all() and mean_time[0] <= 1 and mean_time[-1] >= 97
+    # symmetric warps around the reference: the mean timing is the reference's own
+    assert np.abs(mean_time - np.arange(100)).max() < 2.5
+    np.testing.assert_allclose(retime(warped, np.arange(100.0)), warped)
+    # a population that is uniformly 'late' by 5 samples shifts the retimed curve by 5 samples
+    shifted = retime(ref[None], np.clip(np.arange(100.0) + 5, 0, 99))
+    np.testing.assert_allclose(shifted[0, 10:90, 0], ref[5:85, 0], atol=1e-12)
+    with pytest.raises(DataError, match="non-decreasing"):
+        retime(warped, np.arange(100.0)[::-1])
+    with pytest.raises(DataError, match="at least one"):
+        mean_path_time([], 10)

@@ -1,0 +1,236 @@
+"""KeypointGeneraliser end to end: structure recovery, closeness to the simulator's truth, degenerate inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _synthetic import make_gestures, staircase
+
+from ictus.errors import DataError, NotFittedError, ParameterError
+from ictus.learn.generaliser import KeypointGeneraliser, as_gestures
+from ictus.learn.gesture import GeneralisedGesture
+
+
+@pytest.fixture(scope="module")
+def simulated():
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    sim = simulate(model=1, subject=1, n_bars=40, random_state=0)
+    return sim, preprocess(sim.recording)
+
+
+@pytest.fixture(scope="module")
+def fitted(simulated):
+    _, g = simulated
+    return KeypointGeneraliser(random_state=0).fit(g)
+
+
+def test_fitted_attributes(fitted, simulated):
+    _, g = simulated
+    est = fitted
+    k = est.n_states_
+    assert k >= 2 and est.dpgmm_.n_components >= 2
+    assert est.states_.shape == (g.n_cycles, g.n_samples)
+    assert est.keypoints_.shape == (g.n_cycles, k - 1)
+    assert est.time_vector_.shape == (k - 1,)
+    assert (np.diff(est.time_vector_) > 0).all() and 0 < est.time_vector_[0] < est.time_vector_[-1] < 2.0
+    assert est.reference_.shape == (g.n_samples, 4) and est.warped_.shape == g.shape
+    assert est.dtw_keypoints_.shape == (g.n_cycles, k - 1, 4)
+    assert isinstance(est.gesture_, GeneralisedGesture) and est.gesture_.method == "keypoint"
+    np.testing.assert_allclose(est.gesture_.keypoint_times, est.time_vector_)
+    assert set(est.fit_times_) == {"dpgmm", "hmm", "viterbi", "reference", "dtw", "spline", "total"}
+    assert est.reference_index_ == int(np.argmax(est.hmm_.cycle_log_likelihood))
+    assert np.isfinite(est.score(g))
+
+
+def test_learned_trajectory_is_close_to_the_truth(fitted, simulated):
+    sim, _ = simulated
+    truth = sim.truth.template
+    est = fitted.transform(sim.truth.t)
+    scale = np.sqrt(np.mean(np.sum(truth[:, :2] ** 2, axis=1)))
+    rmse = np.sqrt(np.mean(np.sum((est[:, :2] - truth[:, :2]) ** 2, axis=1)))
+    assert rmse < 0.12 * scale  # measured: 0.008 m of 0.163 m (5 %)
+    vel_scale = np.sqrt(np.mean(np.sum(truth[:, 2:] ** 2, axis=1)))
+    vel_rmse = np.sqrt(np.mean(np.sum((est[:, 2:] - truth[:, 2:]) ** 2, axis=1)))
+    assert vel_rmse < 0.3 * vel_scale
+
+
+def test_gesture_is_periodic_and_round_trips(fitted, tmp_path):
+    g = fitted.gesture_
+    for nu in range(3):
+        np.testing.assert_allclose(g.evaluate(0.0, nu=nu), g.evaluate(g.period - 1e-9, nu=nu), atol=1e-5)
+    back = GeneralisedGesture.load(g.save(tmp_path / "g.json"))
+    t = np.linspace(-1, 5, 301)
+    np.testing.assert_array_equal(back.evaluate(t), g.evaluate(t))
+    assert back.metadata["n_states"] == fitted.n_states_
+
+
+def test_velocity_consistency_is_measured(fitted):
+    v = fitted.velocity_consistency()
+    assert 0 < v["relative_difference"] < 0.5
+    assert v["rms_derivative"] > 0
+
+
+def test_staircase_recovers_structure():
+    g, starts = staircase(n_cycles=10, n_levels=5, seed=1, jitter=2)
+    est = KeypointGeneraliser(random_state=0).fit(g)
+    assert est.n_states_ == 5
+    # time vector close to the true plateau starts (samples -> s)
+    assert (
+        np.abs(est.time_vector_ - starts * g.bar_duration / g.n_samples).max()
+        < 3 * g.bar_duration / g.n_samples
+    )
+
+
+def test_same_seed_same_result():
+    g = make_gestures(n_cycles=8, seed=2)
+    a = KeypointGeneraliser(random_state=3).fit(g).gesture_
+    b = KeypointGeneraliser(random_state=3).fit(g).gesture_
+    np.testing.assert_array_equal(a.coefs, b.coefs)
+    np.testing.assert_array_equal(a.knots, b.knots)
+
+
+def test_array_input_and_options():
+    g = make_gestures(n_cycles=6, seed=5)
+    est = KeypointGeneraliser(
+        n_states=6, dtw_window=20, dtw_slope=0.01, velocity_source="derivative", random_state=0
+    )
+    est.fit(np.array(g.data), bar_duration=2.0)
+    assert est.n_states_ == 6 and est.gesture_.velocity_source == "derivative"
+    with pytest.raises(ParameterError, match="bar_duration"):
+        KeypointGeneraliser().fit(np.array(g.data))
+
+
+def test_hmmlearn_backend_gives_the_same_gesture():
+    g = make_gestures(n_cycles=5, n_samples=100, seed=6)
+    a = KeypointGeneraliser(random_state=0, hmm_iter=5).fit(g)
+    b = KeypointGeneraliser(random_state=0, hmm_iter=5, hmm_backend="hmmlearn").fit(g)
+    np.testing.assert_allclose(a.hmm_.params.means, b.hmm_.params.means, rtol=1e-6, atol=1e-9)
+    np.testing.assert_array_equal(a.states_, b.states_)
+
+
+def test_open_mode_for_non_periodic_shapes():
+    g = make_gestures(n_cycles=6, seed=7)
+    est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
+    assert not est.gesture_.periodic
+    np.testing.assert_allclose(est.gesture_.position(10.0), est.gesture_.position(g.t[-1]))
+
+
+# -- degenerate inputs: documented results or clear errors ------------------------------------------------
+def test_identical_cycles_warp_to_themselves():
+    g = make_gestures(n_cycles=3, seed=8)
+    same = g.replace(data=np.repeat(g.data[:1], 5, axis=0), bars=np.arange(5))
+    est = KeypointGeneraliser(random_state=0).fit(same)
+    np.testing.assert_allclose(est.warped_, np.repeat(est.reference_[None], 5, axis=0))
+    assert (est.keypoints_ == est.keypoints_[0]).all()
+
+
+def test_three_cycles_is_enough():
+    g = make_gestures(n_cycles=3, seed=9)
+    est = KeypointGeneraliser(random_state=0).fit(g)
+    assert est.n_states_ >= 2
+
+
+def test_constant_signal_is_an_error():
+    g = make_gestures(n_cycles=4, seed=10)
+    with pytest.raises(DataError, match="constant"):
+        KeypointGeneraliser().fit(g.replace(data=np.ones(g.shape)))
+
+
+def test_one_component_needs_n_states():
+    g = make_gestures(n_cycles=4, seed=11)
+    with pytest.raises(DataError, match="single segment.*n_states"):
+        KeypointGeneraliser(max_components=1).fit(g)
+    est = KeypointGeneraliser(max_components=1, n_states=4, random_state=0).fit(g)
+    assert est.n_states_ == 4
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"velocity_source": "guess"}, "velocity_source"),
+        ({"n_states": 1}, "n_states"),
+        ({"n_states": 150}, "too many"),
+        ({"min_segment": 0}, "min_segment"),
+        ({"hmm_backend": "torch"}, "backend"),
+    ],
+)
+def test_bad_parameters(kwargs, match):
+    g = make_gestures(n_cycles=4, seed=12)
+    with pytest.raises(ParameterError, match=match):
+        KeypointGeneraliser(**kwargs).fit(g)
+
+
+def test_not_fitted():
+    with pytest.raises(NotFittedError, match="fit"):
+        KeypointGeneraliser().transform([0.0])
+
+
+def test_as_gestures_errors():
+    with pytest.raises(DataError, match="4 or 6 channels"):
+        as_gestures(np.zeros((3, 10, 5)), bar_duration=1.0)
+
+
+def test_retime_option(simulated):
+    sim, g = simulated
+    paper = KeypointGeneraliser(random_state=0).fit(g)
+    est = KeypointGeneraliser(random_state=0, retime=True).fit(g)
+    assert est.mean_time_.shape == (g.n_samples,) and paper.mean_time_ is None
+    assert est.fit_values_.shape == g.shape
+    np.testing.assert_allclose(est.gesture_.keypoint_times, paper.gesture_.keypoint_times, atol=0.05)
+
+    def rmse(e):
+        v = e.gesture_.position(sim.truth.t)
+        return np.sqrt(np.mean(np.sum((v - sim.truth.template[:, :2]) ** 2, axis=1)))
+
+    assert rmse(est) < rmse(paper)  # measured on model 1: 4.9 mm vs 7.1 mm
+
+
+def test_three_d_channels(tmp_path):
+    from ictus.data import CHANNELS_3D
+    from ictus.render.learn_figures import plot_spline
+
+    g = make_gestures(n_cycles=5, seed=13)
+    depth = 0.05 * np.sin(2 * np.pi * g.t / g.bar_duration)
+    rng = np.random.default_rng(0)
+    pos_z = depth[None, :, None] + 0.002 * rng.normal(size=(5, g.n_samples, 1))
+    vel_z = np.gradient(pos_z, g.t, axis=1)
+    data = np.concatenate([g.data[..., :2], pos_z, g.data[..., 2:], vel_z], axis=2)
+    g3 = g.replace(data=data, channels=CHANNELS_3D)
+    est = KeypointGeneraliser(random_state=0).fit(g3)
+    assert est.gesture_.channels == CHANNELS_3D and est.gesture_.position(0.3).shape == (3,)
+    fig = plot_spline(est, g3)
+    assert len(fig.axes) == 6
+
+
+@pytest.mark.parametrize("name", ["GShape", "Snake"])  # Multi_Models_* mix several starts: no single mean
+def test_real_lasa_demonstrations_open_mode(shared_data, name):
+    from ictus.compare.lasa import lasa_gestures, load_lasa
+
+    g = lasa_gestures(load_lasa(name, shared_data / "lasa_handwriting"))
+    est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
+    gesture = est.gesture_
+    assert not gesture.periodic and gesture.period == pytest.approx(g.t[-1])
+    pos = gesture.position(g.t)
+    mean = g.data.mean(axis=0)[:, :2]
+    size = np.sqrt(np.mean(np.sum((mean - mean.mean(axis=0)) ** 2, axis=1)))
+    assert np.sqrt(np.mean(np.sum((pos - mean) ** 2, axis=1))) < 0.1 * size
+    # every LASA demonstration ends at the origin
+    assert np.linalg.norm(gesture.position(g.t[-1])) < 0.05 * size
+
+
+def test_params_progress_and_score():
+    g = make_gestures(n_cycles=5, seed=14)
+    est = KeypointGeneraliser(random_state=1)
+    assert est.set_params(max_components=6) is est and est.get_params()["max_components"] == 6
+    assert "max_components=6" in repr(est)
+    with pytest.raises(ParameterError, match="unknown parameter 'colour'"):
+        est.set_params(colour="red")
+    calls = []
+    est.fit(g, progress=lambda *args: calls.append(args))
+    assert calls[-1] == ("learn", 6, 6) and len(calls) == 6
+    noisy = g.replace(data=g.data + np.random.default_rng(0).normal(scale=0.05, size=g.shape))
+    assert est.score(g) > est.score(noisy)
+    with pytest.raises(DataError, match="channels"):
+        est.score(np.zeros((3, 10, 6)), bar_duration=1.0)

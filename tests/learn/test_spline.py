@@ -1,0 +1,121 @@
+"""Spline regression: periodic at the seam, least squares over all cycles, non-periodic variant, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import make_lsq_spline
+
+from ictus.errors import DataError, ParameterError
+from ictus.learn.gesture import GeneralisedGesture
+from ictus.learn.spline import clean_knots, evaluate_spline, fit_periodic_spline, gesture_from_spline
+
+PERIOD = 2.0
+T = np.arange(200) * PERIOD / 200
+
+
+def _cycles(n_cycles=6, seed=0):
+    rng = np.random.default_rng(seed)
+    phase = 2 * np.pi * T / PERIOD
+    base = np.stack([np.sin(phase), np.cos(2 * phase), np.cos(phase), np.sin(3 * phase)], axis=1)
+    return base[None] + 0.05 * rng.normal(size=(n_cycles, 200, 4))
+
+
+def test_periodic_at_the_seam():
+    knots, coefs = fit_periodic_spline(T, _cycles(), [0.17, 0.4, 0.55, 0.9, 1.3, 1.42, 1.8], PERIOD)
+    assert coefs.shape == (knots.size - 4, 4)
+    for nu in range(3):
+        start = evaluate_spline(knots, coefs, 0.0, nu=nu)
+        end = evaluate_spline(knots, coefs, PERIOD - 1e-9, nu=nu)
+        scale = np.abs(evaluate_spline(knots, coefs, T, nu=nu)).max()
+        np.testing.assert_allclose(start, end, atol=1e-6 * scale)
+    # periodic beyond one bar
+    np.testing.assert_allclose(
+        evaluate_spline(knots, coefs, T + 3 * PERIOD), evaluate_spline(knots, coefs, T), atol=1e-10
+    )
+
+
+def test_fit_equals_least_squares_on_all_samples():
+    cycles = _cycles(n_cycles=4, seed=3)
+    inner = [0.3, 0.7, 1.1, 1.6]
+    knots, coefs = fit_periodic_spline(T[:180], cycles[:, :180], inner, periodic=False)
+    # reference: ordinary least squares on every sample of every cycle (repeated x are fine here)
+    x = np.tile(T[:180], 4)
+    order = np.argsort(x, kind="stable")
+    for dim in range(4):
+        y = cycles[:, :180, dim].ravel()[order]
+        ref = make_lsq_spline(x[order], y, knots, k=3)
+        np.testing.assert_allclose(coefs[:, dim], ref.c, atol=1e-9)
+
+
+def test_recovers_a_smooth_periodic_signal():
+    cycles = _cycles(n_cycles=20)
+    knots, coefs = fit_periodic_spline(T, cycles, np.linspace(0, PERIOD, 17)[1:-1], PERIOD)
+    truth = _cycles(n_cycles=1)[0] - 0.05 * np.random.default_rng(0).normal(size=(1, 200, 4))[0]
+    rmse = np.sqrt(np.mean((evaluate_spline(knots, coefs, T) - truth) ** 2))
+    assert rmse < 0.03
+
+
+def test_non_periodic_variant_and_gesture():
+    t = np.linspace(0, 1, 100)
+    y = np.c_[t**2, 1 - t, 2 * t, -np.ones_like(t)]
+    knots, coefs = fit_periodic_spline(t, y, [0.3, 0.6], periodic=False)
+    np.testing.assert_allclose(evaluate_spline(knots, coefs, t, periodic=False), y, atol=1e-10)
+    g = gesture_from_spline(knots, coefs, period=1.0, periodic=False, keypoint_times=[0.6, 0.3, 0.3])
+    assert isinstance(g, GeneralisedGesture) and not g.periodic
+    np.testing.assert_array_equal(g.keypoint_times, [0.3, 0.6])
+    np.testing.assert_allclose(g.position(1.5), [1.0, 0.0], atol=1e-10)  # clamped at the end
+
+
+def test_gesture_from_spline_round_trip(tmp_path):
+    knots, coefs = fit_periodic_spline(T, _cycles(), [0.5, 1.0, 1.5], PERIOD)
+    g = gesture_from_spline(knots, coefs, period=PERIOD, keypoint_times=[0.5, 1.0, 1.5])
+    back = GeneralisedGesture.load(g.save(tmp_path / "g.json"))
+    np.testing.assert_array_equal(back.evaluate(T), g.evaluate(T))
+    np.testing.assert_allclose(g.evaluate(T), evaluate_spline(knots, coefs, T))
+
+
+@pytest.mark.parametrize(
+    ("knots", "expected"),
+    [
+        ([0.0, 0.5, 0.505, 1.0, 1.99, 2.0], [0.5, 1.0]),
+        ([1.5, 0.5], [0.5, 1.5]),
+        ([], []),
+    ],
+)
+def test_clean_knots(knots, expected):
+    np.testing.assert_allclose(clean_knots(knots, 0.0, 2.0, min_gap=0.02), expected)
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "error", "match"),
+    [
+        ((T, np.zeros((3, 200, 4)), [1.0]), {}, ParameterError, "period is required"),
+        ((T, np.zeros((3, 199, 4)), [1.0], PERIOD), {}, DataError, "values must have shape"),
+        ((T * 2, np.zeros((3, 200, 4)), [1.0], PERIOD), {}, DataError, "one period"),
+        ((T[::-1], np.zeros((3, 200, 4)), [1.0], PERIOD), {}, DataError, "strictly increasing"),
+        ((T[:5], np.zeros((5, 4)), [], PERIOD), {}, DataError, "at least 8 samples"),
+    ],
+)
+def test_bad_input(args, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        fit_periodic_spline(*args, **kwargs)
+
+
+def test_periodic_fit_is_least_squares_on_all_cycles():
+    cycles = _cycles(n_cycles=5, seed=4)
+    knots, coefs = fit_periodic_spline(T, cycles, [0.2, 0.45, 0.8, 1.1, 1.5, 1.7], PERIOD)
+    n_coef = coefs.shape[0]
+    m = n_coef - 3  # independent coefficients; the last 3 repeat the first 3
+    columns = []
+    for j in range(m):
+        c = np.zeros(n_coef)
+        c[j] = 1.0
+        if j < 3:
+            c[j + m] = 1.0
+        columns.append(evaluate_spline(knots, c[:, None], T)[:, 0])
+    design = np.tile(np.stack(columns, axis=1), (5, 1))  # every sample of every cycle
+    for dim in range(4):
+        solution, *_ = np.linalg.lstsq(design, cycles[..., dim].ravel(), rcond=None)
+        np.testing.assert_allclose(coefs[:m, dim], solution, atol=1e-9)
+        np.testing.assert_allclose(coefs[m:, dim], coefs[:3, dim], atol=1e-12)
