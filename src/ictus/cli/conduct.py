@@ -1,9 +1,130 @@
-"""`ictus conduct`: (not yet implemented)."""
+"""`ictus conduct`: beat time to a piece of music with a learned gesture; write targets, Fig. 13 and a video."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
+
+from ictus.conduct_outputs import BEATS_TXT, FIGURE_PNG, TARGETS_JSON, TRAJECTORY_CSV, VIDEO_MP4
+
+PLAYER_FILES = ("index.html",)  # the rest of the player folder is listed by write_player itself
+
+
+def parse_meter(text: str | None) -> int | None:
+    """``"4/4"`` or ``"4"`` → 4; ``None`` stays ``None`` (use the gesture's meter)."""
+    from ictus.errors import ParameterError
+
+    if text is None:
+        return None
+    top = text.strip().split("/", 1)[0]
+    if not top.isdigit() or int(top) < 1 or ("/" in text and not text.split("/", 1)[1].strip().isdigit()):
+        raise ParameterError(f"--meter must look like 4/4, 3/4 or 2/4, got {text!r}")
+    return int(top)
 
 
 def register(app: typer.Typer) -> None:
     """Add the command(s) of this module to ``app``."""
+
+    @app.command("conduct")
+    def conduct_cmd(
+        song: Path = typer.Argument(..., help="The music: WAV, FLAC, OGG or MP3."),
+        gesture: Path = typer.Option(..., "--gesture", "-g", help="Learned gesture JSON (ictus learn)."),
+        out: Path = typer.Option(
+            ..., "--out", "-o", help="Output folder (created; files in it are replaced)."
+        ),
+        beats: Path | None = typer.Option(None, "--beats", help="Beat file to use instead of tracking."),
+        meter: str | None = typer.Option(
+            None, "--meter", help="Time signature, e.g. 4/4 (default: the gesture's)."
+        ),
+        first_downbeat: float | None = typer.Option(None, "--first-downbeat", help="Time (s) of a downbeat."),
+        timing: str = typer.Option("linear", "--timing", help="Time mapping: linear (paper) or smooth (C¹)."),
+        rate: float = typer.Option(100.0, "--rate", help="Trajectory sampling rate (Hz)."),
+        fps: float = typer.Option(30.0, "--fps", help="Video frame rate."),
+        no_video: bool = typer.Option(False, "--no-video", help="Skip the MP4."),
+        no_loudness: bool = typer.Option(False, "--no-loudness", help="Keep the amplitude constant."),
+        html: bool = typer.Option(
+            False, "--html", help="Also write the web player (index.html) into the folder."
+        ),
+    ) -> None:
+        """Conduct SONG with a learned gesture: trajectory.csv, beats.txt, targets.json, Fig. 13 and conduct.mp4."""
+        import os
+        import shutil
+        import tempfile
+
+        import numpy as np
+
+        from ictus._validate import positive_float
+        from ictus.cli._progress import console, progress_bar
+        from ictus.conduct import conduct, load_gesture
+        from ictus.conduct_outputs import write_outputs
+        from ictus.errors import ParameterError
+        from ictus.io.atomic import refuse_overwrite_inputs
+        from ictus.robot.pd import simulate_pd
+
+        # -- validate everything before anything is written ------------------------------------------------
+        if timing not in ("linear", "smooth"):
+            raise ParameterError(f"--timing must be linear or smooth, got {timing!r}")
+        positive_float(rate, "--rate")
+        positive_float(fps, "--fps")
+        g = load_gesture(gesture)
+        m = parse_meter(meter)
+        m = g.meter if m is None else m
+        if out.exists() and not out.is_dir():
+            raise ParameterError(f"--out {out} exists and is not a folder; choose another output folder")
+        names = [TRAJECTORY_CSV, BEATS_TXT, TARGETS_JSON, FIGURE_PNG]
+        if not no_video:
+            names.append(VIDEO_MP4)
+        if html:
+            names += [*PLAYER_FILES, "audio" + song.suffix.lower()]
+        inputs = [song, gesture, *([beats] if beats is not None else [])]
+        for name in names:
+            refuse_overwrite_inputs(out / name, inputs)
+
+        con = console()
+        with progress_bar() as cb:
+            perf = conduct(
+                song, gesture, beats=beats, meter=m, first_downbeat=first_downbeat, timing=timing, rate=rate,
+                loudness=not no_loudness, progress=cb,
+            )  # fmt: skip
+            # -- write into a temporary folder beside --out, then move the files in at the end --------------
+            parent = out.resolve().parent
+            parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
+            try:
+                video_info = write_outputs(
+                    tmp, perf, song=song, fps=fps, video=not no_video, html=html, progress=cb
+                )
+                for item in tmp.iterdir():  # temporary files are created 0600; outputs are meant to be shared
+                    item.chmod(0o644)
+                tmp.chmod(0o755)
+                if not out.exists():
+                    os.replace(tmp, out)
+                else:
+                    for item in sorted(tmp.iterdir()):
+                        os.replace(item, out / item.name)
+                    tmp.rmdir()
+            finally:
+                if tmp.exists():
+                    shutil.rmtree(tmp, ignore_errors=True)
+
+        b = perf.beats
+        bpm = b.tempo_bpm
+        tempo = f"{bpm.min():.0f}–{bpm.max():.0f} BPM (median {np.median(bpm):.0f})" if bpm.size else "n/a"
+        err = perf.goal_error[np.isfinite(perf.goal_error)]
+        con.print(f"[bold]{song.name}[/]: {perf.duration:.1f} s, {b.n_beats} beats ({b.source}, confidence "
+                  f"{b.confidence:.2f}), meter {b.meter}, tempo {tempo}")  # fmt: skip
+        con.print(
+            f"goal points: at every one of {err.size} beats the trajectory is within "
+            f"{(err.max() if err.size else float('nan')) * 1000:.3g} mm of the gesture's goal point "
+            f"(gain-scaled; {perf.trajectory.rate:g} Hz samples)"
+        )
+        con.print(f"timing {perf.timing}, loudness {'on' if not no_loudness else 'off'}, "
+                  f"gain {perf.trajectory.gain.min():.2f}–{perf.trajectory.gain.max():.2f}")  # fmt: skip
+        if video_info is not None:
+            con.print(f"video: {video_info.n_frames} frames at {fps:g} fps in {video_info.seconds:.1f} s "
+                      f"({video_info.frames_per_second:.0f} frames/s)")  # fmt: skip
+        pd = simulate_pd(perf.trajectory.t, perf.trajectory.position, perf.trajectory.velocity)
+        con.print(f"robot check (Eq. 1 point mass, κp={pd.kappa_p:g}/s², κv={pd.kappa_v:g}/s): tracking RMSE "
+                  f"{pd.rmse * 1000:.2f} mm, max {pd.max_error * 1000:.2f} mm")  # fmt: skip
+        con.print(f"wrote {out}/: {', '.join(names)}")

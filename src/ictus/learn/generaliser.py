@@ -365,6 +365,8 @@ class KeypointGeneraliser:
                 "best_gesture": best,
                 "reference_cycle": ref_index,
                 "params": params,
+                # provenance of the demonstrations (model, subject …) when the gestures carry it
+                **{k: g.metadata[k] for k in ("model", "model_name", "subject", "seed") if k in g.metadata},
             },
         )
         tick("spline", start)
