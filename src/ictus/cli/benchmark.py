@@ -1,9 +1,181 @@
-"""`ictus benchmark`: (not yet implemented)."""
+"""`ictus benchmark`: the key-point method against uniform spline, GMR, DBA and the mean, on known truths or LASA."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 
 
+def _ints(text: str, name: str) -> list[int]:
+    from ictus.errors import ParameterError
+
+    try:
+        values = [int(v) for v in text.replace(" ", "").split(",") if v]
+    except ValueError:
+        raise ParameterError(f"--{name} must be comma-separated integers like 1,2,3, got {text!r}") from None
+    if not values:
+        raise ParameterError(f"--{name} must list at least one integer, got {text!r}")
+    return values
+
+
+def _names(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    return [v for v in text.replace(" ", "").split(",") if v]
+
+
+def _print_table(doc: dict, group: str) -> None:
+    """Metrics as rows, methods as columns: the mean over groups of per-group mean ± std, then one headline
+    metric per group (the rest is in the JSON)."""
+    from rich.table import Table
+
+    from ictus.cli._progress import console
+    from ictus.compare.summary import DISPLAY, SLOW_DISPLAY, _table_cells
+
+    groups = None
+    display = dict(DISPLAY)
+    if group == "shape":
+        groups = [g for g in dict.fromkeys(r["shape"] for r in doc["results"]) if g != "all"]
+        display.update(SLOW_DISPLAY)
+    cells = _table_cells(doc, group, groups)
+    methods = list(dict.fromkeys(m for m, _ in cells))
+    spread = "folds" if group == "shape" else "seeds"
+    over = "mean over shapes" if group == "shape" else "mean over models"
+    table = Table(title=f"ictus benchmark: {over}, ± std over {spread}")
+    table.add_column("metric")
+    for method in methods:
+        table.add_column(method, justify="right")
+    for metric, (name, unit, scale, dec, _) in display.items():
+        if not any((m, metric) in cells for m in methods):
+            continue
+        row = []
+        for method in methods:
+            if (method, metric) not in cells:
+                row.append("–")
+                continue
+            mean, std = cells[(method, metric)]
+            row.append(f"{mean * scale:.{dec}f} ± {std * scale:.{dec}f}")
+        table.add_row(f"{name} [{unit}]", *row)
+    out = console()
+    out.print(table)
+    if group == "model":
+        rows = [
+            r
+            for r in doc["results"]
+            if r["metric"] == "extrema_amplitude_error" and r.get("mean") is not None
+        ]
+        per = Table(title="extrema amplitude error per model [%] (mean |ratio - 1|, 0 = exact)")
+        per.add_column("model")
+        for method in methods:
+            per.add_column(method, justify="right")
+        for g in dict.fromkeys(r["model"] for r in rows):
+            value = {r["method"]: r for r in rows if r["model"] == g}
+            per.add_row(
+                str(g),
+                *[
+                    f"{100 * value[m]['mean']:.1f} ± {100 * (value[m]['std'] or 0):.1f}"
+                    if m in value
+                    else "–"
+                    for m in methods
+                ],
+            )
+        out.print(per)
+
+
 def register(app: typer.Typer) -> None:
-    """Add the command(s) of this module to ``app``."""
+    """Add the ``benchmark`` command to ``app``."""
+
+    @app.command("benchmark")
+    def benchmark(
+        models: str = typer.Option("1,2,3,4,5", "--models", help="Conducting models, comma-separated (1-5)."),
+        subjects: str = typer.Option("1,2", "--subjects", help="Simulated subjects, comma-separated."),
+        seeds: int = typer.Option(3, "--seeds", help="Random takes per model and subject."),
+        bars: int = typer.Option(40, "--bars", help="Bars per simulated take."),
+        warp: float | None = typer.Option(
+            None, "--warp", help="Simulator per-bar time-warp sd (fraction of a bar; default 0.15)."
+        ),
+        methods: str = typer.Option(
+            "keypoint,uniform_spline,gmr,dba,mean",
+            "--methods",
+            help="Methods to compare (keypoint always runs; keypoint_retimed is the tried improvement).",
+        ),
+        json_out: Path | None = typer.Option(None, "--json", help="Write the results as JSON here."),
+        report: Path | None = typer.Option(
+            None, "--report", help="Write figures and summary.md into this folder."
+        ),
+        markdown: Path | None = typer.Option(None, "--markdown", help="Write the README summary table here."),
+        real: bool = typer.Option(
+            False, "--real", help="LASA handwriting leave-one-out instead of simulation."
+        ),
+        shapes: str | None = typer.Option(
+            None, "--shapes", help="With --real: LASA shapes (default all 30)."
+        ),
+        threads: int = typer.Option(
+            1, "--threads", help="BLAS/OpenMP threads while fitting (0 = library default); 1 compares fairly."
+        ),
+        from_json: Path | None = typer.Option(
+            None, "--from-json", help="Re-render the table/markdown of a saved JSON instead of running."
+        ),
+    ) -> None:
+        """Compare the key-point method with the baselines on simulated takes with a known template (or LASA)."""
+        import json
+
+        from ictus.compare.summary import load_json, render_summary
+        from ictus.errors import ParameterError
+        from ictus.io.atomic import atomic_open, refuse_overwrite_inputs
+
+        method_list = _names(methods) or []
+        result = None
+        if from_json is not None:
+            for out in (json_out, markdown):
+                if out is not None:
+                    refuse_overwrite_inputs(out, [from_json])
+            if report is not None:
+                raise ParameterError(
+                    "--report needs the fitted gestures; run the benchmark instead of --from-json"
+                )
+            doc = load_json(from_json)
+            group = "shape" if doc.get("config", {}).get("kind") == "lasa_leave_one_out" else "model"
+        else:
+            from ictus.cli._progress import progress_bar
+
+            with progress_bar() as cb:
+                if real:
+                    from ictus.compare.real import real_json, run_real
+
+                    result = run_real(
+                        shapes=_names(shapes), methods=method_list, threads=threads or None, progress=cb
+                    )
+                    doc = real_json(result)
+                    group = "shape"
+                else:
+                    from ictus.compare.run import run_benchmark, to_json
+
+                    result = run_benchmark(
+                        models=_ints(models, "models"),
+                        subjects=_ints(subjects, "subjects"),
+                        seeds=seeds,
+                        n_bars=bars,
+                        methods=method_list,
+                        realism=None if warp is None else {"warp": warp},
+                        threads=threads or None,
+                        progress=cb,
+                    )
+                    doc = to_json(result)
+                    group = "model"
+        _print_table(doc, group)
+        if json_out is not None:
+            with atomic_open(json_out, "w") as fh:
+                json.dump(doc, fh, indent=1, allow_nan=False)
+                fh.write("\n")
+        if markdown is not None:
+            with atomic_open(markdown, "w") as fh:
+                fh.write(render_summary(doc))
+        if report is not None and result is not None:
+            from ictus.compare.figures import write_report
+
+            paths = write_report(result, doc, report, group=group)
+            from ictus.cli._progress import console
+
+            console().print(f"report: {len(paths)} files in {report}")

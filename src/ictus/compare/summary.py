@@ -1,0 +1,181 @@
+"""Render the README section "How ictus compares" as markdown from a benchmark JSON document.
+
+``ictus benchmark --markdown out.md`` writes it (``--from-json b.json`` re-renders a saved run).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ictus.errors import FormatError
+
+#: display name, unit, scale from SI, decimals, direction (-1 lower is better, 0 closest to 1)
+DISPLAY: dict[str, tuple[str, str, float, int, int]] = {
+    "shape_rmse": ("shape RMSE", "mm", 1e3, 2, -1),
+    "tw_rmse": ("time-warped RMSE", "mm", 1e3, 2, -1),
+    "area": ("area between curves", "cm²", 1e4, 2, -1),
+    "extrema_amplitude_ratio": ("extrema amplitude ratio", "1 = exact", 1.0, 3, 0),
+    "extrema_amplitude_error": ("extrema amplitude error", "%", 100.0, 1, -1),
+    "extrema_timing_ms": ("extrema timing error", "ms", 1.0, 1, -1),
+    "goal_point_error": ("goal-point error", "mm", 1e3, 2, -1),
+    "jerk_ms": ("mean squared jerk", "10³ m²/s⁶", 1e-3, 1, -1),
+    "jerk_peak": ("peak jerk", "m/s³", 1.0, 0, -1),
+    "fit_seconds": ("fit time", "s", 1.0, 3, -1),
+}
+
+#: handwriting is slow: jerk in plain SI units
+SLOW_DISPLAY = {
+    "jerk_ms": ("mean squared jerk", "m²/s⁶", 1.0, 3, -1),
+    "jerk_peak": ("peak jerk", "m/s³", 1.0, 2, -1),
+}
+
+
+def _table_cells(
+    doc: dict[str, Any], group: str, groups: Sequence[Any] | None
+) -> dict[tuple[str, str], tuple[float, float]]:
+    rows = doc.get("results")
+    if not isinstance(rows, list) or not rows:
+        raise FormatError("benchmark JSON has no 'results' list; write it with ictus benchmark --json")
+    by: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    for r in rows:
+        if groups is not None and r.get(group) not in groups:
+            continue
+        if r.get("mean") is None:
+            continue
+        by.setdefault((r["method"], r["metric"]), []).append((float(r["mean"]), float(r["std"] or 0.0)))
+    return {
+        key: (float(np.mean([m for m, _ in v])), float(np.mean([s for _, s in v]))) for key, v in by.items()
+    }
+
+
+def _best(values: dict[str, float], direction: int) -> set[str]:
+    if not values:
+        return set()
+    score = {m: (abs(v - 1.0) if direction == 0 else v) for m, v in values.items()}
+    low = min(score.values())
+    return {m for m, s in score.items() if np.isclose(s, low, rtol=1e-9, atol=0)}
+
+
+def markdown_table(
+    doc: dict[str, Any],
+    *,
+    group: str = "model",
+    groups: Sequence[Any] | None = None,
+    spread: bool = True,
+    display: dict[str, tuple[str, str, float, int, int]] | None = None,
+) -> str:
+    """One row per method, one column per metric: the mean over ``groups`` of the per-group means.
+
+    With ``spread``, each cell also shows ``±`` the mean over groups of the per-group standard deviations (the
+    typical spread over seeds or folds). The best value of each column is bold (closest to 1 for the ratio).
+    Units are converted for reading (mm, cm², ms; ``display`` overrides entries of :data:`DISPLAY`); the JSON
+    stays in SI units.
+    """
+    show = {**DISPLAY, **(display or {})}
+    cells = _table_cells(doc, group, groups)
+    methods = list(dict.fromkeys(m for m, _ in cells))
+    metrics = [m for m in show if any((meth, m) in cells for meth in methods)]
+    header = "| method | " + " | ".join(f"{show[m][0]} [{show[m][1]}]" for m in metrics) + " |"
+    lines = [header, "|---|" + "---:|" * len(metrics)]
+    best = {
+        m: _best({meth: cells[(meth, m)][0] for meth in methods if (meth, m) in cells}, show[m][4])
+        for m in metrics
+    }
+    for meth in methods:
+        out = []
+        for m in metrics:
+            if (meth, m) not in cells:
+                out.append("–")
+                continue
+            mean, std = cells[(meth, m)]
+            _, _, scale, dec, _ = show[m]
+            text = f"{mean * scale:.{dec}f}" + (f" ± {std * scale:.{dec}f}" if spread else "")
+            out.append(f"**{text}**" if meth in best[m] else text)
+        lines.append(f"| {meth} | " + " | ".join(out) + " |")
+    return "\n".join(lines)
+
+
+def per_group_table(doc: dict[str, Any], metric: str, *, group: str = "model") -> str:
+    """One row per method, one column per group (model or shape), for one metric (mean over seeds/folds)."""
+    rows = [r for r in doc.get("results", []) if r.get("metric") == metric and r.get("mean") is not None]
+    groups = list(dict.fromkeys(r[group] for r in rows))
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    value = {(r["method"], r[group]): float(r["mean"]) for r in rows}
+    name, unit, scale, dec, direction = DISPLAY[metric]
+    lines = [
+        f"| {name} [{unit}] | " + " | ".join(f"{group} {g}" for g in groups) + " |",
+        "|---|" + "---:|" * len(groups),
+    ]
+    best = {g: _best({m: value[(m, g)] for m in methods if (m, g) in value}, direction) for g in groups}
+    for m in methods:
+        cells = []
+        for g in groups:
+            if (m, g) not in value:
+                cells.append("–")
+                continue
+            text = f"{value[(m, g)] * scale:.{dec}f}"
+            cells.append(f"**{text}**" if m in best[g] else text)
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def render_summary(doc: dict[str, Any]) -> str:
+    """The "How ictus compares" markdown: config line, the overall table and the per-model extrema table."""
+    config = doc.get("config", {})
+    machine = doc.get("machine", {})
+    if config.get("kind") == "lasa_leave_one_out":
+        shapes = [s for s in config.get("shapes", []) if s != "all"]
+        head = (
+            f"LASA handwriting, leave-one-out over {len(shapes)} shapes (learn from the other demonstrations, "
+            "open splines, score the held-out one). Each cell: mean over shapes of the per-shape mean over folds, "
+            "± the mean per-shape standard deviation over folds. Bold: best in the column."
+        )
+        body = markdown_table(doc, group="shape", groups=shapes, display=SLOW_DISPLAY)
+        return f"{head}\n\n{body}\n"
+    head = (
+        f"Simulated takes with known templates: models {config.get('models')}, subjects {config.get('subjects')}, "
+        f"{config.get('seeds')} seed(s) each, {config.get('n_bars')} bars; {machine.get('cpu_count')} CPUs "
+        f"(`{machine.get('platform', '?')}`). Each cell: mean over models of the per-model mean, ± the mean "
+        "per-model standard deviation over seeds. Bold: best in the column."
+    )
+    overall = markdown_table(doc, group="model")
+    ref = doc.get("reference") or []
+    if ref:
+        parts = []
+        for metric in ("jerk_ms", "jerk_peak"):
+            values = [float(r["mean"]) for r in ref if r["metric"] == metric and r.get("mean") is not None]
+            if values:
+                name, unit, scale, dec, _ = DISPLAY[metric]
+                parts.append(f"{name} {np.mean(values) * scale:.{dec}f} [{unit}]")
+        overall += "\n\nThe true templates themselves (mean over models): " + ", ".join(parts) + "."
+    realism = config.get("realism") or {}
+    if realism:
+        head += f" Simulator overrides: {realism}."
+    ratio = per_group_table(doc, "extrema_amplitude_ratio", group="model")
+    error = per_group_table(doc, "extrema_amplitude_error", group="model")
+    shape = per_group_table(doc, "shape_rmse", group="model")
+    return (
+        f"{head}\n\n{overall}\n\n"
+        f"Extrema amplitude ratio per model (1 = extrema kept exactly; below 1 = flattened):\n\n{ratio}\n\n"
+        f"Extrema amplitude error per model (mean |ratio - 1|; over- and undershoots do not cancel):\n\n{error}\n\n"
+        f"Shape RMSE per model:\n\n{shape}\n"
+    )
+
+
+def load_json(path: str | Path) -> dict[str, Any]:
+    """Read a benchmark JSON document."""
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{path}: no such file")
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FormatError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise FormatError(f"{path}: not a benchmark document")
+    return doc

@@ -1,0 +1,71 @@
+"""The README table generated from a benchmark JSON."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from ictus.compare.summary import load_json, markdown_table, per_group_table, render_summary
+from ictus.errors import FormatError
+
+
+def doc():
+    rows = []
+    for model, offset in ((1, 0.0), (2, 0.002)):
+        for method, rmse, ratio in (("keypoint", 0.004, 0.99), ("mean", 0.006, 0.90)):
+            rows.append(
+                {
+                    "model": model,
+                    "method": method,
+                    "metric": "shape_rmse",
+                    "mean": rmse + offset,
+                    "std": 0.001,
+                    "n": 3,
+                }
+            )
+            rows.append(
+                {
+                    "model": model,
+                    "method": method,
+                    "metric": "extrema_amplitude_ratio",
+                    "mean": ratio,
+                    "std": 0.01,
+                    "n": 3,
+                }
+            )
+    return {"results": rows, "machine": {"cpu_count": 2}, "config": {"models": [1, 2], "seeds": 3}}
+
+
+def test_markdown_table_values_units_and_bold():
+    table = markdown_table(doc())
+    lines = table.splitlines()
+    assert lines[0] == "| method | shape RMSE [mm] | extrema amplitude ratio [1 = exact] |"
+    assert lines[2] == "| keypoint | **5.00 ± 1.00** | **0.990 ± 0.010** |"
+    assert lines[3] == "| mean | 7.00 ± 1.00 | 0.900 ± 0.010 |"
+
+
+def test_ratio_best_is_closest_to_one():
+    d = doc()
+    for r in d["results"]:
+        if r["metric"] == "extrema_amplitude_ratio" and r["method"] == "keypoint":
+            r["mean"] = 1.2
+    assert "**0.900" in markdown_table(d)
+
+
+def test_per_group_table_and_summary():
+    table = per_group_table(doc(), "shape_rmse")
+    assert table.splitlines()[2] == "| keypoint | **4.00** | **6.00** |"
+    text = render_summary(doc())
+    assert "models [1, 2]" in text and "Extrema amplitude ratio per model" in text
+
+
+def test_load_json_errors(tmp_path):
+    bad = tmp_path / "b.json"
+    bad.write_text("{nope")
+    with pytest.raises(FormatError, match="not valid JSON"):
+        load_json(bad)
+    empty = tmp_path / "e.json"
+    empty.write_text(json.dumps({"results": []}))
+    with pytest.raises(FormatError, match="no 'results'"):
+        markdown_table(load_json(empty))
