@@ -5,7 +5,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -13,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ictus.errors import FormatError
+from ictus.io.jsonfile import read_json
 
 #: display name, unit, scale from SI, decimals, direction (-1 lower is better, 0 closest to 1)
 DISPLAY: dict[str, tuple[str, str, float, int, int]] = {
@@ -169,13 +169,7 @@ def render_summary(doc: dict[str, Any]) -> str:
 
 def load_json(path: str | Path) -> dict[str, Any]:
     """Read a benchmark JSON document."""
-    path = Path(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: no such file")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"{path}: not valid JSON ({exc})") from None
+    doc = read_json(path)
     if not isinstance(doc, dict):
         raise FormatError(f"{path}: not a benchmark document")
     return doc

@@ -21,6 +21,7 @@ from ictus._validate import as_float_array, positive_float, positive_int, strict
 from ictus.data import CHANNELS_2D, CHANNELS_3D
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_open
+from ictus.io.jsonfile import read_json
 
 SCHEMA = "ictus.gesture"
 SCHEMA_VERSION = 1
@@ -255,13 +256,7 @@ class GeneralisedGesture:
     @classmethod
     def load(cls, path: str | os.PathLike) -> GeneralisedGesture:
         """Read a gesture JSON written by :meth:`save`."""
-        path = Path(path)
-        if not path.is_file():
-            raise FormatError(f"{path}: no such file")
-        try:
-            doc = json.loads(path.read_text(encoding="utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise FormatError(f"{path}: not valid JSON ({exc})") from None
+        doc = read_json(path)
         return cls.from_dict(doc, source=str(path))
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from ictus._validate import as_float_array, positive_float
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_open, atomic_path, refuse_overwrite_inputs
+from ictus.io.jsonfile import read_json
 
 logger = logging.getLogger(__name__)
 
@@ -265,13 +266,7 @@ def validate_performance(doc: Any, *, source: str = "performance") -> dict[str, 
 
 def read_performance(path: str | os.PathLike) -> dict[str, Any]:
     """Read and validate a ``trajectory-<model>.json`` written by :func:`write_player`."""
-    path = Path(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: no such file")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"{path}: not valid JSON ({exc})") from None
+    doc = read_json(path)
     return validate_performance(doc, source=str(path))
 
 

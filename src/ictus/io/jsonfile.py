@@ -1,0 +1,27 @@
+"""Read a JSON file with errors that name the file (writing goes through :func:`ictus.io.atomic.atomic_open`)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from ictus.errors import FormatError
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """Parse the JSON document in ``path``.
+
+    Raises
+    ------
+    FormatError
+        The file does not exist, is not UTF-8 text or is not valid JSON.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FormatError(f"{path}: no such file")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FormatError(f"{path}: not valid JSON ({exc})") from None
