@@ -27,8 +27,11 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 
+# speed and quality benchmarks (minutes; results in benchmarks/results/)
 bench: $(STAMP)
-	$(BIN)/python -m benchmarks.run
+	for b in bench_learn bench_baselines bench_beats bench_conduct bench_video; do \
+	  $(BIN)/python -m benchmarks.$$b || exit 1; done
+	$(BIN)/ictus benchmark --models 1,2,3,4,5 --seeds 3 --json benchmarks/results/benchmark_simulated.json
 
 clean:
 	rm -rf out .pytest_cache
