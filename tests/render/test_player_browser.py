@@ -353,3 +353,27 @@ def test_phone_viewport_has_no_horizontal_overflow(open_page, url, request, data
     assert p.page.locator("#play").is_visible() and p.page.locator("#progress").is_visible()
     screenshot(p, f"phone-{request.node.callspec.params['url']}")
     assert p.errors == []
+
+
+def test_the_demo_page_plays_and_the_hand_follows_its_trajectory(open_page, tmp_path_factory):
+    """What `make demo` writes: the player of the five learned models on the synthesised music."""
+    from ictus.demo import run_demo
+
+    out = tmp_path_factory.mktemp("demo")
+    run_demo(out, n_bars=6, music_seconds=20.0, video=False, html=True)
+    player = out / "music" / "player"
+    docs = {}
+    for path in sorted(player.glob("trajectory-*.json")):
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        docs[doc["model"]] = doc
+    assert len(docs) == 5
+    p = open_page((player / "index.html").as_uri())
+    assert p.js("ictusTest.models()") == list(docs)
+    for t in (1.0, 7.3, 15.9):
+        assert_hand_matches(docs[p.js("ictusTest.model()")], p.seek_and_draw(t))
+    result = p.js(PLAY_AND_SAMPLE, [3.0, 1.0])
+    assert result["advanced"] > 0.5
+    for sample in result["samples"]:
+        assert_hand_matches(docs[p.js("ictusTest.model()")], sample)
+    screenshot(p, "demo")
+    assert p.errors == []
