@@ -7,8 +7,10 @@ plot, the MP4 and, on request, the web player.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ictus.conduct import Performance, Progress
+if TYPE_CHECKING:  # the CLI imports the file names below without loading the pipeline
+    from ictus.conduct import Performance, Progress
 
 TRAJECTORY_CSV = "trajectory.csv"
 BEATS_TXT = "beats.txt"
