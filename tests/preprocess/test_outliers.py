@@ -108,3 +108,23 @@ def test_finds_the_simulators_warm_up_and_cool_down_cycles(model):
     report = find_outliers(preprocess(rec, drop_first=0, drop_last=0))
     assert sorted(report.bars[:2].tolist()) == [0, 19]  # the two most outlying
     assert report.n_outliers <= 4
+
+
+def test_provenance_of_flagged_and_dropped_cycles():
+    from ictus.preprocess.outliers import flag_outliers
+
+    t, data = _cycles(n_cycles=10)
+    data[3] *= 0.3
+    meta = {"preprocess": {"excluded_bars": {"0": "first"}, "cycle_means": np.arange(10.0)[:, None].tolist()}}
+    g = _gestures(data, t).replace(metadata=meta)
+    flagged, report = flag_outliers(g)
+    assert flagged.n_cycles == 10 and flagged.metadata["outliers"]["dropped"] is False
+    assert list(flagged.metadata["outliers"]["scores"]) == ["4"]  # bar 4 = cycle 3
+    kept, _ = drop_outliers(g, report)
+    assert kept.metadata["outliers"]["dropped"] is True and kept.metadata["outlier_bars"] == [4]
+    assert kept.metadata["preprocess"]["excluded_bars"] == {"0": "first", "4": "outlier"}
+    assert [m[0] for m in kept.metadata["preprocess"]["cycle_means"]] == [0, 1, 2, 4, 5, 6, 7, 8, 9]
+    assert g.metadata["preprocess"]["excluded_bars"] == {"0": "first"}  # the input is not changed
+    other = _gestures(data[::-1].copy(), t)
+    with pytest.raises(DataError, match="find the outliers of these gestures"):
+        drop_outliers(other.replace(bars=other.bars + 100), report)

@@ -118,3 +118,61 @@ def test_first_and_last_are_counted_among_recorded_bars(take):
     assert g.bars.tolist() == list(range(1, 39))
     reasons = g.metadata["preprocess"]["excluded_bars"]
     assert reasons == {"0": "first", "39": "last", "40": "outside recording", "41": "outside recording"}
+
+
+def _rotated_y_up(take, *, swap=True, metadata=None):
+    z_to_y = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])  # (X, Y, Z) → (X, Z, -Y)
+    chest = take.chest[:, [1, 0, 2]] if swap else take.chest
+    return Recording(
+        hand=take.hand @ z_to_y.T,
+        chest=chest @ z_to_y.T,
+        sample_rate=take.sample_rate,
+        beat_times=take.beat_times,
+        metadata={} if metadata is None else metadata,
+    )
+
+
+def test_auto_up_is_robust_to_a_wrong_or_missing_declaration(take):
+    from ictus.errors import QualityWarning
+
+    reference = preprocess(take).data
+    # declared right: used as is
+    g = preprocess(_rotated_y_up(take, metadata={"lab_up": "y", "lab_up_source": "test"}))
+    info = g.metadata["preprocess"]["lab_up"]
+    assert info["used"] == "y" and info["source"] == "metadata: test" and info["alignment"] > 0.95
+    np.testing.assert_allclose(g.data, reference, atol=1e-9)
+    # declared wrong (a Motive export in the Z-up convention, or a mislabelled file): warned, then detected
+    wrong = _rotated_y_up(take, metadata={"lab_up": "z", "lab_up_source": "Qualisys default"})
+    with pytest.warns(
+        QualityWarning, match=r"says the lab's up axis is z \(Qualisys default\) but the chest's"
+    ):
+        g = preprocess(wrong)
+    assert g.metadata["preprocess"]["lab_up"]["used"] == "y"
+    assert g.metadata["preprocess"]["lab_up"]["doubted"] == "z"
+    np.testing.assert_allclose(g.data, reference, atol=1e-9)
+    # not declared: the lab axis closest to the chest's vertical, taken positive
+    g = preprocess(_rotated_y_up(take))
+    assert g.metadata["preprocess"]["lab_up"]["source"].startswith("detected")
+    np.testing.assert_allclose(g.data, reference, atol=1e-9)
+    # a given axis wins, with a warning when the chest disagrees with it
+    with pytest.warns(QualityWarning, match=r"the chest's vertical is 9\d° from the given up axis x"):
+        preprocess(take, up="x")
+    g = preprocess(_rotated_y_up(take), up="-y")  # a deliberate "-y" turns the pattern upside down
+    assert g.metadata["preprocess"]["lab_up"] == {
+        "used": "-y", "source": "given", "alignment": pytest.approx(1.0, abs=0.05), "flipped": False
+    }  # fmt: skip
+    np.testing.assert_allclose(g.data, -reference, atol=1e-9)
+
+
+def test_auto_up_without_a_clear_vertical_trusts_the_marker_order(take):
+    from ictus.preprocess.pipeline import resolve_up
+
+    tilted = np.tile([0.5, 0.5, np.sqrt(0.5)], (5, 1))  # 45° from z, 60° from x and y: no clear vertical
+    vec, info = resolve_up("auto", {}, tilted)
+    assert vec is None and info["source"].startswith("none")
+    vec, info = resolve_up("auto", {}, tilted * [1, 1, 1.6])  # 28° from z: detected
+    assert vec.tolist() == [0, 0, 1] and info["used"] == "z"
+    vec, info = resolve_up("auto", {}, np.full((4, 3), np.nan))  # no valid chest frame
+    assert vec is None and info["used"] is None
+    vec, info = resolve_up(None, {"lab_up": "z"}, tilted)
+    assert vec is None and info["source"].startswith("none: chest marker order")

@@ -77,6 +77,8 @@ def test_errors():
     )
     with pytest.raises(DataError, match="the gesture is 2-D but the cycles are 3-D"):
         local_feature(g3, feature="deviation", gesture=_gesture(g))
+    with pytest.raises(DataError, match="the gesture is in 4/4 but the cycles are in 3/4"):
+        local_feature(g.replace(meter=3), feature="deviation", gesture=_gesture(g))
 
 
 @pytest.mark.parametrize("feature", ["speed", "jerk", "deviation"])

@@ -10,6 +10,7 @@ from ictus.render.preprocess_figures import (
     plot_model,
     plot_models,
     plot_normalisation,
+    plot_subjects,
 )
 from ictus.simulate import simulate
 
@@ -57,3 +58,16 @@ def test_plot_file_from_gestures_and_recording(tmp_path, sim):
 def test_models_figures(tmp_path):
     assert _is_png(plot_models(tmp_path / "m.png"))
     assert _is_png(plot_model(3, tmp_path / "m3.png"))
+
+
+def test_other_meter_models_and_subjects_figures(tmp_path):
+    import matplotlib.pyplot as plt
+
+    assert _is_png(plot_models(tmp_path / "meters.png", models=[6, 7]))
+    assert _is_png(plot_model(6, tmp_path / "m6.png"))
+    before = plt.get_fignums()
+    out = plot_subjects(tmp_path / "subjects.png", model="3/4-1", subjects=[1, 2, 3, 4])
+    assert _is_png(out) and plt.get_fignums() == before  # closed after saving
+    with pytest.raises(DataError, match="at least one subject"):
+        plot_subjects(tmp_path / "none.png", subjects=[])
+    assert not (tmp_path / "none.png").exists()

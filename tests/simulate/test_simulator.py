@@ -55,6 +55,36 @@ def test_ground_truth_matches_noise_free_output(model):
     np.testing.assert_allclose(sim.truth.warps, np.broadcast_to(sim.truth.t / 2.0, (6, 200)), atol=1e-12)
 
 
+@pytest.mark.parametrize(("model", "meter"), [("3/4-1", 3), (7, 2), (None, 3)])
+def test_other_meters_truth_matches_noise_free_output(model, meter):
+    sim = simulate(
+        model=model, meter=meter if model is None else None, n_bars=6, random_state=1, **NO_VARIABILITY
+    )
+    rec, tr = sim.recording, sim.truth
+    bar = meter * 0.5  # [s] at 120 BPM
+    assert rec.meter == meter and rec.n_bars == 6 and rec.beat_times.size == 6 * meter + 1
+    np.testing.assert_allclose(np.diff(rec.beat_times), 0.5)
+    assert rec.metadata["meter"] == meter and rec.metadata["model_key"] == f"{meter}/4-1"
+    assert tr.meter == meter and tr.bar_duration == bar and tr.template.shape == (round(bar * 100), 4)
+    np.testing.assert_allclose(tr.goal_times, np.arange(meter) * 0.5)
+    np.testing.assert_allclose(tr.extremity_times, np.mod(np.arange(meter) * 0.5 - 0.25, bar))
+    g = preprocess(rec, n_samples=tr.t.size)
+    assert g.meter == meter and g.shape == (4, round(bar * 100), 4)
+    np.testing.assert_allclose(g.goal_times, tr.goal_times)
+    np.testing.assert_allclose(g.positions, np.broadcast_to(tr.template[:, :2], g.positions.shape), atol=1e-9)
+    err = np.abs(g.velocities - tr.template[None, :, 2:]).max()
+    assert err < 0.04 * np.abs(tr.template[:, 2:]).max(), err
+
+
+def test_4_4_models_are_unchanged_by_the_meter_option():
+    a = simulate(model=1, n_bars=4, random_state=0)
+    b = simulate(model="4/4-1", meter=4, n_bars=4, random_state=0)
+    c = simulate(n_bars=4, random_state=0)
+    np.testing.assert_array_equal(a.recording.hand, b.recording.hand)
+    np.testing.assert_array_equal(a.recording.hand, c.recording.hand)
+    assert a.recording.meter == 4 and a.truth.extremity_times.shape == (4,)
+
+
 @pytest.mark.parametrize("lag", [0.25, 0.5])
 def test_beat_point_comes_lag_seconds_before_the_beat(lag):
     tr = simulate(model=1, n_bars=4, lag=lag, random_state=0, style=0.0, **NO_VARIABILITY).truth
@@ -102,7 +132,14 @@ def test_chest_frame_is_not_the_lab_frame():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"model": 7}, "model must be one of"),
+        ({"model": 8}, "model must be one of"),
+        ({"model": "3/4-2"}, "model must be one of"),
+        (
+            {"model": 6, "meter": 4},
+            r"model 6 \(3/4-1\) is a 3/4 pattern but meter=4 was asked; models for 4/4: 1",
+        ),
+        ({"meter": 5}, "no simulator model has 5 beats per bar"),
+        ({"meter": 0}, "meter must be"),
         ({"n_bars": 2}, "n_bars must be >= 3"),
         ({"tempo_bpm": 0}, "tempo_bpm must be a positive"),
         ({"sample_rate": 0.0}, "sample_rate must be a positive"),
@@ -133,3 +170,14 @@ def test_true_warps_explain_the_timing_of_every_cycle():
         np.testing.assert_allclose(g.positions[i], warped, atol=2e-3)
     # whereas the identity warp does not explain them
     assert np.abs(g.positions - tr.template[None, :, :2]).max() > 0.01
+
+
+def test_y_up_lab():
+    z = simulate(model=1, n_bars=5, random_state=0)
+    y = simulate(model=1, n_bars=5, random_state=0, lab_up="y")
+    assert y.recording.metadata["lab_up"] == "y"
+    np.testing.assert_allclose(y.recording.hand[..., 1], z.recording.hand[..., 2])
+    np.testing.assert_allclose(y.recording.chest[..., 2], -z.recording.chest[..., 1])
+    np.testing.assert_allclose(preprocess(y.recording).data, preprocess(z.recording).data, atol=1e-9)
+    with pytest.raises(ParameterError, match="lab_up must be 'z' or 'y'"):
+        simulate(n_bars=4, lab_up="x")

@@ -1,4 +1,4 @@
-"""`ictus plot`: the paper's Fig. 4 (all normalised cycles) and Fig. 3 (the two normalisations)."""
+"""`ictus plot`: the paper's Fig. 4 (all normalised cycles), Fig. 3 (the two normalisations) and the heat-map."""
 
 from __future__ import annotations
 
@@ -15,31 +15,99 @@ def register(app: typer.Typer) -> None:
         source: Path | None = typer.Argument(
             None, help="Gestures (.npz from `ictus preprocess`) or a recording (.npz); omit with --models."
         ),
-        out: Path = typer.Option(..., "--out", "-o", help="Figure to write (.png); Fig. 3 goes beside it."),
+        out: Path | None = typer.Option(
+            None, "--out", "-o", help="Fig. 4 to write (.png); Fig. 3 goes beside it."
+        ),
         models: bool = typer.Option(False, "--models", help="Draw the five simulator models instead."),
+        subjects: str | None = typer.Option(
+            None, "--subjects", help="Draw one simulator model by these subjects instead, e.g. 1,2,3,4."
+        ),
+        model: str = typer.Option("1", "--model", help="The model for --subjects: 1–7 or a key like 3/4-1."),
+        heatmap: Path | None = typer.Option(
+            None, "--heatmap", help="Also (or only) draw the gesture heat-map there (.png)."
+        ),
+        feature: str = typer.Option(
+            "speed", "--feature", help="Heat-map feature: speed (m/s), jerk (m/s³) or deviation (m)."
+        ),
+        gesture: Path | None = typer.Option(
+            None, "--gesture", help="Learned gesture JSON: drawn on the heat-map; needed for deviation."
+        ),
+        outlier_threshold: float = typer.Option(
+            3.5, "--outlier-threshold", help="Robust z-score of the outliers flagged on the heat-map."
+        ),
     ) -> None:
-        """Plot gestures: OUT is Fig. 4, OUT-normalisation.png is Fig. 3 (when the raw cycles are known)."""
+        """Plot gestures: OUT is Fig. 4, OUT-normalisation.png is Fig. 3 (when the raw cycles are known);
+        --heatmap draws a local feature along every cycle."""
         from ictus.cli._progress import console
         from ictus.errors import ParameterError
         from ictus.io.atomic import refuse_overwrite_inputs
         from ictus.render import preprocess_figures as figs
 
         con = console()
-        if out.suffix.lower() != ".png":
-            raise ParameterError(f"--out {out} must end in .png")
+        for name, target in (("--out", out), ("--heatmap", heatmap)):
+            if target is not None and target.suffix.lower() != ".png":
+                raise ParameterError(f"{name} {target} must end in .png")
+        if out is None and heatmap is None:
+            raise ParameterError("give --out FIG.png and/or --heatmap HEAT.png")
+        if subjects is not None:
+            if out is None:
+                raise ParameterError("--subjects needs --out FIG.png")
+            try:
+                chosen = [int(v) for v in subjects.split(",") if v.strip()]
+            except ValueError:
+                raise ParameterError(
+                    f"--subjects must be comma-separated integers like 1,2,3,4, got {subjects!r}"
+                ) from None
+            if not chosen or min(chosen) < 0:
+                raise ParameterError(f"--subjects must list subjects >= 0, got {subjects!r}")
+            from ictus.simulate.models import get_model
+
+            mdl = get_model(int(model) if model.strip().isdigit() else model)
+            figs.plot_subjects(out, model=mdl.number, subjects=chosen)
+            con.print(f"wrote {out}")
+            return
         if models:
+            if out is None:
+                raise ParameterError("--models needs --out FIG.png")
             figs.plot_models(out)
             con.print(f"wrote {out}")
             return
         if source is None:
             raise ParameterError("give a gestures or recording .npz to plot (or --models)")
-        fig3 = figs.normalisation_path(out)
-        refuse_overwrite_inputs(out, [source])
-        refuse_overwrite_inputs(fig3, [source])
-        written = figs.plot_file(source, out)
-        for path in written:
-            con.print(f"wrote {path}")
-        if len(written) == 1:
-            con.print(
-                "[yellow]note:[/] Fig. 3 needs the raw cycles (cycle-mean gestures or a recording); skipped"
+        inputs = [source] + ([gesture] if gesture is not None else [])
+        targets = [] if out is None else [out, figs.normalisation_path(out)]
+        if heatmap is not None:
+            from ictus.render.heatmap import check_feature
+
+            check_feature(feature, gesture)
+            if not outlier_threshold > 0:
+                raise ParameterError(
+                    f"--outlier-threshold must be a positive z-score, got {outlier_threshold:g}"
+                )
+            targets.append(heatmap)
+        for target in targets:
+            refuse_overwrite_inputs(target, inputs)
+        if len({t.resolve() for t in targets}) < len(targets):
+            raise ParameterError("--out, its Fig. 3 and --heatmap must be different files")
+        if gesture is not None:
+            from ictus.learn.gesture import GeneralisedGesture
+
+            loaded_gesture = GeneralisedGesture.load(gesture)  # fail on a bad gesture before drawing
+        else:
+            loaded_gesture = None
+        if heatmap is not None:
+            from ictus.render.heatmap import plot_heatmap_file
+
+            path, bars = plot_heatmap_file(
+                source, heatmap, feature=feature, gesture=loaded_gesture, threshold=outlier_threshold
             )
+            flagged = ", ".join(str(b) for b in bars) or "none"
+            con.print(f"wrote {path} ({feature}; outlier bars flagged: {flagged})")
+        if out is not None:
+            written = figs.plot_file(source, out)
+            for path in written:
+                con.print(f"wrote {path}")
+            if len(written) == 1:
+                con.print(
+                    "[yellow]note:[/] Fig. 3 needs the raw cycles (cycle-mean gestures or a recording); skipped"
+                )

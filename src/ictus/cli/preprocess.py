@@ -41,12 +41,23 @@ def register(app: typer.Typer) -> None:
         first_beat: float | None = typer.Option(
             None, "--first-beat", help="Time of the first beat, s (with --bpm)."
         ),
-        meter: int = typer.Option(4, "--meter", help="Beats per bar."),
+        meter: int | None = typer.Option(
+            None, "--meter", help="Beats per bar (default: an .npz recording's own, else 4)."
+        ),
         unit: str | None = typer.Option(None, "--unit", help="Override the file's length unit (mm, cm, m)."),
         up: str = typer.Option(
             "auto",
             "--up",
             help="Lab vertical (x, y, z, -y …); auto = the file's metadata, else chest marker order.",
+        ),
+        drop: bool = typer.Option(
+            False, "--drop-outliers", help="Drop the outlier cycles (they are always reported)."
+        ),
+        outlier_threshold: float = typer.Option(
+            3.5, "--outlier-threshold", help="Robust z-score above which a cycle is an outlier."
+        ),
+        no_outliers: bool = typer.Option(
+            False, "--no-outlier-check", help="Skip the outlier screening altogether."
         ),
     ) -> None:
         """Project, differentiate, segment and normalise a recording into gestures."""
@@ -59,7 +70,12 @@ def register(app: typer.Typer) -> None:
         from ictus.io.npz import save_gestures
         from ictus.io.readers import read_recording
         from ictus.preprocess import preprocess
+        from ictus.preprocess.outliers import drop_outliers, find_outliers, flag_outliers
 
+        if no_outliers and drop:
+            raise ParameterError("--drop-outliers and --no-outlier-check exclude each other; give one")
+        if not outlier_threshold > 0:
+            raise ParameterError(f"--outlier-threshold must be a positive z-score, got {outlier_threshold:g}")
         if out.suffix != ".npz":
             raise ParameterError(f"--out {out} must end in .npz")
         inputs = [recording] + ([beats] if beats is not None else [])
@@ -93,6 +109,10 @@ def register(app: typer.Typer) -> None:
             )
         for w in caught:
             con.print(f"[yellow]warning:[/] {w.message}")
+        report = None
+        if not no_outliers:
+            report = find_outliers(gestures, threshold=outlier_threshold)
+            gestures, report = (drop_outliers if drop else flag_outliers)(gestures, report)
         save_gestures(gestures, out)
         if csv is not None:
             gestures_to_csv(gestures, csv)
@@ -102,4 +122,15 @@ def register(app: typer.Typer) -> None:
             f"[bold]gestures[/] {gestures.shape} ({gestures.normalisation}, channels {', '.join(gestures.channels)}) "
             f"from {rec.n_bars} bars; dropped bars: {dropped}"
         )
+        lab_up = gestures.metadata["preprocess"].get("lab_up", {})
+        if lab_up.get("used"):
+            con.print(f"  lab vertical: {lab_up['used']} ({lab_up['source']})")
+        elif lab_up:
+            con.print(f"  lab vertical: unknown ({lab_up['source']})")
+        if report is not None:
+            colour = "yellow" if report.n_outliers else "green"
+            action = ""
+            if report.n_outliers:
+                action = " — dropped" if drop else " — kept (use --drop-outliers to drop them)"
+            con.print(f"  [{colour}]outliers:[/] {report.summary()}{action}")
         con.print(f"  wrote {out}" + (f" and {csv}" if csv is not None else ""))

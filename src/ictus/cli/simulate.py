@@ -38,7 +38,15 @@ def register(app: typer.Typer) -> None:
     @app.command("simulate")
     def simulate_cmd(
         out: Path = typer.Option(..., "--out", "-o", help="Recording to write (.npz)."),
-        model: int = typer.Option(1, "--model", "-m", help="Conducting model 1–5."),
+        model: str | None = typer.Option(
+            None,
+            "--model",
+            "-m",
+            help="Conducting model: 1–5 (4/4), 6 (3/4), 7 (2/4), or a key such as 3/4-1 (default 1).",
+        ),
+        meter: int | None = typer.Option(
+            None, "--meter", help="Beats per bar (4, 3, 2): the first model of that meter unless --model."
+        ),
         subject: int = typer.Option(1, "--subject", "-s", help="Subject whose style is simulated."),
         bars: int = typer.Option(40, "--bars", help="Number of metronome bars (>= 3)."),
         seed: int = typer.Option(0, "--seed", help="Seed of the take's random variations."),
@@ -47,6 +55,9 @@ def register(app: typer.Typer) -> None:
         lag: float = typer.Option(0.25, "--lag", help="Seconds by which the beat points precede the beats."),
         dropouts: float = typer.Option(
             0.0, "--dropouts", help="Marker drop-outs per second per marker (0 = off)."
+        ),
+        lab_up: str = typer.Option(
+            "z", "--lab-up", help="The lab's vertical: z (Qualisys, C3D) or y (Motive)."
         ),
         ideal: bool = typer.Option(
             False, "--ideal", help="Switch every random variation off (noise-free take)."
@@ -77,8 +88,13 @@ def register(app: typer.Typer) -> None:
         if dropouts:
             realism["dropout_rate"] = dropouts
         realism.update(_parse_params(param))
+        model_id: int | str | None = model
+        if model is not None and model.strip().isdigit():
+            model_id = int(model)
         sim = simulate(
-            model=model,
+            model=model_id,
+            meter=meter,
+            lab_up=lab_up,
             subject=subject,
             n_bars=bars,
             tempo_bpm=tempo,
@@ -95,7 +111,8 @@ def register(app: typer.Typer) -> None:
         rec = sim.recording
         con = console()
         con.print(
-            f"[bold]simulated[/] model {rec.metadata['model']} ({rec.metadata['model_name']}), subject {subject}, "
+            f"[bold]simulated[/] model {rec.metadata['model']} ({rec.metadata['model_key']}, "
+            f"{rec.metadata['model_name']}), subject {subject}, "
             f"seed {seed}: {rec.n_bars} bars at {tempo:g} BPM, {rec.n_frames} frames at {rate:g} Hz "
             f"({rec.duration:.1f} s), hand {rec.hand.shape[1]} + chest {rec.chest.shape[1]} markers"
         )

@@ -15,7 +15,7 @@ import numpy as np
 
 from ictus.errors import FormatError
 from ictus.io.atomic import atomic_path
-from ictus.io.take import Take, canonical_unit, unit_scale
+from ictus.io.take import Take, canonical_unit, parse_up, unit_scale, up_metadata
 
 logger = logging.getLogger(__name__)
 
@@ -155,6 +155,7 @@ def read_c3d(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     }
     if truncated:
         meta["truncated"] = truncated
+    meta.update(_screen_axes(params, source))
     return Take(
         marker_names=tuple(labels),
         positions=xyz,
@@ -167,10 +168,31 @@ def read_c3d(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     )
 
 
+def _screen_axes(params: dict[str, Any], source: str) -> dict[str, str]:
+    """``lab_up`` from ``POINT:Y_SCREEN`` (the axis drawn upwards on screen), when the file has it."""
+    out: dict[str, str] = {}
+    for name in ("X_SCREEN", "Y_SCREEN"):
+        value = _param(params, "POINT", name)
+        text = str(value[0]).strip() if value is not None and len(value) else ""
+        if not text:
+            continue
+        try:
+            axis = parse_up(text, source=f"{source} (POINT:{name})")
+        except FormatError as exc:
+            logger.warning("%s; ignored", exc)
+            continue
+        if name == "Y_SCREEN":
+            out.update(up_metadata(axis, "C3D POINT:Y_SCREEN"))
+        else:
+            out["lab_x_screen"] = axis
+    return out
+
+
 def write_c3d(take: Take, path: str | os.PathLike, *, unit: str = "mm") -> Path:
     """Write ``take`` as a C3D file (float points, ``POINT:UNITS`` = ``unit``), atomically.
 
-    Gaps are written as NaN (residual -1). Rigid-body groups are not stored (C3D has no such group).
+    Gaps are written as NaN (residual -1). Rigid-body groups are not stored (C3D has no such group). A known
+    ``metadata["lab_up"]`` is written as ``POINT:Y_SCREEN`` (with an ``X_SCREEN`` across it).
     """
     import ezc3d
 
@@ -180,6 +202,13 @@ def write_c3d(take: Take, path: str | os.PathLike, *, unit: str = "mm") -> Path:
     c3d["parameters"]["POINT"]["RATE"]["value"] = [float(take.sample_rate)]
     c3d["parameters"]["POINT"]["LABELS"]["value"] = list(take.marker_names)
     c3d.add_parameter("POINT", "UNITS", [canonical_unit(unit)])
+    up = take.metadata.get("lab_up")
+    if up is not None:
+        up = parse_up(up, source=str(path))
+        across = next(a for a in "xyz" if a != up.lstrip("-"))
+        sign = "-" if up.startswith("-") else "+"
+        c3d.add_parameter("POINT", "X_SCREEN", [f"+{across.upper()}"])
+        c3d.add_parameter("POINT", "Y_SCREEN", [f"{sign}{up.lstrip('-').upper()}"])
     pts = np.ones((4, take.n_markers, take.n_frames))
     pts[:3] = np.transpose(take.positions / scale, (2, 1, 0))
     c3d["data"]["points"] = pts

@@ -16,7 +16,7 @@ import numpy as np
 from ictus.errors import FormatError
 from ictus.io._table import at, check_times, check_times_match_rate, numeric_block, read_text
 from ictus.io.atomic import atomic_open
-from ictus.io.take import Take, unit_scale
+from ictus.io.take import Take, parse_up, unit_scale, up_metadata
 
 logger = logging.getLogger(__name__)
 
@@ -206,6 +206,16 @@ def read_motive(path: str | os.PathLike, *, unit: str | None = None) -> Take:
         "rotation_type": settings.get("Rotation Type", ""),
         "coordinate_space": settings.get("Coordinate Space", ""),
     }
+    # Motive's lab is Y-up; its CSV header does not record the export's axis convention. ictus's writer adds
+    # an "Up Axis" pair when the take is not Y-up, and a file that has one is believed.
+    if settings.get("Up Axis", "").strip():
+        meta.update(
+            up_metadata(parse_up(settings["Up Axis"], source=at(source, 1)), "Motive header 'Up Axis'")
+        )
+    else:
+        meta.update(
+            up_metadata("y", "Motive default (Y up; the CSV header does not record the axis convention)")
+        )
     return Take(
         marker_names=tuple(point_names),
         positions=xyz[:, point_cols],
@@ -292,6 +302,9 @@ def write_motive(
         ("Length Units", _UNIT_NAMES[{1.0: "m", 0.01: "cm", 0.001: "mm"}[scale]]),
         ("Coordinate Space", "Global"),
     ]
+    up = take.metadata.get("lab_up")
+    if up is not None and parse_up(up, source=str(path)) != "y":
+        settings.append(("Up Axis", parse_up(up, source=str(path)).upper()))
     kinds, names, ids, comps, axes = [], [], [], [], []
     blocks: list[np.ndarray] = []
 

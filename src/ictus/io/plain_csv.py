@@ -22,7 +22,7 @@ import numpy as np
 from ictus.errors import FormatError
 from ictus.io._table import at, check_times, check_times_match_rate, numeric_block, rate_from_times, read_text
 from ictus.io.atomic import atomic_open
-from ictus.io.take import Take, canonical_unit, unit_scale
+from ictus.io.take import Take, canonical_unit, parse_up, unit_scale, up_metadata
 
 _AXIS = re.compile(r"^(?P<name>.+?)[_ .](?P<axis>[xyzXYZ])$")
 _DIRECTIVE = re.compile(r"^#\s*(?P<key>[A-Za-z_ ]+?)\s*[:=]\s*(?P<value>.*)$")
@@ -35,7 +35,8 @@ def read_plain_csv(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     ----------
     path : path
         The file. ``#`` lines before the column row are comments or directives: ``# rate: 100`` (Hz),
-        ``# unit: mm`` (default m), ``# first_frame: 1``, ``# rigid_body: Name = m1 m2 m3`` (repeatable).
+        ``# unit: mm`` (default m), ``# first_frame: 1``, ``# rigid_body: Name = m1 m2 m3`` (repeatable),
+        ``# up: z`` (the lab's vertical axis, optional: ``x``, ``y``, ``z``, ``-x`` …).
         The column row holds optional ``frame`` and ``time`` (s) columns, then ``<marker>_x, _y, _z``
         triples. Comma-separated; semicolons or tabs are accepted when the column row has no comma.
     unit : str, optional
@@ -153,7 +154,9 @@ def read_plain_csv(path: str | os.PathLike, *, unit: str | None = None) -> Take:
         first_frame = int(frames[0])
     file_unit = unit or directives.get("unit", "m")
     xyz = values[:, len(lead) :].reshape(len(rows), len(names), 3) * unit_scale(file_unit, source=source)
-    meta = {k: v for k, v in directives.items() if k not in ("rate", "unit", "first_frame")}
+    meta = {k: v for k, v in directives.items() if k not in ("rate", "unit", "first_frame", "up")}
+    if directives.get("up", "").strip():
+        meta.update(up_metadata(parse_up(directives["up"], source=source), "plain CSV '# up' line"))
     return Take(
         marker_names=tuple(names),
         positions=xyz,
@@ -184,6 +187,8 @@ def write_plain_csv(take: Take, path: str | os.PathLike, *, unit: str = "m") -> 
         fh.write(f"# rate: {take.sample_rate:.10g}\n")
         fh.write(f"# unit: {canonical_unit(unit)}\n")
         fh.write(f"# first_frame: {take.first_frame}\n")
+        if take.metadata.get("lab_up") is not None:
+            fh.write(f"# up: {parse_up(take.metadata['lab_up'], source=str(path))}\n")
         for body, members in take.rigid_bodies.items():
             fh.write(f"# rigid_body: {body} = {', '.join(members)}\n")
         fh.write(",".join(["time", *(f"{n}_{a}" for n in take.marker_names for a in "xyz")]) + "\n")

@@ -15,7 +15,7 @@ import numpy as np
 from ictus.errors import FormatError
 from ictus.io._table import at, check_times, check_times_match_rate, numeric_block, read_text
 from ictus.io.atomic import atomic_open
-from ictus.io.take import Take, unit_scale
+from ictus.io.take import Take, unit_scale, up_metadata
 
 _KEY = re.compile(r"^[A-Z][A-Z0-9_]*$")
 
@@ -185,6 +185,7 @@ def read_qualisys(path: str | os.PathLike, *, unit: str | None = None) -> Take:
         meta["trajectory_types"] = [t for t in header["TRAJECTORY_TYPES"] if t]
     if events:
         meta["events"] = events
+    meta.update(up_metadata("z", "Qualisys default (Z up; the 3-D TSV does not record the axes)"))
     return Take(
         marker_names=tuple(names),
         positions=xyz,

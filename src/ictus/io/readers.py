@@ -210,6 +210,10 @@ def recording_from_take(
         "chest_markers": list(selection.chest),
         "beats": beat_source.description,
     }
+    # the lab's vertical when the format tells (or its convention implies it): preprocess(up="auto") uses it
+    for key in ("lab_up", "lab_up_source"):
+        if key in take.metadata:
+            metadata[key] = take.metadata[key]
     try:
         return Recording(
             hand=hand_xyz,
@@ -231,7 +235,7 @@ def read_recording(
     beats: str | os.PathLike | None = None,
     bpm: float | None = None,
     first_beat: float | None = None,
-    meter: int = 4,
+    meter: int | None = None,
     unit: str | None = None,
 ) -> Recording:
     """Read ``path`` into a :class:`Recording`.
@@ -247,8 +251,8 @@ def read_recording(
         Beat-time file, or an audio file of the metronome, overriding the file's own beats.
     bpm, first_beat : float, optional
         A metronome tempo (and first beat time, s) instead of a beat file.
-    meter : int
-        Beats per bar.
+    meter : int, optional
+        Beats per bar; default: an ``.npz`` recording's own meter, else 4.
     unit : str, optional
         Override the file's length unit (``mm``, ``cm``, ``m``).
 
@@ -280,6 +284,8 @@ def read_recording(
             recording = recording_from_arrays(arrays, path)
         except DataError as exc:
             raise DataError(f"{path}: {exc}") from None
+        if meter is None:
+            meter = recording.meter
         if beats is None and bpm is None and first_beat is None and meter == recording.meter:
             return recording
         if beats is None and bpm is None:
@@ -309,6 +315,8 @@ def read_recording(
             meter=meter,
             metadata={**recording.metadata, "beats": found.description},
         )
+    if meter is None:
+        meter = 4
     take = read_take(path, unit=unit, format=fmt)
     logger.info(
         "%s: %s take, %d markers, %d frames at %g Hz",

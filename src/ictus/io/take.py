@@ -55,6 +55,30 @@ def canonical_unit(unit: str, *, source: str = "file") -> str:
     return {1.0: "m", 0.01: "cm", 0.001: "mm"}[unit_scale(unit, source=source)]
 
 
+_UP_AXES = ("x", "y", "z")
+
+
+def parse_up(value: object, *, source: str = "file") -> str:
+    """A lab-vertical axis as ictus writes it: ``"+Z"``, ``"Z"``, ``" z"`` → ``"z"``; ``"-Y"`` → ``"-y"``.
+
+    Raises
+    ------
+    FormatError
+        If ``value`` is not one of x, y, z with an optional sign.
+    """
+    text = str(value).strip().lower().replace(" ", "")
+    sign = "-" if text.startswith("-") else ""
+    axis = text.lstrip("+-")
+    if axis not in _UP_AXES or text.count("-") + text.count("+") > 1:
+        raise FormatError(f"{source}: the lab's up axis {value!r} is not one of +X, +Y, +Z, -X, -Y, -Z")
+    return sign + axis
+
+
+def up_metadata(up: str, how: str) -> dict[str, str]:
+    """``{"lab_up": up, "lab_up_source": how}``: what a reader records about the lab's vertical."""
+    return {"lab_up": up, "lab_up_source": how}
+
+
 @dataclass(frozen=True)
 class Gap:
     """A run of missing frames of one marker: ``n_frames`` frames from frame index ``start`` (0-based)."""

@@ -186,13 +186,66 @@ def find_outliers(
     return report
 
 
+def outlier_metadata(report: OutlierReport, *, dropped: bool) -> dict:
+    """The report as JSON-ready provenance for ``Gestures.metadata["outliers"]``.
+
+    Returns
+    -------
+    dict
+        ``threshold``, ``aligned``, ``dropped`` (whether the flagged cycles were removed), ``scores``
+        ``{bar: robust z}`` of every flagged bar (most outlying first) and ``median_distance`` (standardised
+        units).
+    """
+    return {
+        "method": "robust z of the RMS distance to the median cycle"
+        + (" after DTW alignment" if report.aligned else ""),
+        "threshold": float(report.threshold),
+        "aligned": bool(report.aligned),
+        "dropped": bool(dropped),
+        "scores": {
+            str(int(b)): round(float(report.scores[i]), 3)
+            for b, i in zip(report.bars, report.outliers, strict=True)
+        },
+        "median_distance": float(np.median(report.distances)),
+    }
+
+
+def flag_outliers(
+    gestures: Gestures, report: OutlierReport | None = None, **kwargs
+) -> tuple[Gestures, OutlierReport]:
+    """Record the outlier report in the metadata without removing anything.
+
+    ``report`` defaults to :func:`find_outliers` ``(gestures, **kwargs)``; the returned gestures have the same
+    cycles and ``metadata["outliers"]`` (see :func:`outlier_metadata`, ``dropped`` False).
+    """
+    if report is None:
+        report = find_outliers(gestures, **kwargs)
+    _check_report(gestures, report)
+    metadata = dict(gestures.metadata)
+    metadata["outliers"] = outlier_metadata(report, dropped=False)
+    return gestures.replace(metadata=metadata), report
+
+
+def _check_report(gestures: Gestures, report: OutlierReport) -> None:
+    if report.distances.size != gestures.n_cycles or not np.array_equal(
+        report.bars, np.asarray(gestures.bars)[report.outliers]
+    ):
+        raise DataError(
+            f"the outlier report covers {report.distances.size} cycles but the gestures have {gestures.n_cycles}"
+            " (or other bars); find the outliers of these gestures"
+        )
+
+
 def drop_outliers(
     gestures: Gestures, report: OutlierReport | None = None, **kwargs
 ) -> tuple[Gestures, OutlierReport]:
     """Remove the outlier cycles; returns the kept gestures and the report.
 
-    ``report`` defaults to :func:`find_outliers` ``(gestures, **kwargs)``. The dropped bars are recorded in
-    ``metadata["outlier_bars"]``.
+    ``report`` defaults to :func:`find_outliers` ``(gestures, **kwargs)``. Provenance: the dropped bars are
+    recorded in ``metadata["outlier_bars"]`` (sorted), the report in ``metadata["outliers"]``
+    (:func:`outlier_metadata`, ``dropped`` True), and, when the gestures come from
+    :func:`~ictus.preprocess.preprocess`, each dropped bar joins ``metadata["preprocess"]["excluded_bars"]``
+    with the reason ``"outlier"``.
 
     Raises
     ------
@@ -201,10 +254,7 @@ def drop_outliers(
     """
     if report is None:
         report = find_outliers(gestures, **kwargs)
-    if report.distances.size != gestures.n_cycles:
-        raise DataError(
-            f"the outlier report covers {report.distances.size} cycles but the gestures have {gestures.n_cycles}"
-        )
+    _check_report(gestures, report)
     keep = np.setdiff1d(np.arange(gestures.n_cycles), report.outliers)
     if keep.size < 3:
         raise DataError(
@@ -213,5 +263,16 @@ def drop_outliers(
         )
     metadata = dict(gestures.metadata)
     metadata["outlier_bars"] = sorted(int(b) for b in report.bars)
+    metadata["outliers"] = outlier_metadata(report, dropped=True)
+    pre = metadata.get("preprocess")
+    if isinstance(pre, dict):
+        pre = dict(pre)
+        excluded = {str(k): v for k, v in dict(pre.get("excluded_bars", {})).items()}
+        excluded.update({str(int(b)): "outlier" for b in report.bars})
+        pre["excluded_bars"] = dict(sorted(excluded.items(), key=lambda kv: int(kv[0])))
+        means = pre.get("cycle_means")
+        if means is not None and len(means) == gestures.n_cycles:
+            pre["cycle_means"] = [means[int(i)] for i in keep]
+        metadata["preprocess"] = pre
     kept = gestures.replace(data=gestures.data[keep], bars=gestures.bars[keep], metadata=metadata)
     return kept, report

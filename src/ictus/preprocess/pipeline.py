@@ -9,7 +9,7 @@ from __future__ import annotations
 import logging
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import binary_dilation
@@ -21,7 +21,7 @@ from ictus.preprocess.derivative import derivative, window_length
 from ictus.preprocess.gaps import fill_gaps
 from ictus.preprocess.normalise import method_name
 from ictus.preprocess.normalise import normalise as apply_normalisation
-from ictus.preprocess.plane import coronal_frame, hand_centre, project
+from ictus.preprocess.plane import coronal_frame, hand_centre, project, up_vector
 from ictus.preprocess.segment import bar_lines, segment
 
 logger = logging.getLogger(__name__)
@@ -47,6 +47,8 @@ class Cycles:
         Bars left out and why (``"first"``, ``"last"``, ``"gap"``, ``"outside recording"``).
     signal : array, shape (n_frames, n_dims)
         The continuous projected positions and velocities (long gaps linearly bridged).
+    lab_up : dict
+        How the lab's vertical was chosen (:func:`resolve_up`): ``used``, ``source``, ``alignment``.
     """
 
     data: np.ndarray
@@ -56,6 +58,110 @@ class Cycles:
     bar_duration: float
     excluded: dict[int, str]
     signal: np.ndarray
+    lab_up: dict = field(default_factory=dict)
+
+
+#: |cos| between the chest's in-plane vertical and a declared lab vertical below which the declaration is
+#: not believed (the chest would be tilted by more than 60°)
+MIN_UP_ALIGNMENT = 0.5
+#: |cos| a lab axis needs with the chest's vertical to be taken as the vertical when none is declared (37°)
+DETECT_UP_ALIGNMENT = 0.8
+
+
+def _median_direction(vectors: np.ndarray) -> np.ndarray | None:
+    ok = np.isfinite(vectors).all(axis=1)
+    if not ok.any():
+        return None
+    m = np.median(vectors[ok], axis=0)
+    norm = np.linalg.norm(m)
+    return m / norm if norm > 0 else None
+
+
+def _up_name(vec: np.ndarray) -> str:
+    k = int(np.argmax(np.abs(vec)))
+    if np.count_nonzero(vec) == 1:
+        return ("-" if vec[k] < 0 else "") + "xyz"[k]
+    return "[" + ", ".join(f"{v:.3g}" for v in vec) + "]"
+
+
+def resolve_up(
+    up: str | np.ndarray | None, metadata: dict, vertical: np.ndarray
+) -> tuple[np.ndarray | None, dict]:
+    """Choose the lab's vertical used to orient the coronal frame (so that y points up).
+
+    Parameters
+    ----------
+    up : "auto", str, array (3,) or None
+        ``"auto"``: ``metadata["lab_up"]`` (which the readers and the simulator write) if the chest's vertical
+        agrees with it (``|cos| >= MIN_UP_ALIGNMENT``); otherwise — no declaration, or a wrong one (e.g. a
+        Motive export in the Z-up "measurement" convention) — the lab axis closest to the chest's vertical,
+        taken positive (every motion-capture convention has its up axis positive), if ``|cos| >=
+        DETECT_UP_ALIGNMENT``; else None. A given axis or vector is used as it is (a
+        :class:`~ictus.errors.QualityWarning` if the chest disagrees). None: trust the chest marker order.
+    metadata : dict
+        The recording's metadata.
+    vertical : array, shape (n_frames, 3)
+        The chest frame's vertical axis per frame (lab coordinates), sign from the marker order.
+
+    Returns
+    -------
+    (array (3,) or None, dict)
+        The unit up vector (or None) and ``{"used", "source", "alignment"}`` for the provenance
+        (``alignment`` = |cos| of the median chest vertical with it).
+    """
+    direction = _median_direction(vertical)
+
+    def alignment(vec: np.ndarray) -> float:
+        return float(abs(direction @ vec)) if direction is not None else float("nan")
+
+    if up is None:
+        return None, {"used": None, "source": "none: chest marker order (0 left, 1 right)", "alignment": None}
+    if not (isinstance(up, str) and up.strip().lower() == "auto"):
+        vec = up_vector(up)
+        a = alignment(vec)
+        if a < MIN_UP_ALIGNMENT:
+            warnings.warn(
+                f"the chest's vertical is {np.degrees(np.arccos(min(a, 1.0))):.0f}° from the given up axis "
+                f"{_up_name(vec)}; check --up (x, y, z, -y …) or use --up auto",
+                QualityWarning,
+                stacklevel=4,
+            )
+        return vec, {"used": _up_name(vec), "source": "given", "alignment": a}
+    declared = metadata.get("lab_up")
+    why = str(metadata.get("lab_up_source", "recording metadata"))
+    doubted = None
+    if declared is not None:
+        try:
+            vec = up_vector(declared)
+        except ParameterError:
+            logger.warning("recording metadata lab_up=%r is not an axis; ignored", declared)
+        else:
+            a = alignment(vec)
+            if not a < MIN_UP_ALIGNMENT:  # NaN (no valid frame) keeps the declaration
+                return vec, {"used": _up_name(vec), "source": f"metadata: {why}", "alignment": a}
+            doubted = (
+                f"the recording says the lab's up axis is {declared} ({why}) but the chest's vertical is "
+                f"{np.degrees(np.arccos(min(a, 1.0))):.0f}° from it"
+            )
+    vec, info = (
+        None,
+        {"used": None, "source": "none: chest marker order (0 left, 1 right)", "alignment": None},
+    )
+    if direction is not None:
+        k = int(np.argmax(np.abs(direction)))
+        if abs(direction[k]) >= DETECT_UP_ALIGNMENT:
+            vec = np.zeros(3)
+            vec[k] = 1.0
+            info = {
+                "used": "xyz"[k],
+                "source": "detected: the lab axis closest to the chest's vertical, taken positive",
+                "alignment": float(abs(direction[k])),
+            }
+    if doubted is not None:
+        instead = f"using +{info['used']} instead" if vec is not None else "trusting the chest marker order"
+        warnings.warn(f"{doubted}; {instead} (override with --up)", QualityWarning, stacklevel=4)
+        info["doubted"] = str(declared)
+    return vec, info
 
 
 def _bridge(x: np.ndarray) -> np.ndarray:
@@ -107,9 +213,15 @@ def extract_cycles(
     unfilled = centre_gap | chest_gap
 
     # 2. coronal plane and projection
-    if isinstance(up, str) and up == "auto":
-        up = recording.metadata.get("lab_up")
-    origin, axes = coronal_frame(chest, hand=centre, up=up)
+    origin, axes = coronal_frame(chest, hand=centre, up=None)
+    up_vec, up_info = resolve_up(up, recording.metadata, axes[:, 1])
+    if up_vec is not None:
+        along = axes[:, 1] @ up_vec
+        if np.isfinite(along).any() and np.nanmedian(along) < 0:
+            axes[:, :2] = -axes[:, :2]  # a half turn in the plane: the chest markers were right → left
+            up_info["flipped"] = True
+        else:
+            up_info["flipped"] = False
     pos = project(centre, origin, axes)
     if not three_d:
         pos = pos[:, :2]
@@ -161,6 +273,7 @@ def extract_cycles(
         bar_duration=bar_duration,
         excluded=dict(sorted(excluded.items())),
         signal=signal,
+        lab_up=up_info,
     )
 
 
@@ -197,7 +310,9 @@ def preprocess(
         Longest marker gap (s) filled by interpolation; bars with longer gaps are excluded.
     up : {"auto", "x", "y", "z", "-x", "-y", "-z"}, array (3,) or None
         The lab's vertical, used only to make y point up whatever the chest marker order; ``"auto"`` takes
-        ``recording.metadata["lab_up"]`` when present, None trusts the marker order (0 left, 1 right).
+        ``recording.metadata["lab_up"]`` (written by the readers and the simulator) when the chest agrees
+        with it, else the lab axis closest to the chest's vertical (see :func:`resolve_up`); None trusts the
+        marker order (0 left, 1 right). The choice is recorded in ``metadata["preprocess"]["lab_up"]``.
     progress : callable, optional
         ``progress(description, completed, total)``.
 
@@ -246,6 +361,7 @@ def preprocess(
         "up": up if isinstance(up, str) or up is None else [float(v) for v in np.ravel(up)],
         "sample_rate": recording.sample_rate,
         "n_bars": int(recording.n_bars),
+        "lab_up": cyc.lab_up,
         "excluded_bars": {str(b): r for b, r in cyc.excluded.items()},
         "cycle_means": cyc.data.mean(axis=1).tolist(),
     }

@@ -52,23 +52,23 @@ def local_feature(
     ParameterError
         Unknown feature, or ``deviation`` without a gesture.
     DataError
-        A gesture whose dimension differs from the cycles'.
+        A gesture whose dimension or meter differs from the cycles'.
     """
-    if feature not in FEATURES:
-        raise ParameterError(f"feature must be one of {', '.join(FEATURES)}, got {feature!r}")
+    check_feature(feature, gesture)
     if feature == "speed":
         return np.linalg.norm(gestures.velocities, axis=-1)
     if feature == "jerk":
         dt = gestures.bar_duration / gestures.n_samples  # [s/sample]
         acc = np.gradient(gestures.velocities, dt, axis=1)
         return np.linalg.norm(np.gradient(acc, dt, axis=1), axis=-1)
-    if gesture is None:
-        raise ParameterError(
-            "feature 'deviation' needs the generalised gesture (gesture=..., --gesture FILE)"
-        )
     if gesture.n_spatial != gestures.n_spatial:
         raise DataError(
             f"the gesture is {gesture.n_spatial}-D but the cycles are {gestures.n_spatial}-D; use matching files"
+        )
+    if gesture.meter != gestures.meter:
+        raise DataError(
+            f"the gesture is in {gesture.meter}/4 but the cycles are in {gestures.meter}/4; use a gesture learned "
+            "from bars of the same meter"
         )
     target = gesture.position(gestures.t / gestures.bar_duration * gesture.period)
     return np.linalg.norm(gestures.positions - target[None], axis=-1)
@@ -204,3 +204,64 @@ def plot_heatmap(
         with atomic_path(Path(out)) as tmp:
             fig.savefig(tmp, dpi=dpi)
     return fig
+
+
+def check_feature(feature: str, gesture: object | None) -> str:
+    """Validate a feature name (and that ``deviation`` has its gesture) before any work; returns it."""
+    if feature not in FEATURES:
+        raise ParameterError(f"feature must be one of {', '.join(FEATURES)}, got {feature!r}")
+    if feature == "deviation" and gesture is None:
+        raise ParameterError(
+            "feature 'deviation' needs the generalised gesture (gesture=..., --gesture FILE)"
+        )
+    return feature
+
+
+def plot_heatmap_file(
+    source: str | os.PathLike,
+    path: str | os.PathLike,
+    *,
+    feature: str = "speed",
+    gesture: str | os.PathLike | GeneralisedGesture | None = None,
+    threshold: float = 3.5,
+) -> tuple[Path, list[int]]:
+    """The heat-map of an ictus ``.npz`` (gestures, or a recording preprocessed with the defaults).
+
+    The cycles are screened with :func:`ictus.preprocess.outliers.find_outliers` (``threshold``) and the
+    outliers flagged on the figure.
+
+    Parameters
+    ----------
+    source : path
+        Gestures or recording ``.npz``.
+    path : path
+        Figure to write (atomically).
+    feature : {"speed", "jerk", "deviation"}
+        See :func:`local_feature`.
+    gesture : path or GeneralisedGesture, optional
+        A learned gesture (JSON from ``ictus learn``), needed for ``deviation`` and drawn when given.
+    threshold : float
+        Robust z-score of the outlier screening.
+
+    Returns
+    -------
+    (Path, list of int)
+        The figure written and the outlier bars flagged on it.
+    """
+    check_feature(feature, gesture)
+    from ictus.data import Recording
+    from ictus.io.npz import load_any
+    from ictus.preprocess import preprocess
+    from ictus.preprocess.outliers import find_outliers
+
+    if gesture is not None and not hasattr(gesture, "position"):
+        from ictus.learn.gesture import GeneralisedGesture
+
+        gesture = GeneralisedGesture.load(gesture)
+    obj = load_any(source)
+    gestures = preprocess(obj) if isinstance(obj, Recording) else obj
+    report = find_outliers(gestures, threshold=threshold)
+    bars = sorted(int(b) for b in report.bars)
+
+    plot_heatmap(gestures, feature=feature, gesture=gesture, outlier_bars=bars, out=path)
+    return Path(path), bars

@@ -173,15 +173,80 @@ def plot_normalisation(
 
 def plot_models(path: str | os.PathLike, *, models: list[int] | None = None) -> Path:
     """The simulator's conducting models side by side: path, numbered beat points, direction arrows."""
-    from ictus.simulate.models import MODELS
+    from ictus.simulate.models import MODELS, get_model
 
     plt = _plt()
     numbers = models or sorted(MODELS)
+    chosen = [get_model(n) for n in numbers]
+    meters = sorted({m.meter for m in chosen}, reverse=True)
     fig, axes = plt.subplots(1, len(numbers), figsize=(3.6 * len(numbers), 4.2), squeeze=False)
-    for ax, number in zip(axes[0], numbers, strict=True):
-        _draw_model(ax, MODELS[number])
+    for ax, mdl in zip(axes[0], chosen, strict=True):
+        _draw_model(ax, mdl)
+    which = " and ".join(f"{m}/4" for m in meters)
+    sep = " " if len(chosen) > 2 else "\n"
     fig.suptitle(
-        "ictus simulator: the 4/4 conducting models (conductor's view; beat points red, colour = speed)"
+        f"ictus simulator: the {which} conducting models{sep}(conductor's view; beat points red, colour = speed)"
+    )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_subjects(
+    path: str | os.PathLike, *, model: int | str = 1, subjects: list[int] | tuple[int, ...] = (1, 2, 3, 4)
+) -> Path:
+    """One model as performed by several simulated subjects (their styles), beside the plain model.
+
+    Each panel is the subject's noise-free one-bar template (``simulate(...).truth``, cycle mean removed, as
+    preprocessing gives it) with its beat points; the plain model (``style=0``) is drawn dashed for reference.
+
+    Parameters
+    ----------
+    path : path
+        PNG to write (atomically).
+    model : int or str
+        Model number or key (see :func:`ictus.simulate.models.get_model`).
+    subjects : sequence of int
+        Subjects to draw.
+
+    Returns
+    -------
+    Path
+    """
+    from ictus.simulate import NO_VARIABILITY, simulate
+    from ictus.simulate.models import get_model
+
+    plt = _plt()
+    mdl = get_model(model)
+    subjects = [int(s) for s in subjects]
+    if not subjects:
+        raise DataError("give at least one subject to draw")
+
+    def template(subject: int, **style: float):
+        tr = simulate(
+            model=mdl.number, subject=subject, n_bars=3, random_state=0, **NO_VARIABILITY, **style
+        ).truth
+        beat_idx = np.round(tr.extremity_times / tr.bar_duration * tr.t.size).astype(int) % tr.t.size
+        return tr.template[:, :2], tr.template[beat_idx, :2]
+
+    plain, _ = template(subjects[0], style=0.0)
+    fig, axes = plt.subplots(1, len(subjects), figsize=(3.4 * len(subjects), 3.9), squeeze=False, sharey=True)
+    colours = plt.cm.tab10(np.arange(len(subjects)) % 10)
+    for ax, subject, colour in zip(axes[0], subjects, colours, strict=True):
+        curve, beats = template(subject)
+        ax.plot(*np.vstack([plain, plain[:1]]).T, color="grey", lw=1.0, ls="--", label="plain model")
+        ax.plot(*np.vstack([curve, curve[:1]]).T, color=colour, lw=2.0, label=f"subject {subject}")
+        ax.plot(beats[:, 0], beats[:, 1], "o", color="crimson", ms=5)
+        for k, (bx, by) in enumerate(beats):
+            ax.annotate(str(k + 1), (bx, by), textcoords="offset points", xytext=(5, 5), color="crimson")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("lateral x (m)")
+        ax.set_title(f"subject {subject}")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right", fontsize=7)
+    axes[0, 0].set_ylabel("vertical y (m)")
+    fig.suptitle(
+        f"model {mdl.number} ({mdl.key}, {mdl.name}) performed by {len(subjects)} simulated subjects "
+        "(noise-free templates; beat points red)"
     )
     fig.tight_layout()
     return _save(fig, path)
@@ -217,7 +282,7 @@ def _draw_model(ax, model) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("lateral x (m)")
     ax.set_ylabel("vertical y (m)")
-    ax.set_title(f"model {model.number}: {model.name}")
+    ax.set_title(f"model {model.number} ({model.key}): {model.name}")
 
 
 def plot_file(source: str | os.PathLike, path: str | os.PathLike) -> list[Path]:

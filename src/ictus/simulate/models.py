@@ -1,7 +1,9 @@
-"""The five 4/4 conducting models: smooth periodic curves in the coronal plane through four beat points.
+"""The conducting models: smooth periodic curves in the coronal plane through one beat point per beat.
 
+Five 4/4 patterns (:data:`MODELS`, numbers 1–5, keys ``"4/4-1"`` … ``"4/4-5"``), a 3/4 pattern (number 6,
+``"3/4-1"``) and a 2/4 pattern (number 7, ``"2/4-1"``); :data:`ALL_MODELS` holds them all.
 A model maps the *template phase* ``phi`` (one bar = 1) to a hand position relative to the pattern centre,
-in metres; its beat points (the pattern's extremities) sit at ``phi = k / 4``.
+in metres; its beat points (the pattern's extremities) sit at ``phi = k / meter``.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ _N_HARMONICS = 24  # harmonics kept (the taper makes the rest negligible)
 
 @dataclass(frozen=True)
 class ConductingModel:
-    """A four-beat conducting pattern as a smooth periodic curve.
+    """A conducting pattern (one bar of ``meter`` beats) as a smooth periodic curve.
 
     The knots are joined by a periodic cubic Hermite spline (zero slope of the extreme coordinate at the
     beat points, slopes scaled by ``bounce`` there); the result is then low-passed by a Gaussian taper
@@ -35,16 +37,16 @@ class ConductingModel:
     Parameters
     ----------
     number : int
-        Model number (1–5).
+        Model number (1–5 for 4/4, 6 for 3/4, 7 for 2/4).
     name : str
         Short name.
     description : str
         One line saying how the hand moves.
     knots : tuple of (phase, x, y)
         Knots over one bar: phase in [0, 1), x lateral (subject's right +) and y vertical (up +), metres.
-        The beat points are the knots at phases 0, 0.25, 0.5, 0.75.
+        The beat points are the knots at phases ``k / meter`` (0, 0.25, 0.5, 0.75 in 4/4).
     beat_axes : str
-        Four letters (``x``, ``y`` or ``-``), one per beat: the coordinate that is extreme at that beat
+        ``meter`` letters (``x``, ``y`` or ``-``), one per beat: the coordinate that is extreme at that beat
         (its derivative is set to zero there, so the beat point is a true extremity of that coordinate).
     bounce : float
         Factor in (0, 1] on the curve's velocity at the beat points: small values give a marcato/staccato
@@ -53,6 +55,8 @@ class ConductingModel:
         Amplitude (metres) of the forward movement of the hand at each ictus (for 3-D output).
     smoothness : float
         Width of the harmonic taper, harmonics of the bar.
+    meter : int
+        Beats per bar (4, 3 or 2).
     """
 
     number: int
@@ -63,6 +67,20 @@ class ConductingModel:
     bounce: float
     depth: float = 0.02
     smoothness: float = 6.0
+    meter: int = 4
+
+    def __post_init__(self) -> None:
+        if len(self.beat_axes) != self.meter:
+            raise ParameterError(
+                f"model {self.number}: beat_axes {self.beat_axes!r} needs one letter per beat ({self.meter})"
+            )
+
+    @property
+    def key(self) -> str:
+        """``"<meter>/4-<k>"``: the k-th model of its meter (``"4/4-1"`` = model 1, ``"3/4-1"`` = model 6)."""
+        same = sorted(n for n, m in ALL_MODELS.items() if m.meter == self.meter)
+        k = same.index(self.number) + 1 if self.number in same else 1
+        return f"{self.meter}/4-{k}"
 
     @cached_property
     def _spline(self) -> CubicHermiteSpline:
@@ -73,7 +91,7 @@ class ConductingModel:
         xy_c = np.vstack([xy, xy[:1]])
         slopes = CubicSpline(phase_c, xy_c, bc_type="periodic", axis=0)(phase_c, 1)
         for beat, axis_name in enumerate(self.beat_axes):
-            idx = np.flatnonzero(np.isclose(phase_c, beat / 4))
+            idx = np.flatnonzero(np.isclose(phase_c, beat / self.meter))
             axis = _AXIS[axis_name]
             slopes[idx] *= self.bounce
             if axis is not None:
@@ -98,8 +116,8 @@ class ConductingModel:
 
     @property
     def beat_points(self) -> np.ndarray:
-        """The four beat points (x, y) in metres, shape (4, 2)."""
-        return self.position(np.arange(4) / 4)[:, :2]
+        """The beat points (x, y) in metres, shape (meter, 2)."""
+        return self.position(np.arange(self.meter) / self.meter)[:, :2]
 
     def position(self, phase: np.ndarray) -> np.ndarray:
         """Position at template phase ``phase`` (any shape, periodic with period 1).
@@ -111,14 +129,15 @@ class ConductingModel:
         """
         phase = np.mod(np.asarray(phase, dtype=np.float64), 1.0)
         xy = self._series(phase, 0)
-        z = self.depth * np.cos(8 * np.pi * phase)[..., None]
+        z = self.depth * np.cos(2 * np.pi * self.meter * phase)[..., None]
         return np.concatenate([xy, z], axis=-1)
 
     def derivative(self, phase: np.ndarray) -> np.ndarray:
         """Derivative of :meth:`position` with respect to phase, metres per bar, shape (*phase.shape, 3)."""
         phase = np.mod(np.asarray(phase, dtype=np.float64), 1.0)
         dxy = self._series(phase, 1)
-        dz = (-8 * np.pi * self.depth * np.sin(8 * np.pi * phase))[..., None]
+        w = 2 * np.pi * self.meter
+        dz = (-w * self.depth * np.sin(w * phase))[..., None]
         return np.concatenate([dxy, dz], axis=-1)
 
 
@@ -212,8 +231,83 @@ MODELS: dict[int, ConductingModel] = {
 }
 
 
-def get_model(model: int) -> ConductingModel:
-    """Return model number ``model`` (1–5) or raise :class:`ParameterError`."""
-    if isinstance(model, bool) or not isinstance(model, int | np.integer) or int(model) not in MODELS:
-        raise ParameterError(f"model must be one of {sorted(MODELS)}, got {model!r}")
-    return MODELS[int(model)]
+#: Patterns for the other meters (numbered after the 4/4 ones so that ``model=1..5`` stays 4/4).
+OTHER_METER_MODELS: dict[int, ConductingModel] = {
+    6: ConductingModel(
+        number=6,
+        name="classical 3/4",
+        description="classical 3/4 triangle: down to beat 1, right to beat 2, up to beat 3; marcato bounce",
+        knots=(
+            (0 / 6, 0.00, -0.20),
+            (1 / 6, 0.06, -0.08),
+            (2 / 6, 0.21, -0.11),
+            (3 / 6, 0.13, 0.03),
+            (4 / 6, 0.03, 0.20),
+            (5 / 6, 0.00, 0.02),
+        ),
+        beat_axes="yxy",
+        bounce=0.35,
+        smoothness=4.5,  # the same band in Hz as the 4/4 models at the same tempo (a bar is 3/4 as long)
+        meter=3,
+    ),
+    7: ConductingModel(
+        number=7,
+        name="classical 2/4",
+        description="classical 2/4: down to beat 1 with a rebound out to the right, up to beat 2, back down",
+        knots=(
+            (0.00, 0.00, -0.20),
+            (0.25, 0.12, -0.06),
+            (0.50, 0.04, 0.18),
+            (0.75, -0.05, 0.00),
+        ),
+        beat_axes="yy",
+        bounce=0.35,
+        smoothness=3.0,
+        meter=2,
+    ),
+}
+
+#: Every model by number: the 4/4 :data:`MODELS` and :data:`OTHER_METER_MODELS`.
+ALL_MODELS: dict[int, ConductingModel] = {**MODELS, **OTHER_METER_MODELS}
+
+
+def model_keys() -> dict[str, int]:
+    """``{"4/4-1": 1, …, "4/4-5": 5, "3/4-1": 6, "2/4-1": 7}``."""
+    return {m.key: n for n, m in ALL_MODELS.items()}
+
+
+def models_for_meter(meter: int) -> list[int]:
+    """Numbers of the models of ``meter`` beats per bar, in order (``[6]`` for 3)."""
+    return sorted(n for n, m in ALL_MODELS.items() if m.meter == meter)
+
+
+def get_model(model: int | str, *, meter: int | None = None) -> ConductingModel:
+    """Return a model by number (1–7) or key (``"4/4-1"`` … ``"3/4-1"``, ``"2/4-1"``).
+
+    Parameters
+    ----------
+    model : int or str
+        Model number or key.
+    meter : int, optional
+        When given, the model must be a pattern of that many beats.
+
+    Raises
+    ------
+    ParameterError
+        Unknown model, or a model of another meter.
+    """
+    keys = model_keys()
+    if isinstance(model, str) and model.strip() in keys:
+        number = keys[model.strip()]
+    elif isinstance(model, bool) or not isinstance(model, int | np.integer) or int(model) not in ALL_MODELS:
+        raise ParameterError(f"model must be one of {sorted(ALL_MODELS)} or {', '.join(keys)}, got {model!r}")
+    else:
+        number = int(model)
+    found = ALL_MODELS[number]
+    if meter is not None and found.meter != meter:
+        choices = ", ".join(f"{n} ({ALL_MODELS[n].key})" for n in models_for_meter(meter)) or "none"
+        raise ParameterError(
+            f"model {number} ({found.key}) is a {found.meter}/4 pattern but meter={meter} was asked; "
+            f"models for {meter}/4: {choices}"
+        )
+    return found

@@ -18,7 +18,7 @@ from ictus.errors import ParameterError
 from ictus.simulate import body, variability
 from ictus.simulate.models import ConductingModel, get_model
 
-METER = 4
+METER = 4  # the default meter (4/4 models 1–5)
 
 #: Default realism parameters of :func:`simulate` (units in the docstring).
 DEFAULTS: dict[str, Any] = {
@@ -81,10 +81,12 @@ class GroundTruth:
         Seconds.
     lag : float
         Seconds by which the beat points precede the beats.
-    extremity_times : array, shape (4,)
-        Times within the bar (s) at which the template passes its beat points: ``k T / 4 - lag`` mod ``T``.
+    extremity_times : array, shape (meter,)
+        Times within the bar (s) at which the template passes its beat points: ``k T / meter - lag`` mod ``T``.
     cycle_scale : array, shape (n_bars,)
         Each bar's drawn size factor (per-cycle scale times size drift).
+    meter : int
+        Beats per bar of the model.
     """
 
     t: np.ndarray
@@ -97,11 +99,12 @@ class GroundTruth:
     lag: float
     extremity_times: np.ndarray
     cycle_scale: np.ndarray
+    meter: int = METER
 
     @property
     def goal_times(self) -> np.ndarray:
-        """Beat instants within the bar, seconds, shape (4,)."""
-        return np.arange(METER) * self.bar_duration / METER
+        """Beat instants within the bar, seconds, shape (meter,)."""
+        return np.arange(self.meter) * self.bar_duration / self.meter
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,7 +158,7 @@ def _plane_curve(
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Styled model at continuous template position ``x`` (bars): positions (n, 3) and d/dx (n, 3), metres."""
     amp, ph = float(style.timing[0]), float(style.timing[1])
-    phi = variability.style_phase(x, style.timing)
+    phi = variability.style_phase(x, style.timing, model.meter)
     frac = np.mod(phi, 1.0)
     c, s = np.cos(style.rotation), np.sin(style.rotation)
     lin = np.array([[c, -s], [s, c]]) @ np.diag([style.size, style.size * style.aspect])
@@ -164,7 +167,7 @@ def _plane_curve(
     pos = np.column_stack([xy @ lin.T, style.size * base[:, 2]])
     if not velocity:
         return pos, None
-    dphi = 1.0 + amp * np.cos(8 * np.pi * x + ph)
+    dphi = 1.0 + amp * np.cos(2 * np.pi * model.meter * x + ph)
     dbase = model.derivative(phi)
     dxy = dbase[:, :2] + variability.fourier_deformation(frac, style.shape, deriv=1)
     vel = np.column_stack([dxy @ lin.T, style.size * dbase[:, 2]]) * dphi[:, None]
@@ -172,7 +175,7 @@ def _plane_curve(
 
 
 def simulate(
-    model: int = 1,
+    model: int | str | None = None,
     subject: int = 1,
     n_bars: int = 40,
     tempo_bpm: float = 120.0,
@@ -180,18 +183,22 @@ def simulate(
     lag: float = 0.25,
     random_state: int | np.random.Generator | None = 0,
     *,
+    meter: int | None = None,
+    lab_up: str = "z",
     progress: Callable[[str, int, int], None] | None = None,
     **realism: Any,
 ) -> Simulation:
-    """Simulate ``n_bars`` bars of 4/4 conducted to a metronome, with the ground truth (paper §2).
+    """Simulate ``n_bars`` bars conducted to a metronome (4/4, 3/4 or 2/4), with the ground truth (paper §2).
 
     The hand's template is model ``model`` styled by ``subject``; each bar of the take is that template
     time-warped, scaled, drifted and perturbed, carried by a swaying chest, with marker noise.
 
     Parameters
     ----------
-    model : int
-        Conducting model 1–5 (:data:`~ictus.simulate.models.MODELS`).
+    model : int or str, optional
+        Conducting model: 1–5 are the 4/4 patterns (:data:`~ictus.simulate.models.MODELS`), 6 the 3/4 and
+        7 the 2/4 pattern; or a key ``"4/4-1"`` … ``"4/4-5"``, ``"3/4-1"``, ``"2/4-1"``. Default: model 1, or
+        the first model of ``meter`` when that is given.
     subject : int
         Seeds the subject's style (size, aspect, tilt, personal shape and timing, position in front of the
         chest); the same subject performs a model the same way whatever ``random_state``.
@@ -205,6 +212,11 @@ def simulate(
         Seconds by which the hand's beat points (extremities) precede the beats (paper §5: about 0.25 s).
     random_state : int, Generator or None
         Seeds everything that varies from take to take.
+    meter : int, optional
+        Beats per bar (4, 3 or 2); must match the model's when both are given.
+    lab_up : {"z", "y"}
+        The lab's vertical axis: ``"z"`` (Qualisys, Vicon, C3D convention) or ``"y"`` (OptiTrack Motive). The
+        take is the same, expressed in that lab: ``(X, Y, Z)_y-up = (X, Z, -Y)_z-up``.
     progress : callable, optional
         ``progress(description, completed, total)``.
     **realism
@@ -228,7 +240,7 @@ def simulate(
     Returns
     -------
     Simulation
-        ``recording`` (hand and chest markers (n_frames, 3, 3) in metres, lab frame Z-up; beats from
+        ``recording`` (hand and chest markers (n_frames, 3, 3) in metres, lab frame Z-up (or ``lab_up``); beats from
         ``lead_in``; metadata with model, subject, seed, params) and ``truth`` (:class:`GroundTruth`).
 
     Raises
@@ -242,7 +254,19 @@ def simulate(
     >>> sim.recording.hand.shape[1:], sim.truth.template.shape
     ((3, 3), (200, 4))
     """
-    mdl = get_model(model)
+    if meter is not None:
+        meter = positive_int(meter, "meter")
+    if model is None:
+        from ictus.simulate.models import models_for_meter
+
+        choices = models_for_meter(METER if meter is None else meter)
+        if not choices:
+            raise ParameterError(f"no simulator model has {meter} beats per bar; meters: 4, 3, 2")
+        model = choices[0]
+    mdl = get_model(model, meter=meter)
+    if lab_up not in ("z", "y"):
+        raise ParameterError(f"lab_up must be 'z' or 'y', got {lab_up!r}")
+    n_beats = mdl.meter
     subject = positive_int(subject, "subject", minimum=0)
     n_bars = positive_int(n_bars, "n_bars", minimum=3)
     tempo = positive_float(tempo_bpm, "tempo_bpm")
@@ -254,18 +278,18 @@ def simulate(
     seed = int(random_state) if isinstance(random_state, int | np.integer) else None
     rng = check_random_state(random_state)
 
-    bar_t = METER * 60.0 / tempo  # [s/bar] = [beats/bar] * [60 s/min] / [beats/min]
+    bar_t = n_beats * 60.0 / tempo  # [s/bar] = [beats/bar] * [60 s/min] / [beats/min]
     if lag >= bar_t:
         raise ParameterError(f"lag must be shorter than a bar ({bar_t:g} s), got {lag}")
     style = variability.subject_style(subject, mdl.number, strength=p["style"])
     lead = p["lead_in"]
     n_frames = round((n_bars * bar_t + 2 * lead) * fs) + 1
     frame_t = np.arange(n_frames) / fs
-    beat_times = lead + np.arange(n_bars * METER + 1) * bar_t / METER
+    beat_times = lead + np.arange(n_bars * n_beats + 1) * bar_t / n_beats
 
     # --- timing: the hand's gesture clock, with warps and beat jitter
     clock, _ = variability.gesture_clock(
-        rng, n_bars=n_bars, bar_duration=bar_t, meter=METER, warp=p["warp"], beat_jitter=p["beat_jitter"]
+        rng, n_bars=n_bars, bar_duration=bar_t, meter=n_beats, warp=p["warp"], beat_jitter=p["beat_jitter"]
     )
     tau = frame_t - lead  # metronome time from the first downbeat [s]
     g = clock(tau)
@@ -323,6 +347,9 @@ def simulate(
         )
         hand[mask[:, : hand.shape[1]]] = np.nan
         chest[mask[:, hand.shape[1] :]] = np.nan
+    if lab_up == "y":  # the same take in a Y-up lab: (X, Y, Z) -> (X, Z, -Y), a rotation about X
+        hand = np.stack([hand[..., 0], hand[..., 2], -hand[..., 1]], axis=-1)
+        chest = np.stack([chest[..., 0], chest[..., 2], -chest[..., 1]], axis=-1)
     if progress is not None:
         progress("simulate", 2, 3)
 
@@ -337,16 +364,18 @@ def simulate(
         "source": "ictus.simulate",
         "model": mdl.number,
         "model_name": mdl.name,
+        "model_key": mdl.key,
+        "meter": n_beats,
         "subject": subject,
         "seed": seed,
         "n_bars": n_bars,
         "tempo_bpm": tempo,
         "lag": lag,
-        "lab_up": "z",
+        "lab_up": lab_up,
         "params": params,
     }
     rec = Recording(
-        hand=hand, chest=chest, sample_rate=fs, beat_times=beat_times, meter=METER, metadata=metadata
+        hand=hand, chest=chest, sample_rate=fs, beat_times=beat_times, meter=n_beats, metadata=metadata
     )
     if progress is not None:
         progress("simulate", 3, 3)
@@ -375,7 +404,7 @@ def _truth(
     u = t / bar_t
     bars = np.arange(n_bars)[:, None]
     warps = clock((bars + u[None, :]) * bar_t) / bar_t - bars
-    extremity = np.mod(np.arange(METER) * bar_t / METER - lag, bar_t)
+    extremity = np.mod(np.arange(mdl.meter) * bar_t / mdl.meter - lag, bar_t)
     for arr in (t, template, template_3d, warps, extremity):
         arr.flags.writeable = False
     return GroundTruth(
@@ -389,6 +418,7 @@ def _truth(
         lag=lag,
         extremity_times=extremity,
         cycle_scale=np.ones(n_bars),
+        meter=mdl.meter,
     )
 
 

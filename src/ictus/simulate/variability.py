@@ -67,13 +67,15 @@ def subject_style(subject: int, model: int, *, strength: float = 1.0) -> Subject
     )
 
 
-def style_phase(phase: np.ndarray, timing: np.ndarray) -> np.ndarray:
-    """Subject's periodic timing profile: a monotone map of phase onto itself, ``phase + a sin(2π·4φ + c)/(8π)``.
+def style_phase(phase: np.ndarray, timing: np.ndarray, meter: int = 4) -> np.ndarray:
+    """Subject's periodic timing profile: a monotone map of phase onto itself, ``phase + a sin(2πMφ + c)/(2πM)``.
 
-    With ``a < 1`` it is strictly increasing; the beat instants move by at most ``a / (8π)`` of a bar.
+    ``M`` = ``meter`` (one period per beat). With ``a < 1`` it is strictly increasing; every beat instant moves
+    by the same ``a sin(c) / (2πM)`` of a bar.
     """
     amp, ph = float(timing[0]), float(timing[1])
-    return phase + amp * np.sin(8 * np.pi * phase + ph) / (8 * np.pi)
+    w = 2 * np.pi * meter
+    return phase + amp * np.sin(w * phase + ph) / w
 
 
 def fourier_deformation(phase: np.ndarray, coefs: np.ndarray, *, deriv: int = 0) -> np.ndarray:
