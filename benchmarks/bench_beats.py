@@ -120,15 +120,64 @@ def unannotated() -> list[dict]:
     return rows
 
 
+def tempo_changes() -> list[dict]:
+    """Subito tempo changes (40 s demo music, change at 20 s) and short demo pieces (all beats scored)."""
+    from ictus.music.beats import track_beats
+    from ictus.music.evaluate import evaluate_beats
+    from ictus.music.synth import synthesise_demo
+
+    cases = [(f"subito {a}→{b} BPM, 40 s", {"duration": 40.0, "random_state": 2,
+              "tempo": [(0.0, a), (0.5, a), (0.5005, b), (1.0, b)]})
+             for a, b in ((80, 120), (130, 90), (100, 70), (120, 75), (60, 100), (75, 120), (140, 80))]  # fmt: skip
+    for d in (8.0, 10.0, 12.0, 15.0):
+        cases.append((f"demo {d:g} s, default tempo (span 30 s)", {"duration": d}))
+        cases.append((f"demo {d:g} s, whole profile squeezed in", {"duration": d, "tempo_span": d}))
+    rows = []
+    for label, kwargs in cases:
+        music = synthesise_demo(**kwargs)
+        beats = track_beats(y=music.y, sr=music.sr)
+        s = evaluate_beats(music.beats.times, beats.times, min_beat_time=0.0)
+        rows.append({"case": label, "beats": f"{beats.n_beats}/{music.beats.n_beats}",
+                     "f_measure": round(s["f_measure"], 3), "cmlt": round(s["cmlt"], 3),
+                     "octave_decision": beats.metadata["octave"]})  # fmt: skip
+    return rows
+
+
+COLD = """
+import sys, time
+t0 = time.perf_counter()
+import numpy as np
+from ictus.music.audio import load_audio
+from ictus.music.beats import track_beats
+ys = [load_audio(p) for p in sys.argv[1:]]
+t1 = time.perf_counter()
+track_beats(y=np.concatenate([a.y for a in ys]), sr=ys[0].sr)
+print(t1 - t0, time.perf_counter() - t1)
+"""
+
+
+def cold_process(paths) -> tuple[float, float]:
+    """(import + decode, first track_beats call) in a fresh interpreter, in seconds."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", COLD, *map(str, paths)], capture_output=True, text=True, check=True
+    )
+    a, b = out.stdout.split()
+    return float(a), float(b)
+
+
 def speed(repeats: int = 3) -> dict:
     """Real-time factor and peak memory of :func:`track_beats` on a 3-minute real piece (nutcracker + vibeace)."""
     from ictus.io.shared import shared_data_path
     from ictus.music.audio import load_audio
     from ictus.music.beats import track_beats
 
+    paths = [shared_data_path("music_librosa", name) for name in ("nutcracker.ogg", "vibeace.ogg")]
+    cold_load_s, cold_track_s = cold_process(paths)
     t0 = time.perf_counter()
-    a = load_audio(shared_data_path("music_librosa", "nutcracker.ogg"))
-    b = load_audio(shared_data_path("music_librosa", "vibeace.ogg"))
+    a, b = (load_audio(p) for p in paths)
     load_s = time.perf_counter() - t0
     y = np.concatenate([a.y, b.y])
     duration = y.size / a.sr
@@ -155,6 +204,9 @@ def speed(repeats: int = 3) -> dict:
         "real_time_factor_median": round(duration / float(np.median(times)), 0),
         "decode_two_ogg_files_s": round(load_s, 3),
         "first_call_warmup_s": round(first_call_s, 2),
+        "cold_process_import_and_decode_s": round(cold_load_s, 3),
+        "cold_process_track_s": round(cold_track_s, 3),
+        "real_time_factor_cold": round(duration / cold_track_s, 0),
         "peak_traced_alloc_mb": round(peak / 2**20, 1),
         "audio_array_mb": round(y.nbytes / 2**20, 1),
         "max_rss_mb": round(rss_after / 1024, 1),
@@ -252,14 +304,26 @@ def _markdown(result: dict) -> str:
             f"| {row['clip']} | {row['ictus_median_bpm']} | {row['ictus_range_bpm'][0]}–{row['ictus_range_bpm'][1]} | "
             f"{row['octave_decision']} | {row['confidence']} | {row['librosa_default_bpm']} |"
         )
+    lines += [
+        "",
+        "Tempo changes (synthesised; all beats scored; tracked/true beats):",
+        "",
+        "| case | beats | F | CMLt | octave decision |",
+        "|---|---|---|---|---|",
+    ]
+    for row in result["tempo_changes"]:
+        lines.append(
+            f"| {row['case']} | {row['beats']} | {row['f_measure']:.3f} | {row['cmlt']:.3f} | {row['octave_decision']} |"
+        )
     sp = result["speed"]
     lines += [
         "",
         f"Speed on a {sp['audio_s']} s real piece (nutcracker + vibeace): best {sp['track_s_best']} s "
         f"(**{sp['real_time_factor_best']:.0f}× real time**), median {sp['track_s_median']} s "
         f"({sp['real_time_factor_median']:.0f}×); decoding the two OGG files {sp['decode_two_ogg_files_s']} s; "
-        f"a 10 s warm-up call {sp['first_call_warmup_s']} s (librosa already loaded by the accuracy runs; "
-        "in a fresh process the first call costs 1–2 s more for librosa's imports); "
+        f"in a fresh process (imports and decoding {sp['cold_process_import_and_decode_s']} s) the first call "
+        f"takes {sp['cold_process_track_s']} s (**{sp['real_time_factor_cold']:.0f}×**; the tracker does not import "
+        "librosa); "
         f"peak traced allocation {sp['peak_traced_alloc_mb']} MB (audio array {sp['audio_array_mb']} MB); "
         f"max RSS {sp['max_rss_mb']} MB.",
         "",
@@ -282,6 +346,7 @@ def main(argv: list[str] | None = None) -> dict:
         "load": [round(x, 2) for x in __import__("os").getloadavg()],
         "accuracy": accuracy(),
         "unannotated": unannotated(),
+        "tempo_changes": tempo_changes(),
         "speed": speed(args.repeats),
     }
     text = _markdown(result)

@@ -1,7 +1,7 @@
 """Conducting speed and memory: beat tracking + loudness + adaptation of a 3-minute synthesised piece.
 
 Also measures the peak jerk at tempo changes under linear and smooth timing and draws the figures in
-``docs/figures/``. Run: ``.venv/bin/python benchmarks/bench_conduct.py`` → ``benchmarks/results/bench_conduct.json``.
+``docs/figures/``. Run: ``.venv/bin/python -m benchmarks.bench_conduct`` → ``benchmarks/results/bench_conduct.json``.
 """
 
 from __future__ import annotations
@@ -24,13 +24,43 @@ FIGURES = ROOT / "docs" / "figures"
 
 
 def _timed(fn, *args, **kwargs):
-    tracemalloc.start()
+    """Wall time of one untraced call, then peak traced memory (MiB) of a second call under tracemalloc.
+
+    Timing under tracemalloc is wrong by up to 10× for code that allocates many small objects (imports,
+    Python loops), which is how an earlier version of this benchmark reported 8.4 s for beat tracking.
+    """
     t0 = time.perf_counter()
     out = fn(*args, **kwargs)
     wall = time.perf_counter() - t0
+    tracemalloc.start()
+    fn(*args, **kwargs)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return out, wall, peak / 2**20
+
+
+COLD = """
+import json, sys, time
+t0 = time.perf_counter()
+from ictus.music.audio import load_audio
+from ictus.music.beats import track_beats
+from ictus.music.loudness import loudness_envelope
+audio = load_audio(sys.argv[1])
+t1 = time.perf_counter()
+beats = track_beats(y=audio.y, sr=audio.sr, meter=4)
+t2 = time.perf_counter()
+loudness_envelope(y=audio.y, sr=audio.sr, smooth_s=2.0)
+t3 = time.perf_counter()
+print(json.dumps({"import_and_load_s": t1 - t0, "track_beats_s": t2 - t1, "loudness_s": t3 - t2, "total_s": t3 - t0}))
+"""
+
+
+def cold_process(wav: Path) -> dict[str, float]:
+    """Import + load + track + loudness in a fresh interpreter (what one ``ictus conduct`` run pays)."""
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", COLD, str(wav)], capture_output=True, text=True, check=True)
+    return {k: round(v, 3) for k, v in json.loads(out.stdout.strip().splitlines()[-1]).items()}
 
 
 def step_tempo_beats():
@@ -65,6 +95,8 @@ def main(duration: float = 180.0) -> dict:
         sf.write(wav, demo.y, demo.sr)
         audio, w, m = _timed(load_audio, wav)
         stages["load_audio"] = {"wall_s": w, "peak_mib": m}
+        cold = cold_process(wav)
+    track_beats(y=audio.y[: 10 * audio.sr], sr=audio.sr)  # warm-up (first-call costs are in `cold`)
     beats, w, m = _timed(track_beats, y=audio.y, sr=audio.sr, meter=4)
     stages["track_beats"] = {"wall_s": w, "peak_mib": m}
     loud, w, m = _timed(loudness_envelope, y=audio.y, sr=audio.sr, smooth_s=2.0)
@@ -104,6 +136,10 @@ def main(duration: float = 180.0) -> dict:
         "tracking_plus_adaptation_s": round(total, 2),
         "x_real_time": round(duration / total, 1),
         "peak_traced_mib": round(max(stages[k]["peak_mib"] for k in core), 1),
+        "cold_process": cold,
+        "cold_x_real_time_track_plus_loudness": round(
+            duration / (cold["track_beats_s"] + cold["loudness_s"]), 1
+        ),
         "max_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "beats_tracked": beats.n_beats,
         "beats_true": demo.beats.n_beats,

@@ -72,7 +72,8 @@ def test_fast_strongly_accented_metronome_is_beaten_in_two():
     np.testing.assert_allclose(beats.times, truth[0::2], atol=0.002)
 
 
-@pytest.mark.parametrize(("before", "after"), [(80, 120), (130, 90)])
+# 120→75 and 75→120: the path takes the nearer octave of one side; fixed by the section-wise octave check
+@pytest.mark.parametrize(("before", "after"), [(80, 120), (130, 90), (120, 75), (75, 120)])
 def test_sudden_tempo_change_is_followed(before, after):
     tempo = [(0.0, before), (0.5, before), (0.5005, after), (1.0, after)]  # subito at 20 s
     music = synthesise_demo(duration=40.0, tempo=tempo, random_state=2)
@@ -273,3 +274,35 @@ def test_cli_scores_a_short_clip_on_all_its_beats(shared_data, capsys):
     assert main(["beats", str(folder / "sample.wav"), "--reference", str(folder / "sample.beats")]) == 0
     out = " ".join(capsys.readouterr().out.split())
     assert "reference ends before 5 s" in out and "sample.wav: 2.8 s" in out
+
+
+def test_numpy_front_end_matches_librosa():
+    import librosa
+
+    from ictus.music.beats import chroma_filters, mel_filters, spectral_features
+
+    np.testing.assert_allclose(mel_filters(), librosa.filters.mel(sr=22050, n_fft=1024, n_mels=64), atol=1e-8)
+    np.testing.assert_allclose(chroma_filters(), librosa.filters.chroma(sr=22050, n_fft=1024), atol=1e-7)
+    music = synthesise_demo(duration=4.0, sr=16000)  # also resampled to 22.05 kHz
+    y = librosa.resample(y=music.y, orig_sr=16000, target_sr=22050, res_type="soxr_mq")
+    power = np.abs(librosa.stft(y=y, n_fft=1024, hop_length=512)) ** 2
+    mel_db = librosa.power_to_db(librosa.feature.melspectrogram(S=power, sr=22050, n_fft=1024, n_mels=64))
+    ref = np.pad(np.maximum(np.diff(mel_db, axis=1), 0), ((0, 0), (3, 0)))[:, : mel_db.shape[1]].mean(axis=0)
+    feats = spectral_features(music.y, 16000, block_frames=7)  # several blocks, both edges
+    np.testing.assert_allclose(feats.onset, ref, atol=1e-4)
+    chroma = librosa.feature.chroma_stft(S=power, sr=22050, n_fft=1024, hop_length=512, tuning=0.0)
+    np.testing.assert_allclose(feats.chroma, chroma, atol=1e-5)
+
+
+def test_tempo_sections_cut_at_jumps_and_fast_glides_only():
+    from ictus.music.beats import tempo_sections
+
+    times = np.arange(80) * 0.5  # 40 s of 0.5-s windows, a beat every 0.5 s
+    steady = np.full(80, 40)
+    assert tempo_sections(steady, times, times, bins_per_octave=36) == [(-np.inf, np.inf)]
+    slow = np.round(np.linspace(30, 50, 80)).astype(int)  # 0.55 octave over 40 s: no cut
+    assert len(tempo_sections(slow, times, times, bins_per_octave=36)) == 1
+    jump = np.r_[np.full(40, 40), np.full(40, 60)]
+    assert tempo_sections(jump, times, times, bins_per_octave=36) == [(-np.inf, 19.75), (19.75, np.inf)]
+    late = np.r_[np.full(74, 40), np.full(6, 60)]  # the last section has 6 beats (< 16): merged
+    assert len(tempo_sections(late, times, times, bins_per_octave=36)) == 1

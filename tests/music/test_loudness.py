@@ -68,3 +68,12 @@ def test_bad_gain_bounds():
     env = loudness_envelope(y=_swell(2.0), sr=SR)
     with pytest.raises(ParameterError, match="min_gain <= max_gain"):
         env.gain([0.0], min_gain=1.0, max_gain=0.5)
+
+
+def test_blockwise_power_sum_matches_cumsum():
+    from ictus.music.loudness import _cumulative_power_at
+
+    y = np.random.default_rng(0).standard_normal(1000).astype(np.float32)
+    idx = np.array([0, 1, 63, 64, 65, 500, 999, 1000])
+    expect = np.concatenate([[0.0], np.cumsum(y.astype(np.float64) ** 2)])[idx]
+    np.testing.assert_allclose(_cumulative_power_at(y, idx, block=64), expect, rtol=1e-12)

@@ -35,6 +35,16 @@ def test_beats_follow_the_tempo_curve(demo):
     assert beats.tempo_bpm.min() == pytest.approx(84.0) and beats.tempo_bpm.max() == pytest.approx(124.0)
 
 
+def test_short_piece_keeps_a_musical_tempo_change_rate():
+    short = synthesise_demo(duration=10.0, sr=SR)  # the start of the 30-s profile, not all of it in 10 s
+    assert short.metadata["tempo_span"] == 30.0
+    assert short.beats.tempo_bpm.min() == pytest.approx(96.0) and short.beats.tempo_bpm.max() < 116.0
+    squeezed = synthesise_demo(duration=10.0, sr=SR, tempo_span=10.0)
+    assert squeezed.beats.tempo_bpm.max() == pytest.approx(124.0)
+    rate = np.abs(np.diff(short.beats.tempo_bpm) / np.diff(short.beats.tempo_times)).max()
+    assert rate <= 28.0 / 6.0 + 1e-6  # BPM/s: 96 → 124 over 6 s at most
+
+
 def test_every_beat_is_an_onset(demo):
     y, sr = demo.y.astype(float), demo.sr
     for t in demo.beats.times:
@@ -79,6 +89,7 @@ def test_glide_covers_the_range():
         ({"dynamics": [(0.0, 1.5)]}, "dynamics levels must lie"),
         ({"first_beat": 99.0}, "first_beat must lie"),
         ({"sr": 100}, "sr must be >= 4000"),
+        ({"tempo_span": -1.0}, "tempo_span must be a positive"),
     ],
 )
 def test_bad_parameters(kwargs, match):

@@ -1,6 +1,6 @@
 """Load an audio file into a float32 signal, with one clear error for anything that is not usable music.
 
-soundfile (libsndfile) reads WAV, FLAC, OGG/Vorbis/Opus and MP3; resampling uses soxr through librosa.
+soundfile (libsndfile) reads WAV, FLAC, OGG/Vorbis/Opus and MP3; resampling uses soxr (librosa's resampler, called directly).
 """
 
 from __future__ import annotations
@@ -111,15 +111,15 @@ def load_audio(
     y = data.T  # (n_channels, n_samples)
     if y.shape[1] == 0:
         raise DataError(f"{path} holds no audio samples; use a file at least {min_duration:g} s long")
-    if not np.isfinite(y).all():
+    if not _all_finite(y):
         raise DataError(f"{path} contains NaN or infinite samples; re-export the audio")
     if mono:
         y = y.mean(axis=0) if y.shape[0] > 1 else y[0]
     out_sr = int(file_sr)
     if sr is not None and int(sr) != out_sr:
-        import librosa
+        import soxr  # librosa's resampler, called directly (importing librosa costs 1–2 s)
 
-        y = librosa.resample(y=y, orig_sr=out_sr, target_sr=int(sr), res_type="soxr_hq").astype(np.float32)
+        y = soxr.resample(np.ascontiguousarray(y.T), out_sr, int(sr), quality="soxr_hq").T.astype(np.float32)
         out_sr = int(sr)
     y = np.ascontiguousarray(y, dtype=np.float32)
     duration = y.shape[-1] / out_sr
@@ -128,13 +128,18 @@ def load_audio(
             f"{path} lasts {duration:.2f} s, shorter than the {min_duration:g} s needed to track beats; "
             "use a longer clip"
         )
-    peak = float(np.max(np.abs(y)))
+    peak = max(float(y.max()), -float(y.min()))  # = max |y|, without a temporary copy of the audio
     if peak < SILENCE_PEAK:
         raise DataError(
             f"{path} is silent (peak {20 * np.log10(max(peak, 1e-12)):.0f} dBFS); use a file with music in it"
         )
     logger.debug("loaded %s: %.2f s at %d Hz", path, duration, out_sr)
     return Audio(y=y, sr=out_sr, path=path, duration=float(duration))
+
+
+def _all_finite(y: np.ndarray) -> bool:
+    """No NaN or infinity in ``y`` (min and max propagate both), without a temporary array of the audio's size."""
+    return y.size == 0 or bool(np.isfinite(y.min()) and np.isfinite(y.max()))
 
 
 def check_signal(y: np.ndarray, sr: int, *, name: str = "audio", min_duration: float = MIN_DURATION_S):
@@ -153,13 +158,13 @@ def check_signal(y: np.ndarray, sr: int, *, name: str = "audio", min_duration: f
         y = y.mean(axis=0)
     if y.ndim != 1:
         raise DataError(f"{name} must have shape (n_samples,) or (n_channels, n_samples), got {y.shape}")
-    if not np.isfinite(y).all():
+    if not _all_finite(y):
         raise DataError(f"{name} contains NaN or infinite samples")
     duration = y.size / sr
     if duration < min_duration:
         raise DataError(
             f"{name} lasts {duration:.2f} s, shorter than the {min_duration:g} s needed to track beats"
         )
-    if y.size == 0 or float(np.max(np.abs(y))) < SILENCE_PEAK:
+    if y.size == 0 or max(float(y.max()), -float(y.min())) < SILENCE_PEAK:
         raise DataError(f"{name} is silent (peak below -80 dBFS); give it some music")
     return y, sr

@@ -1,14 +1,15 @@
 """Beat tracking for conducting: a tempo-varying dynamic programme over the onset envelope at the beat level
 a conductor beats, with octave resolution and sub-frame refinement of each beat to its onset.
 
-Pipeline (see docs/beats.md): mel-flux onset envelope (librosa) → tempo salience (autocorrelation × Fourier,
-:mod:`ictus.music.tempo`) → Viterbi tempo path with a log-normal prior → octave check on the path's
-subdivisions → dynamic programme with a per-frame beat period (Ellis 2007, tempo-varying) → snapping each
-beat to the sharpest energy onset within ±40 ms → bar phase (:mod:`ictus.music.downbeat`).
-"""
+Pipeline (see docs/beats.md): mel-flux onset envelope (librosa's recipe, computed with numpy) → tempo salience
+(autocorrelation × Fourier, :mod:`ictus.music.tempo`) → Viterbi tempo path with a log-normal prior → octave
+check on the path's subdivisions (per section where the path jumps) → dynamic programme with a per-frame beat
+period (Ellis 2007, tempo-varying) → snapping each beat to the sharpest energy onset within ±40 ms → bar phase
+(:mod:`ictus.music.downbeat`)."""
 
 from __future__ import annotations
 
+import itertools
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -47,6 +48,10 @@ TIMBRE_THRESHOLD = 0.95
 LOW_CONFIDENCE = 0.3
 #: The octave check needs at least this many beats (a short clip keeps the Viterbi path's level).
 MIN_PARITY_BEATS = 8
+#: Sections between sudden tempo jumps get their own octave check when they hold at least this many beats.
+MIN_SECTION_BEATS = 16
+#: … and leave the whole piece's octave level only when their parity ratio clears the threshold by this much.
+SECTION_MARGIN = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,8 +79,76 @@ class SpectralFeatures:
     fps: float
 
 
-def spectral_features(y: np.ndarray, sr: int) -> SpectralFeatures:
+def _hz_to_mel(f: np.ndarray) -> np.ndarray:
+    """Slaney mel scale (librosa's default): linear to 1 kHz, logarithmic above."""
+    f = np.asarray(f, dtype=np.float64)
+    f_sp, min_log_hz = 200.0 / 3, 1000.0
+    min_log_mel, logstep = min_log_hz / f_sp, np.log(6.4) / 27.0
+    return np.where(
+        f >= min_log_hz, min_log_mel + np.log(np.maximum(f, 1e-12) / min_log_hz) / logstep, f / f_sp
+    )
+
+
+def _mel_to_hz(m: np.ndarray) -> np.ndarray:
+    f_sp, min_log_hz = 200.0 / 3, 1000.0
+    min_log_mel, logstep = min_log_hz / f_sp, np.log(6.4) / 27.0
+    return np.where(m >= min_log_mel, min_log_hz * np.exp(logstep * (m - min_log_mel)), f_sp * m)
+
+
+def mel_filters(sr: int = ANALYSIS_SR, n_fft: int = N_FFT, n_mels: int = N_MELS) -> np.ndarray:
+    """Slaney-normalised triangular mel filterbank from 0 Hz to ``sr / 2``, as ``librosa.filters.mel``.
+
+    Returns an array of float32, shape (n_mels, 1 + n_fft // 2).
+    """
+    fft_f = np.linspace(0.0, sr / 2.0, 1 + n_fft // 2)
+    mel_f = _mel_to_hz(np.linspace(_hz_to_mel(0.0), _hz_to_mel(sr / 2.0), n_mels + 2))
+    fdiff = np.diff(mel_f)
+    ramps = mel_f[:, None] - fft_f[None, :]
+    lower = -ramps[:-2] / fdiff[:-1, None]
+    upper = ramps[2:] / fdiff[1:, None]
+    weights = np.maximum(0.0, np.minimum(lower, upper))
+    weights *= (2.0 / (mel_f[2:] - mel_f[:-2]))[:, None]
+    return weights.astype(np.float32)
+
+
+def chroma_filters(sr: int = ANALYSIS_SR, n_fft: int = N_FFT) -> np.ndarray:
+    """12-bin chroma filterbank (A440 tuning, Gaussian octave weighting at C5 ± 2 octaves, bin 0 = C),
+    as ``librosa.filters.chroma`` with its defaults.
+
+    Returns an array of float32, shape (12, 1 + n_fft // 2).
+    """
+    n_chroma = 12
+    freqs = np.linspace(0, sr, n_fft, endpoint=False)[1:]
+    frqbins = n_chroma * np.log2(freqs / (440.0 / 16))
+    frqbins = np.concatenate(([frqbins[0] - 1.5 * n_chroma], frqbins))
+    binwidth = np.concatenate((np.maximum(frqbins[1:] - frqbins[:-1], 1.0), [1.0]))
+    d = frqbins[None, :] - np.arange(n_chroma, dtype=np.float64)[:, None]
+    half = np.round(n_chroma / 2.0)
+    d = np.remainder(d + half + 10 * n_chroma, n_chroma) - half
+    wts = np.exp(-0.5 * (2 * d / binwidth[None, :]) ** 2)
+    wts /= np.sqrt((wts**2).sum(axis=0, keepdims=True))
+    wts *= np.exp(-0.5 * ((frqbins / n_chroma - 5.0) / 2.0) ** 2)[None, :]
+    wts = np.roll(wts, -3, axis=0)
+    return np.ascontiguousarray(wts[:, : 1 + n_fft // 2], dtype=np.float32)
+
+
+def _resample(y: np.ndarray, sr: int) -> np.ndarray:
+    """``y`` at :data:`ANALYSIS_SR` (soxr, medium quality, as librosa's ``res_type='soxr_mq'``)."""
+    if sr == ANALYSIS_SR:
+        return y
+    import soxr
+
+    return soxr.resample(y, sr, ANALYSIS_SR, quality="soxr_mq").astype(np.float32, copy=False)
+
+
+def spectral_features(y: np.ndarray, sr: int, *, block_frames: int = 512) -> SpectralFeatures:
     """Compute one STFT (1024-sample window, 512-sample hop at 22.05 kHz) and the features derived from it.
+
+    The STFT (periodic Hann window, centred frames with zero padding, as ``librosa.stft``) is computed with
+    numpy in blocks of ``block_frames`` frames and reduced to mel bands, chroma and the low band at once,
+    so the whole complex spectrogram is never held (memory stays ~ the audio's own size) and librosa's
+    slow first import (scipy.signal, numba; 2–4 s) is not paid. The features equal librosa's
+    ``stft`` → ``melspectrogram`` → ``power_to_db`` and ``chroma_stft(tuning=0)`` to float32 rounding.
 
     Parameters
     ----------
@@ -83,38 +156,55 @@ def spectral_features(y: np.ndarray, sr: int) -> SpectralFeatures:
         Mono audio at ``sr`` (resampled to 22.05 kHz first if different).
     sr : int
         Sampling rate in Hz.
+    block_frames : int
+        STFT frames per block (memory ~ ``block_frames × 1024 × 12`` bytes).
 
     Returns
     -------
     SpectralFeatures
         Frame ``i`` is at ``i * 512 / 22050`` s.
     """
-    import librosa
+    y = np.asarray(_resample(np.asarray(y, dtype=np.float32), int(sr)), dtype=np.float32)
+    n_frames = 1 + y.size // HOP_LENGTH
+    half = N_FFT // 2
+    window = (0.5 - 0.5 * np.cos(2 * np.pi * np.arange(N_FFT) / N_FFT)).astype(np.float32)
+    mel_fb, chroma_fb = mel_filters(), chroma_filters()
+    n_low = int(200.0 / (ANALYSIS_SR / N_FFT)) + 1
+    mel = np.empty((N_MELS, n_frames), dtype=np.float32)
+    chroma = np.empty((12, n_frames), dtype=np.float32)
+    low_raw = np.empty(n_frames, dtype=np.float64)
+    p_max = 0.0
+    from threadpoolctl import threadpool_limits
 
-    if sr != ANALYSIS_SR:
-        y = librosa.resample(y=y, orig_sr=sr, target_sr=ANALYSIS_SR, res_type="soxr_mq")
-    stft = librosa.stft(y=y, n_fft=N_FFT, hop_length=HOP_LENGTH)
-    power = stft.real**2 + stft.imag**2
-    mel = librosa.feature.melspectrogram(S=power, sr=ANALYSIS_SR, n_fft=N_FFT, n_mels=N_MELS)
-    mel_db = librosa.power_to_db(S=mel)
+    # small matrix products: BLAS threads cost more than they save (and stall on a loaded machine)
+    with threadpool_limits(limits=1, user_api="blas"):
+        for start in range(0, n_frames, block_frames):
+            stop = min(n_frames, start + block_frames)
+            # samples of frames start … stop-1 (frame i is centred on sample i*hop), zero outside the audio
+            lo, hi = start * HOP_LENGTH - half, (stop - 1) * HOP_LENGTH + half
+            seg = np.zeros(hi - lo, dtype=np.float32)
+            seg[max(0, -lo) : min(hi, y.size) - lo] = y[max(lo, 0) : min(hi, y.size)]
+            frames = np.lib.stride_tricks.sliding_window_view(seg, N_FFT)[::HOP_LENGTH]
+            spec = np.fft.rfft(frames * window, axis=1)  # (k, 513)
+            power = (spec.real**2 + spec.imag**2).astype(np.float32, copy=False)
+            mel[:, start:stop] = mel_fb @ power.T
+            chroma[:, start:stop] = chroma_fb @ power.T
+            low_raw[start:stop] = power[:, 1:n_low].sum(axis=1, dtype=np.float64)
+            p_max = max(p_max, float(power.max()))
+    mel_db = 10.0 * np.log10(np.maximum(mel, 1e-10))
+    mel_db = np.maximum(mel_db, mel_db.max() - 80.0)  # librosa's power_to_db (ref 1, top_db 80)
     # librosa's onset_strength (lag 1, mean over bands), kept per band for the octave check's timbre test;
     # the 3-frame front padding is librosa's own for centred frames (its default n_fft of 2048)
     band_flux = np.maximum(mel_db[:, 1:] - mel_db[:, :-1], 0.0)
     band_flux = np.pad(band_flux, ((0, 0), (3, 0)))[:, : mel_db.shape[1]].astype(np.float32)
     onset = band_flux.mean(axis=0, dtype=np.float64)
-    n_low = int(200.0 / (ANALYSIS_SR / N_FFT)) + 1
-    low = np.log1p(1e3 * power[1:n_low].sum(axis=0) / max(float(power.max()), 1e-12))
+    low = np.log1p(1e3 * low_raw / max(p_max, 1e-12))
     low_onset = np.maximum(np.diff(low, prepend=low[:1]), 0.0)
-    chroma = librosa.feature.chroma_stft(
-        S=power, sr=ANALYSIS_SR, n_fft=N_FFT, hop_length=HOP_LENGTH, tuning=0.0
-    )
-    n = min(onset.size, low_onset.size, chroma.shape[1])
+    # chroma_stft: each frame scaled to a maximum of 1 (frames of all zeros left as they are)
+    peak = chroma.max(axis=0, keepdims=True)
+    chroma = chroma / np.where(peak < np.finfo(np.float32).tiny, 1.0, peak)
     return SpectralFeatures(
-        onset=onset[:n],
-        low_onset=low_onset[:n],
-        chroma=chroma[:, :n],
-        band_flux=band_flux[:, :n],
-        fps=ANALYSIS_SR / HOP_LENGTH,
+        onset=onset, low_onset=low_onset, chroma=chroma, band_flux=band_flux, fps=ANALYSIS_SR / HOP_LENGTH
     )
 
 
@@ -122,8 +212,7 @@ def onset_envelope(y: np.ndarray, sr: int) -> np.ndarray:
     """Mel spectral-flux onset strength at 43 frames/s (see :func:`spectral_features`), shape (n_frames,)."""
     import librosa
 
-    if sr != ANALYSIS_SR:
-        y = librosa.resample(y=y, orig_sr=sr, target_sr=ANALYSIS_SR, res_type="soxr_mq")
+    y = _resample(np.asarray(y, dtype=np.float32), int(sr))
     return librosa.onset.onset_strength(y=y, sr=ANALYSIS_SR, hop_length=HOP_LENGTH)
 
 
@@ -191,11 +280,15 @@ def dp_beats(onset: np.ndarray, period: np.ndarray, *, tightness: float = 100.0)
 
 def _fine_onset(y: np.ndarray, sr: int, hop: int) -> np.ndarray:
     """Log-energy rise per ``hop`` samples of pre-emphasised audio; value ``k`` belongs to time ``k*hop/sr``."""
-    x = np.empty_like(y)
+    x = np.empty(y.shape, dtype=np.float32)
     x[0] = y[0]
-    x[1:] = y[1:] - 0.97 * y[:-1]
+    np.multiply(y[:-1], -0.97, out=x[1:])
+    x[1:] += y[1:]
     n_blocks = x.size // hop
-    e = (x[: n_blocks * hop].astype(np.float64) ** 2).reshape(n_blocks, hop).sum(axis=1)
+    blocks = x[: n_blocks * hop].reshape(n_blocks, hop)
+    e = np.einsum(
+        "ij,ij->i", blocks, blocks, dtype=np.float64
+    )  # block energies, no float64 copy of the audio
     # energy of the window ending at block k (8 blocks), in dB
     c = np.concatenate([[0.0], np.cumsum(e)])
     w = 8
@@ -346,6 +439,101 @@ def beat_confidence(onset: np.ndarray, frames: np.ndarray, clarity: float) -> fl
     return float(np.sqrt(c_clarity * c_contrast))
 
 
+def _bins_per_octave(sal) -> float:
+    return 1.0 / np.log2(sal.bpm[1] / sal.bpm[0]) if sal.bpm.size > 1 else 36.0
+
+
+def tempo_sections(
+    path: np.ndarray,
+    times: np.ndarray,
+    beat_times: np.ndarray,
+    *,
+    bins_per_octave: float,
+    jump_octaves: float = 0.15,
+    glide_octaves: float = 0.18,
+    min_beats: int = MIN_SECTION_BEATS,
+) -> list[tuple[float, float]]:
+    """Split a piece at the tempo path's sudden jumps into sections of at least ``min_beats`` beats.
+
+    Parameters
+    ----------
+    path : array of int, shape (n_windows,)
+        Viterbi tempo path (indices into a log-tempo grid of ``bins_per_octave``).
+    times : array, shape (n_windows,)
+        Window times in seconds.
+    beat_times : array, shape (n_beats,)
+        Beats tracked along the path (s), to count each section's beats.
+    bins_per_octave : float
+        Resolution of the tempo grid.
+    jump_octaves : float
+        A step of the path by at least this much between two windows (0.5 s apart) is a jump (gradual
+        changes such as the 90↔140 BPM glide move by under 0.03 octave per window).
+    min_beats : int
+        A section with fewer beats is merged into the previous one (or, for the first, into the next).
+
+    Returns
+    -------
+    list of (start_s, end_s)
+        Consecutive sections covering ``[-inf, inf)``; a single section when the path does not jump.
+    """
+    jumps = np.flatnonzero(np.abs(np.diff(path)) >= jump_octaves * bins_per_octave) + 1
+    cuts = [float(times[j]) - 0.25 for j in jumps]  # halfway between the two windows
+    # a fast glide between two tempi (the path often glides through a subito change over a few windows)
+    lag = 8
+    if path.size > lag:
+        steep = np.abs(path[lag:] - path[:-lag]) >= glide_octaves * bins_per_octave
+        runs = np.flatnonzero(np.diff(np.concatenate([[0], steep.astype(int), [0]])))
+        for a, b in zip(runs[0::2], runs[1::2], strict=True):
+            mid = (a + b - 1) // 2 + lag // 2  # centre of the steep stretch
+            cut = float(times[min(mid, times.size - 1)])
+            if not any(abs(cut - c) < 2.0 for c in cuts):  # a jump nearby already cuts there
+                cuts.append(cut)
+        cuts = sorted(cuts)
+    edges = [-np.inf, *cuts, np.inf]
+    merged = [edges[0]]
+    for k in range(1, len(edges) - 1):
+        n_prev = int(np.sum((beat_times >= merged[-1]) & (beat_times < edges[k])))
+        if n_prev >= min_beats:
+            merged.append(edges[k])
+    if len(merged) > 1 and np.sum(beat_times >= merged[-1]) < min_beats:
+        merged.pop()  # the last section is too short: join it to the one before
+    merged.append(np.inf)
+    return list(itertools.pairwise(merged))
+
+
+def _octave_choice(
+    onset: np.ndarray,
+    frames: np.ndarray,
+    fast: np.ndarray | None,
+    can_halve: bool,
+    band_flux: np.ndarray | None,
+    *,
+    prefer: str | None = None,
+) -> tuple[str, int]:
+    """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity)``.
+
+    Subdivisions (``fast``: beats tracked at twice the path) as strong as the beats make the faster level the
+    beat; every other beat weak makes the slower level the beat (keeping ``parity``), unless the weak beats
+    are clear events that sound like the strong ones (an accented metronome). With ``prefer`` (the whole
+    piece's choice, for one section of it) the thresholds have a hysteresis of :data:`SECTION_MARGIN`:
+    a section leaves the preferred level only on clear evidence.
+    """
+    h = SECTION_MARGIN if prefer is not None else 0.0
+    if fast is not None:
+        ratio, _, _ = _parity_ratio(onset, fast)
+        logger.debug("at double tempo: parity ratio %.2f", ratio)
+        if ratio >= DOUBLE_THRESHOLD - (h if prefer == "doubled" else 0.0):
+            return "doubled", 0
+    if can_halve:
+        ratio, strong, standout = _parity_ratio(onset, frames)
+        timbre = _parity_timbre(band_flux, onset, frames)
+        logger.debug("at path tempo: parity ratio %.2f, standout %.2f, timbre %.3f", ratio, standout, timbre)
+        metronome = standout >= STANDOUT_THRESHOLD and timbre >= TIMBRE_THRESHOLD
+        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome:
+            return "halved", strong
+    return "path", 0
+
+
 def track_beats(
     *,
     y: np.ndarray | None = None,
@@ -395,7 +583,9 @@ def track_beats(
     Beats
         ``source='tracked'``; ``tempo_times``/``tempo_bpm`` is the local tempo path; ``confidence`` in [0, 1]
         is from :func:`beat_confidence`; ``metadata``
-        holds ``octave`` (the level decision), ``bar_phase`` and ``snapped_fraction``.
+        holds ``octave`` (the level decision: ``path``, ``doubled``, ``halved``, or one per tempo section
+        joined by ``+`` such as ``path+halved`` when sections differ, see :func:`tempo_sections`),
+        ``bar_phase`` and ``snapped_fraction``.
 
     Raises
     ------
@@ -461,25 +651,50 @@ def track_beats(
         progress("tracking beats", 2, 4)
 
     octave = "path"
-    frames = dp_beats(onset_n, _period_frames(bpm_path, sal.times, onset.size, fps), tightness=tightness)
-    # octave check (docs/beats.md): subdivisions as strong as the beats make the faster level the beat; every
-    # other beat weak makes the slower level the beat, unless the weak beats are clear events that sound like
-    # the strong ones (an accented metronome)
-    if np.all(2 * bpm_path <= max_bpm * 1.02):
-        fast = dp_beats(
-            onset_n, _period_frames(2 * bpm_path, sal.times, onset.size, fps), tightness=tightness
-        )
-        ratio, _, _ = _parity_ratio(onset_n, fast)
-        logger.debug("at double tempo: parity ratio %.2f", ratio)
-        if ratio >= DOUBLE_THRESHOLD:
-            frames, bpm_path, octave = fast, 2 * bpm_path, "doubled"
-    if octave == "path" and np.all(bpm_path / 2 >= min_bpm * 0.98):
-        ratio, strong, standout = _parity_ratio(onset_n, frames)
-        timbre = _parity_timbre(features.band_flux if features is not None else None, onset_n, frames)
-        logger.debug("at path tempo: parity ratio %.2f, standout %.2f, timbre %.3f", ratio, standout, timbre)
-        metronome = standout >= STANDOUT_THRESHOLD and timbre >= TIMBRE_THRESHOLD
-        if ratio < HALVE_THRESHOLD and not metronome:
-            frames, bpm_path, octave = frames[strong::2], bpm_path / 2, "halved"
+    period = _period_frames(bpm_path, sal.times, onset.size, fps)
+    frames = dp_beats(onset_n, period, tightness=tightness)
+    band_flux = features.band_flux if features is not None else None
+    sections = tempo_sections(path, sal.times, frames / fps, bins_per_octave=_bins_per_octave(sal))
+    fast = None
+    if np.all(2 * bpm_path <= max_bpm * 1.02) or len(sections) > 1:
+        fast_bpm = np.minimum(2 * bpm_path, max_bpm)
+        fast = dp_beats(onset_n, _period_frames(fast_bpm, sal.times, onset.size, fps), tightness=tightness)
+    choice, strong = _octave_choice(
+        onset_n,
+        frames,
+        fast if np.all(2 * bpm_path <= max_bpm * 1.02) else None,
+        np.all(bpm_path / 2 >= min_bpm * 0.98),
+        band_flux,
+    )
+    choices = [choice]
+    if len(sections) > 1:
+        # a subito tempo change can leave one section at the wrong octave (the path takes the nearer octave
+        # of the new tempo): each section between the path's jumps checks its own beats, and keeps the whole
+        # piece's level unless its evidence is clear (hysteresis)
+        factor = np.ones(sal.times.size)
+        choices = []
+        for t0, t1 in sections:
+            f0 = max(0, int(np.floor(t0 * fps))) if np.isfinite(t0) else 0
+            f1 = min(onset.size, int(np.ceil(t1 * fps))) if np.isfinite(t1) else onset.size
+            win = (sal.times >= t0) & (sal.times < t1)
+            sec = frames[(frames >= f0) & (frames < f1)] - f0
+            sec_fast = None
+            if fast is not None and np.all(2 * bpm_path[win] <= max_bpm * 1.02):
+                sec_fast = fast[(fast >= f0) & (fast < f1)] - f0
+            sec_band = band_flux[:, f0:f1] if band_flux is not None else None
+            can_halve = bool(np.all(bpm_path[win] / 2 >= min_bpm * 0.98))
+            sec_choice, _ = _octave_choice(onset_n[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=choice)
+            factor[win] = {"doubled": 2.0, "halved": 0.5}.get(sec_choice, 1.0)
+            choices.append(sec_choice)
+        logger.debug("octave by section %s: %s", [(round(a, 1), round(b, 1)) for a, b in sections], choices)
+    if len(set(choices)) > 1:
+        bpm_path = refine_path(sal, path, scale=factor)  # scaled before smoothing: a clean step at the cut
+        frames = dp_beats(onset_n, _period_frames(bpm_path, sal.times, onset.size, fps), tightness=tightness)
+        octave = "+".join(choices)
+    elif choices[0] == "doubled":
+        frames, bpm_path, octave = fast, 2 * bpm_path, "doubled"
+    elif choices[0] == "halved":
+        frames, bpm_path, octave = frames[strong::2], bpm_path / 2, "halved"
     if progress:
         progress("tracking beats", 3, 4)
     frames = trim_weak_ends(onset_n, frames)

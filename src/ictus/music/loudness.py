@@ -123,20 +123,22 @@ def loudness_envelope(
         raise ParameterError(f"smooth_s must be >= 0 seconds, got {smooth_s!r}")
     if not (np.isfinite(floor) and np.isfinite(ceiling)) or floor >= ceiling:
         raise ParameterError(f"floor must be below ceiling (dB), got floor={floor!r}, ceiling={ceiling!r}")
-    y = as_float_array(y, "audio samples")
+    y = np.asarray(y)
+    if y.dtype not in (np.float32, np.float64):  # float audio is used as it is (no float64 copy)
+        y = as_float_array(y, "audio samples")
+    elif y.size == 0 or not np.isfinite(y).all():
+        as_float_array(y, "audio samples")  # raises the DataError naming the problem
     if y.ndim == 2:
-        y = y.mean(axis=0)
+        y = y.mean(axis=0, dtype=np.float64)
     if y.ndim != 1:
         raise ParameterError(f"audio samples must have shape (n,) or (n_channels, n), got {y.shape}")
     hop = max(1, round(hop_s * sr))
     frame = max(hop, round(frame_s * sr))
-    power = y * y
     # frame power by a cumulative sum: mean of y² over [centre - frame/2, centre + frame/2)
-    csum = np.concatenate([[0.0], np.cumsum(power)])
     centres = np.arange(0, y.size, hop)
     lo = np.clip(centres - frame // 2, 0, y.size)
     hi = np.clip(centres + frame - frame // 2, 0, y.size)
-    frame_power = (csum[hi] - csum[lo]) / np.maximum(hi - lo, 1)
+    frame_power = (_cumulative_power_at(y, hi) - _cumulative_power_at(y, lo)) / np.maximum(hi - lo, 1)
     if smooth_s > 0:
         k = max(1, round(smooth_s / (hop / sr)))
         if k > 1:
@@ -148,3 +150,21 @@ def loudness_envelope(
     db = db - db.max()
     value = np.clip((db - floor) / (ceiling - floor), 0.0, 1.0)
     return Loudness(t=centres / sr, value=value, db=db, floor=float(floor), ceiling=float(ceiling))
+
+
+def _cumulative_power_at(y: np.ndarray, idx: np.ndarray, *, block: int = 1 << 18) -> np.ndarray:
+    """``Σ y[:i]²`` (float64) at each index ``i`` of the sorted array ``idx``, shape (n_idx,).
+
+    The running sum is carried block by block, so no float64 copy of the whole signal is made (a 3-minute
+    piece would need four 32 MB arrays otherwise).
+    """
+    out = np.zeros(idx.size)
+    total = 0.0
+    for a in range(0, y.size, block):
+        b = min(y.size, a + block)
+        i0, i1 = np.searchsorted(idx, [a + 1, b + 1])  # indices in (a, b]
+        c = np.cumsum(np.square(y[a:b], dtype=np.float64))
+        c += total
+        out[i0:i1] = c[idx[i0:i1] - a - 1]
+        total = float(c[-1])
+    return out

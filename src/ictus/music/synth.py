@@ -25,6 +25,10 @@ DEFAULT_TEMPO = (
     (0.88, 84.0),
     (1.0, 100.0),
 )
+#: Shortest time span (s) the tempo profile's fractions refer to: a piece shorter than this plays the beginning
+#: of the profile at the pace of a 30-s piece instead of squeezing all of it in (at 10 s the default profile
+#: would change by 40 BPM within 2 s, 3 beats, with no tempo held longer than 2 s).
+MIN_TEMPO_SPAN_S = 30.0
 #: Default dynamics of :func:`synthesise_demo`: (fraction of the duration, level in [0, 1]); level 0 is
 #: -24 dB, level 1 is 0 dB — piano, crescendo, forte, diminuendo, mezzo-forte.
 DEFAULT_DYNAMICS = ((0.0, 0.3), (0.15, 0.3), (0.45, 1.0), (0.6, 1.0), (0.85, 0.15), (1.0, 0.6))
@@ -164,6 +168,7 @@ def synthesise_demo(
     tempo: Sequence[tuple[float, float]] = DEFAULT_TEMPO,
     dynamics: Sequence[tuple[float, float]] = DEFAULT_DYNAMICS,
     first_beat: float = 0.5,
+    tempo_span: float | None = None,
     random_state: Any = 0,
 ) -> DemoMusic:
     """Synthesise a short piece with drums, bass, chord pad and melody, and return it with its exact beats.
@@ -183,11 +188,16 @@ def synthesise_demo(
     meter : int
         Beats per bar (2, 3 or 4 are typical).
     tempo : sequence of (fraction, bpm)
-        Tempo profile: BPM at fractions of ``duration``, linear in between, held outside.
+        Tempo profile: BPM at fractions of ``tempo_span``, linear in between, held outside.
     dynamics : sequence of (fraction, level)
         Loudness level in [0, 1] at fractions of ``duration`` (0 = −24 dB, 1 = 0 dB).
     first_beat : float
         Time of the first beat (a downbeat) in seconds.
+    tempo_span : float, optional
+        Seconds that the fractions of ``tempo`` refer to. Default ``max(duration, 30)``
+        (:data:`MIN_TEMPO_SPAN_S`): tempo changes never come faster than in a 30-s piece (the default
+        accelerando 96→124 BPM takes 6 s, about 3 bars), and a shorter piece plays the profile's beginning.
+        ``tempo_span=duration`` squeezes the whole profile into the piece.
     random_state : int, Generator or None
         Seed for the melody and the drum noise.
 
@@ -218,10 +228,11 @@ def synthesise_demo(
     df, dv = _profile(dynamics, "dynamics")
     if (dv < 0).any() or (dv > 1).any():
         raise ParameterError(f"dynamics levels must lie in [0, 1], got {dv.tolist()}")
+    span = max(duration, MIN_TEMPO_SPAN_S) if tempo_span is None else positive_float(tempo_span, "tempo_span")
     rng = check_random_state(random_state)
 
     grid = np.arange(0.0, duration + 0.001, 0.001)
-    bpm = np.interp(grid, tf * duration, tv)
+    bpm = np.interp(grid, tf * span, tv)
     times = beat_times_from_tempo(grid, bpm, first_beat=first_beat, end=duration - 0.05)
     n_beats = times.size
     bib = np.arange(n_beats) % meter + 1
@@ -277,7 +288,7 @@ def synthesise_demo(
         beats=beats,
         dynamics_t=dyn_t,
         dynamics=np.interp(dyn_t, df * duration, dv),
-        metadata={"tempo": [tuple(p) for p in np.column_stack([tf, tv]).tolist()]},
+        metadata={"tempo": [tuple(p) for p in np.column_stack([tf, tv]).tolist()], "tempo_span": span},
     )
 
 

@@ -136,7 +136,9 @@ def tempo_salience(
     return TempoSalience(times=centres / fps, bpm=bpm, salience=sal, acf=acf_at)
 
 
-def refine_path(sal: TempoSalience, path: np.ndarray, *, smooth_s: float = 3.0) -> np.ndarray:
+def refine_path(
+    sal: TempoSalience, path: np.ndarray, *, smooth_s: float = 3.0, scale: np.ndarray | None = None
+) -> np.ndarray:
     """Sub-bin tempo along a Viterbi path: parabolic peak interpolation of the salience, then smoothing.
 
     Parameters
@@ -146,6 +148,8 @@ def refine_path(sal: TempoSalience, path: np.ndarray, *, smooth_s: float = 3.0) 
         Indices into ``sal.bpm`` (from :func:`viterbi_tempo`).
     smooth_s : float
         Length of the centred moving average of log-tempo, in seconds.
+    scale : array, shape (n_windows,), optional
+        Factor applied to each window's tempo before smoothing (an octave decision per section: 2 or 0.5).
 
     Returns
     -------
@@ -160,6 +164,8 @@ def refine_path(sal: TempoSalience, path: np.ndarray, *, smooth_s: float = 3.0) 
     shift = np.where(denom < 0, 0.5 * (a - c) / np.where(denom < 0, denom, -1.0), 0.0)
     shift = np.where((path == i) & (np.abs(shift) <= 0.5), shift, 0.0)
     log_bpm = np.log(sal.bpm[0]) + (path + shift) * np.log(sal.bpm[1] / sal.bpm[0])
+    if scale is not None:
+        log_bpm = log_bpm + np.log(scale)
     step_s = float(np.median(np.diff(sal.times))) if n_w > 1 else 1.0
     k = round(smooth_s / step_s)
     if k > 1 and n_w > 1:
@@ -185,7 +191,7 @@ def viterbi_tempo(
     *,
     prior: TempoPrior | None = None,
     max_change_octaves_per_s: float = 0.08,
-    jump_log_p: float = -20.0,
+    jump_log_p: float = -15.0,
     octave_jump_log_p: float = -40.0,
     floor: float = 1e-3,
 ) -> np.ndarray:
@@ -202,7 +208,9 @@ def viterbi_tempo(
     jump_log_p : float
         Log-probability of a sudden tempo change of any size per step (a subito tempo change, e.g. 80 → 120
         BPM at a section boundary); with only the Gaussian such a step would cost ~100 nats and the path
-        would rather sit at the wrong octave for the whole section.
+        would rather sit at the wrong octave for the whole section. −15 (rather than −20) also follows a
+        tempo held for only 2–4 s between two changes; GTZAN country is unchanged from −12 to −20 and breaks
+        at −9 (the path then follows its syncopation).
     octave_jump_log_p : float
         Log-probability of a sudden change by 0.9–1.1 octave (much less likely than other jumps).
     floor : float
