@@ -69,7 +69,15 @@ def test_info_motive(files, capsys):
 @pytest.mark.parametrize(
     ("key", "expected"),
     [
-        ("qualisys", ["Qualisys QTM TSV", "length unit:  mm (converted to m)", "rigid bodies: none"]),
+        (
+            "qualisys",
+            [
+                "Qualisys QTM TSV",
+                "length unit:  mm (converted to m)",
+                "rigid bodies: none",
+                "lab vertical: z",
+            ],
+        ),
         ("c3d", ["format:       C3D", "frames:       1801 (first frame 1)"]),
         ("npz", ["ictus recording (.npz)", "beats:        33 (8 bars of 4), first at 1.000 s"]),
         (

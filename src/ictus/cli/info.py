@@ -47,6 +47,12 @@ def describe_take(take, *, beats=None) -> list[str]:
         lines.append(f"rigid bodies: {bodies}")
     else:
         lines.append("rigid bodies: none")
+    up = take.metadata.get("lab_up")
+    lines.append(
+        f"lab vertical: {up} ({take.metadata.get('lab_up_source', 'declared')})"
+        if up
+        else "lab vertical: not declared"
+    )
     if beats is not None:
         lines.append(f"beats:        {beats}")
     if take.metadata.get("truncated"):
