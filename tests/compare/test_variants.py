@@ -1,30 +1,43 @@
-"""The re-timed key-point variant tried in the benchmark."""
+"""The key-point variants tried in the benchmark are configured KeypointGeneralisers (one implementation, in learn)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ictus.compare.variants import mean_warp_times
-from ictus.errors import DataError
+from ictus.compare.run import EXTRA_METHODS, fit_all
+from ictus.compare.variants import VARIANTS, make_variant
+from ictus.errors import ParameterError
+from ictus.learn.generaliser import KeypointGeneraliser
 
 
-def test_identity_paths_give_the_reference_time():
-    n = 10
-    path = np.column_stack([np.arange(n), np.arange(n)])
-    np.testing.assert_allclose(mean_warp_times([path, path], n, 0.1), np.arange(n) * 0.1, atol=1e-8)
+@pytest.fixture(scope="module")
+def gestures():
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    return preprocess(simulate(model=1, subject=1, n_bars=12, random_state=0).recording)
 
 
-def test_average_of_a_late_and_an_early_cycle():
-    # cycle A is one sample late on reference sample 1, cycle B one early on sample 2
-    a = np.array([[0, 0], [1, 0], [2, 1], [3, 2], [3, 3]])
-    b = np.array([[0, 0], [1, 1], [1, 2], [2, 3], [3, 3]])
-    tau = mean_warp_times([a, b], 4, 1.0)
-    # sample 0: (0 + 1 + 0) / 3; 1: (2 + 1) / 2; 2: (3 + 1) / 2 -> 2 after the running maximum; 3: (3 + 2 + 3) / 3
-    np.testing.assert_allclose(tau, [1 / 3, 1.5, 2.0, 8 / 3], atol=1e-8)
-    assert np.all(np.diff(tau) > 0)
+def test_keypoint_retimed_is_the_learners_retime_option():
+    est = make_variant("keypoint_retimed", periodic=False, random_state=3)
+    assert isinstance(est, KeypointGeneraliser)
+    assert est.get_params() == KeypointGeneraliser(retime=True, periodic=False, random_state=3).get_params()
+    assert set(EXTRA_METHODS) == set(VARIANTS)
 
 
-def test_uncovered_reference_sample_is_an_error():
-    with pytest.raises(DataError, match="every reference sample"):
-        mean_warp_times([np.array([[0, 0], [1, 2]])], 3, 1.0)
+def test_benchmark_variant_equals_a_direct_fit(gestures):
+    fitted, seconds = fit_all(gestures, methods=["keypoint", "keypoint_retimed"], random_state=0)
+    direct = KeypointGeneraliser(retime=True, random_state=0).fit(gestures)
+    t = np.linspace(0, gestures.bar_duration, 50, endpoint=False)
+    np.testing.assert_array_equal(fitted["keypoint_retimed"].position(t), direct.gesture_.position(t))
+    assert fitted["keypoint_retimed"].method == "keypoint_retimed" and fitted["keypoint"].method == "keypoint"
+    # the retimed knots are the key-point knots moved to the mean timing: different, but close
+    kp, rt = fitted["keypoint"].keypoint_times, fitted["keypoint_retimed"].keypoint_times
+    assert kp.shape == rt.shape and not np.allclose(kp, rt) and np.abs(kp - rt).max() < 0.1
+    assert seconds["keypoint_retimed"] > 0
+
+
+def test_unknown_variant_is_a_parameter_error():
+    with pytest.raises(ParameterError, match="unknown key-point variant 'nope'"):
+        make_variant("nope")

@@ -116,3 +116,17 @@ def staircase(
         normalisation="none",
     )
     return g, starts
+
+
+def ellipse(n_cycles: int = 40, n_samples: int = 200, bar_duration: float = 2.0) -> np.ndarray:
+    """Noise-free identical cycles of an ellipse, shape (n_cycles, n_samples, 4).
+
+    Its velocities are a linear function of its positions, so the 4-D samples span only a plane: the data
+    covariance is singular (the case that made scikit-learn's DPGMM fail with a covariance collapse).
+    """
+    phase = 2 * np.pi * np.arange(n_samples) / n_samples
+    w = 2 * np.pi / bar_duration  # [rad/s]
+    cycle = np.column_stack(
+        [0.2 * np.cos(phase), 0.1 * np.sin(phase), -0.2 * w * np.sin(phase), 0.1 * w * np.cos(phase)]
+    )
+    return np.repeat(cycle[None], n_cycles, axis=0)

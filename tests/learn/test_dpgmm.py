@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _synthetic import staircase
+from _synthetic import ellipse, staircase
 from scipy.stats import multivariate_normal
 
 from ictus.errors import DataError, ParameterError
@@ -122,3 +122,50 @@ def test_fit_dpgmm_errors(samples, kwargs, error, match):
 def test_segments_of_empty():
     with pytest.raises(DataError, match="non-empty"):
         segments_of(np.array([]))
+
+
+def test_noise_free_rank_deficient_samples_fit():
+    # a singular data covariance used to reach scikit-learn's Wishart prior unregularised: ValueError
+    # ("ill-defined empirical covariance") for seeds 0 here and 1-3 in the generaliser
+    x = ellipse().reshape(-1, 4)
+    assert np.linalg.matrix_rank(np.cov(x, rowvar=False)) == 2
+    for seed in (0, 1):
+        mix = fit_dpgmm(x, random_state=seed)
+        assert mix.n_components >= 4
+        assert (np.linalg.eigvalsh(mix.covariances) > 0).all()
+
+
+def test_persistent_covariance_collapse_is_a_data_error(monkeypatch):
+    from sklearn.mixture import BayesianGaussianMixture
+
+    calls = []
+
+    def collapse(self, x, y=None):
+        calls.append(self.reg_covar)
+        raise ValueError(
+            "Fitting the mixture model failed because some components have ill-defined covariance"
+        )
+
+    monkeypatch.setattr(BayesianGaussianMixture, "fit", collapse)
+    with pytest.raises(
+        DataError, match="collapsed even with reg_covar=1e-2.*lower max_components or pass n_states"
+    ):
+        fit_dpgmm(np.random.default_rng(0).normal(size=(100, 2)), max_components=3, random_state=0)
+    assert calls == [1e-6, 1e-4, 1e-2]  # the regularisation ladder was tried first
+
+
+def test_non_convergence_is_one_ictus_warning(monkeypatch):
+    import warnings
+
+    from ictus.errors import ConvergenceWarning
+    from ictus.learn import dpgmm
+
+    monkeypatch.setattr(dpgmm, "_WARNED", set())
+    x = np.asarray(staircase(n_cycles=6)[0].data).reshape(-1, 4)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        for seed in range(3):  # shown once per process, not once per fit
+            mix = fit_dpgmm(x, max_iter=2, tol=0.0, random_state=seed)
+            assert not mix.converged and mix.n_iter == 2
+    assert [type(w.message) for w in caught] == [ConvergenceWarning]  # and no scikit-learn warning
+    assert "did not converge within max_iter" in str(caught[0].message)

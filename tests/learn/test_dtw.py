@@ -119,3 +119,39 @@ def test_mean_path_time_and_retime():
         retime(warped, np.arange(100.0)[::-1])
     with pytest.raises(DataError, match="at least one"):
         mean_path_time([], 10)
+
+
+def test_read_only_and_strided_inputs_are_accepted():
+    # Gestures.data is read-only and dtaidistance's C code refuses read-only buffers: dtw copies internally
+    from ictus.data import CHANNELS_2D, Gestures
+    from ictus.learn.dtw import warping_paths
+
+    rng = np.random.default_rng(3)
+    data = np.cumsum(rng.normal(size=(3, 40, 4)), axis=1)
+    g = Gestures(data=data, t=np.arange(40) * 0.05, channels=CHANNELS_2D, bars=np.arange(3), bar_duration=2.0)
+    assert not g.data.flags.writeable
+    path, cost = dtw_path(g.data[0], g.data[1])
+    expected = dtw_brute_force(data[0], data[1])
+    np.testing.assert_array_equal(path, expected[0])
+    assert cost == pytest.approx(expected[1])
+    # a non-contiguous (strided) view, e.g. every other sample
+    acc = warping_paths(g.data[0, ::2], g.data[1, ::2])
+    assert acc.shape == (21, 21) and acc[-1, -1] == pytest.approx(
+        dtw_brute_force(data[0, ::2], data[1, ::2])[1]
+    )
+    warped, _ = warp_to_reference(g.data, g.data[0])
+    np.testing.assert_allclose(warped[0], data[0])
+    assert not g.data.flags.writeable  # the caller's array is left alone
+
+
+def test_mean_path_time_by_hand():
+    from ictus.learn.dtw import mean_path_time
+
+    # cycle A is one sample late on reference sample 1, cycle B one early on reference sample 2
+    a = np.array([[0, 0], [1, 0], [2, 1], [3, 2], [3, 3]])
+    b = np.array([[0, 0], [1, 1], [1, 2], [2, 3], [3, 3]])
+    # per cycle, the mean cycle index paired with each reference sample, then the mean over cycles:
+    # j=0: (0.5 + 0) / 2; j=1: (2 + 1) / 2; j=2: (3 + 1) / 2; j=3: (3 + 2.5) / 2
+    np.testing.assert_allclose(mean_path_time([a, b], 4), [0.25, 1.5, 2.0, 2.75])
+    identity = np.column_stack([np.arange(6), np.arange(6)])
+    np.testing.assert_allclose(mean_path_time([identity, identity], 6), np.arange(6.0))

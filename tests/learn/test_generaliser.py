@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _synthetic import make_gestures, staircase
+from _synthetic import ellipse, make_gestures, staircase
 
 from ictus.errors import DataError, NotFittedError, ParameterError
 from ictus.learn.generaliser import KeypointGeneraliser, as_gestures
@@ -234,3 +234,42 @@ def test_params_progress_and_score():
     assert est.score(g) > est.score(noisy)
     with pytest.raises(DataError, match="channels"):
         est.score(np.zeros((3, 10, 6)), bar_duration=1.0)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_noise_free_cycles_learn(seed):
+    # identical noise-free ellipse cycles (singular sample covariance) used to raise scikit-learn's ValueError
+    data = ellipse()
+    est = KeypointGeneraliser(random_state=seed).fit(data, bar_duration=2.0)
+    t = np.arange(200) * 0.01
+    err = np.sqrt(np.mean(np.sum((est.gesture_.position(t) - data[0, :, :2]) ** 2, axis=1)))
+    assert est.n_states_ >= 4 and err < 1e-3  # measured: 0.1 mm of a 0.2 m ellipse
+
+
+def test_noise_free_simulated_cycles_learn():
+    from ictus.preprocess import preprocess
+    from ictus.simulate import NO_VARIABILITY, simulate
+
+    sim = simulate(model=4, subject=1, n_bars=12, random_state=0, **NO_VARIABILITY)
+    est = KeypointGeneraliser(random_state=0).fit(preprocess(sim.recording))
+    truth = sim.truth.template
+    rmse = np.sqrt(np.mean(np.sum((est.transform(sim.truth.t)[:, :2] - truth[:, :2]) ** 2, axis=1)))
+    assert rmse < 0.003  # m; measured 0.3 mm
+
+
+def test_lasa_shape_with_underflowing_cycles_fits_without_floating_point_errors(shared_data, monkeypatch):
+    # on Spoon (all 7 demonstrations) one E-step has cycles that leave the scaled recursion's safe range: they are
+    # redone alone in log space, and nothing divides by zero or overflows (no warning is silenced)
+    from ictus.compare.lasa import lasa_gestures, load_lasa
+    from ictus.learn import hmm
+
+    redone = []
+    log_pass = hmm._forward_backward_log
+    monkeypatch.setattr(
+        hmm, "_forward_backward_log", lambda lb, *a: redone.append(lb.shape[0]) or log_pass(lb, *a)
+    )
+    g = lasa_gestures(load_lasa("Spoon", shared_data / "lasa_handwriting"))
+    with np.errstate(divide="raise", over="raise", invalid="raise"):
+        est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
+    assert redone and all(n < g.n_cycles for n in redone)  # per cycle, not the whole batch
+    assert np.isfinite(est.hmm_.log_likelihood).all() and np.isfinite(est.score(g))

@@ -161,6 +161,53 @@ def test_underflow_falls_back_to_log_space():
     assert np.isfinite(xi).all() and xi[1, 0] == 0
 
 
+def _underflow_problem():
+    x = np.zeros((2, 30, 1))
+    x[:, :3] = 10.0
+    x += np.random.default_rng(0).normal(scale=0.01, size=x.shape)
+    init = HMMParams(
+        startprob=[1.0, 0.0],
+        transmat=bakis_transmat([3, 27]),
+        means=[[100.0], [0.0]],
+        covars=np.full((2, 1, 1), 0.01),
+    )
+    return emission_log_prob(x, init), init
+
+
+def test_scaled_pass_detects_underflow_without_floating_point_errors():
+    # the scaled pass must notice the underflow by its checks, not by dividing 0 / 0 under a silenced errstate
+    from ictus.learn.hmm import _forward_backward_scaled
+
+    log_b, init = _underflow_problem()
+    with np.errstate(divide="raise", over="raise", invalid="raise"):
+        *_, bad = _forward_backward_scaled(log_b, init.startprob, init.transmat)
+    assert bad.tolist() == [True, True]
+    # and the public entry point gets there through the log-space pass
+    with np.errstate(divide="raise", over="raise", invalid="raise"):
+        ll, gamma, _ = forward_backward(log_b, init.startprob, init.transmat)
+    assert np.isfinite(ll).all() and np.allclose(gamma.sum(axis=2), 1.0)
+
+
+def test_only_the_underflowing_cycle_is_redone_in_log_space():
+    log_b, init = _underflow_problem()  # two cycles that underflow in the scaled pass
+    good = np.zeros((3, 30, 2))
+    good[..., 1] = -1.0  # ordinary cycles: both states plausible
+    mixed = np.concatenate([good[:1], log_b[:1], good[1:]])
+    ll, gamma, xi = forward_backward(mixed, init.startprob, init.transmat)
+    ref = [forward_backward(mixed[i : i + 1], init.startprob, init.transmat) for i in range(4)]
+    np.testing.assert_allclose(ll, [r[0][0] for r in ref], rtol=1e-12)
+    np.testing.assert_allclose(gamma, np.concatenate([r[1] for r in ref]), atol=1e-12)
+    np.testing.assert_allclose(xi, sum(r[2] for r in ref), rtol=1e-10)
+
+
+def test_forward_backward_and_viterbi_raise_no_floating_point_error(problem):
+    x, init = problem[:2]
+    with np.errstate(divide="raise", over="raise", invalid="raise"):
+        ll, _, xi = forward_backward(emission_log_prob(x, init), init.startprob, init.transmat)
+        states, _ = viterbi(x, init)
+    assert np.isfinite(ll).all() and np.isfinite(xi).all() and (states[:, 0] == 0).all()
+
+
 def test_impossible_cycle_is_a_data_error():
     init = HMMParams(
         startprob=[1.0, 0.0], transmat=np.eye(2), means=[[0.0], [1.0]], covars=np.full((2, 1, 1), 1.0)

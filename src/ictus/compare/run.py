@@ -17,13 +17,14 @@ from typing import Any
 import numpy as np
 
 from ictus import metrics
+from ictus.compare.variants import VARIANTS, make_variant
 from ictus.errors import DataError, ParameterError
 
 logger = logging.getLogger(__name__)
 
 METHODS = ("keypoint", "uniform_spline", "gmr", "dba", "mean")
 #: tried improvements, run only when asked for (``--methods ...,keypoint_retimed``)
-EXTRA_METHODS = ("keypoint_retimed",)
+EXTRA_METHODS = tuple(VARIANTS)
 ALL_METHODS = METHODS + EXTRA_METHODS
 #: metrics scored against a template; ``fit_seconds`` is added from the timing
 TEMPLATE_METRICS = tuple(m for m in metrics.METRICS if m != "fit_seconds")
@@ -187,12 +188,11 @@ def fit_all(
     keypoint = KeypointGeneraliser(periodic=periodic, random_state=random_state).fit(gestures)
     seconds = {"keypoint": time.perf_counter() - start}
     fitted = {"keypoint": keypoint.gesture_}
-    if "keypoint_retimed" in methods:
-        from ictus.compare.variants import retimed_keypoint
-
+    for name in (m for m in methods if m in VARIANTS):
         start = time.perf_counter()
-        fitted["keypoint_retimed"] = retimed_keypoint(keypoint, gestures)
-        seconds["keypoint_retimed"] = seconds["keypoint"] + time.perf_counter() - start
+        variant = make_variant(name, periodic=periodic, random_state=random_state).fit(gestures)
+        seconds[name] = time.perf_counter() - start
+        fitted[name] = variant.gesture_
     estimators = make_estimators(
         methods,
         periodic=periodic,

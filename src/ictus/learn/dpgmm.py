@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ictus._validate import as_float_array, check_random_state, positive_int, seed_int
-from ictus.errors import DataError, ParameterError
+from ictus.errors import ConvergenceWarning, DataError, ParameterError
 
 __all__ = [
     "Mixture",
@@ -27,6 +27,19 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
+_WARNED: set[str] = set()  # texts already warned in this process
+
+
+def _warn_once(message: str) -> None:
+    """An ictus :class:`ConvergenceWarning`, the first time only in this process (later ones are logged at INFO).
+
+    Python's own "default" filter cannot do this here: every fit enters ``warnings.catch_warnings`` (to mute
+    scikit-learn's warning), which resets the per-location registry that filter relies on.
+    """
+    if message in _WARNED:
+        return
+    _WARNED.add(message)
+    warnings.warn(message, ConvergenceWarning, stacklevel=3)
 
 
 def gaussian_log_density(x: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> np.ndarray:
@@ -62,10 +75,12 @@ def gaussian_log_density(x: np.ndarray, means: np.ndarray, covariances: np.ndarr
     # one (n, d) @ (d, K d) product instead of K small batched ones
     z = (flat @ inv_chol.transpose(2, 0, 1).reshape(d, k * d)).reshape(-1, k, d)
     z -= np.einsum("kij,kj->ki", inv_chol, means)
-    maha = np.einsum("nkd,nkd->nk", z, z)
+    np.square(z, out=z)
+    maha = z.reshape(-1, k * d) @ np.repeat(np.eye(k), d, axis=0)  # sum over d as a BLAS product
     log_det = 2 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)  # (K,)
-    out = -0.5 * (maha + log_det[None, :] + d * np.log(2 * np.pi))
-    return out.reshape(*x.shape[:-1], k)
+    maha += log_det + d * np.log(2 * np.pi)
+    maha *= -0.5
+    return maha.reshape(*x.shape[:-1], k)
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,8 +139,9 @@ def fit_dpgmm(
     weight_threshold: float = 0.01,
     max_samples: int | None = 2000,
     max_iter: int = 100,
-    tol: float = 1e-4,
+    tol: float = 3e-3,
     reg_covar: float = 1e-6,
+    init_params: str = "k-means++",
     random_state: Any = None,
 ) -> Mixture:
     """Fit a Dirichlet-process Gaussian mixture to all samples (paper §3.3, step 1).
@@ -153,9 +169,14 @@ def fit_dpgmm(
         Maximum variational iterations.
     tol : float
         Stop when the variational lower bound gains less than ``tol`` nats **per sample** (scikit-learn's
-        ``tol`` is on the total bound, so it is given ``tol * n_fit_samples``).
+        ``tol`` is on the total bound, so it is given ``tol * n_fit_samples``). The mixture only initialises
+        the HMM, which Baum–Welch then refines: on the five simulated models (2 subjects × 3 seeds) the default
+        3e-3 takes a median of 11 iterations instead of 47 with 1e-4 and leaves the learned shape's error
+        unchanged (``docs/method.md``).
     reg_covar : float
         Added to the covariance diagonals, in standardised units (scikit-learn's).
+    init_params : {"k-means++", "random_from_data", "kmeans", "random"}
+        scikit-learn's initialisation of the responsibilities (``docs/method.md`` compares them).
     random_state : None, int or numpy Generator
 
     Returns
@@ -168,6 +189,13 @@ def fit_dpgmm(
         NaN, fewer samples than components, or a channel with zero variance (a constant signal).
     ParameterError
         Out-of-range hyper-parameters.
+
+    Warns
+    -----
+    ConvergenceWarning
+        The bound had not converged after ``max_iter`` iterations (the last estimate is used). Never seen on the
+        simulated models or the LASA folds with the defaults; shown once per process (later ones are
+        only logged at INFO).
     """
     from sklearn.exceptions import ConvergenceWarning as SkConvergenceWarning
     from sklearn.mixture import BayesianGaussianMixture
@@ -194,25 +222,58 @@ def fit_dpgmm(
     else:
         z_fit = z
     rng = check_random_state(random_state)
-    model = BayesianGaussianMixture(
-        n_components=k_max,
-        covariance_type="full",
-        weight_concentration_prior_type="dirichlet_process",
-        weight_concentration_prior=weight_concentration_prior,
-        init_params="k-means++",
-        max_iter=max_iter,
-        tol=tol * z_fit.shape[0],
-        reg_covar=reg_covar,
-        random_state=seed_int(rng),
-    )
+    seed = seed_int(rng)
+    # The Wishart prior's scale is the data covariance; on noise-free data it can be singular (a pure ellipse has
+    # velocities that are a linear function of the positions), and a component with almost no responsibility
+    # then gets that singular matrix as its covariance (scikit-learn's "ill-defined empirical covariance"
+    # ValueError). Regularising the prior by reg_covar (standardised units, i.e. relative to each channel's
+    # scale) keeps every component positive definite and changes nothing measurable on noisy data.
+    cov_prior = np.atleast_2d(np.cov(z_fit, rowvar=False)) + reg_covar * np.eye(z_fit.shape[1])
     from threadpoolctl import threadpool_limits
 
-    # one BLAS thread: the 4x4 triangular solves of every iteration are 8x slower with OpenBLAS threading
-    with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
-        warnings.simplefilter("ignore", SkConvergenceWarning)
-        model.fit(z_fit)
+    model = None
+    for reg in (reg_covar, *(r for r in (1e-4, 1e-2) if r > reg_covar)):
+        model = BayesianGaussianMixture(
+            n_components=k_max,
+            covariance_type="full",
+            weight_concentration_prior_type="dirichlet_process",
+            weight_concentration_prior=weight_concentration_prior,
+            covariance_prior=cov_prior + (reg - reg_covar) * np.eye(z_fit.shape[1]),
+            init_params=init_params,
+            max_iter=max_iter,
+            tol=tol * z_fit.shape[0],
+            reg_covar=reg,
+            random_state=seed,
+        )
+        # one thread (BLAS and OpenMP): the 4x4 triangular solves of every iteration are 8x slower with OpenBLAS
+        # threading on this shared 2-core machine, and k-means initialisation would use OpenMP
+        with warnings.catch_warnings(), threadpool_limits(limits=1):
+            # replaced by ictus's own ConvergenceWarning below (one line, once per process), not lost
+            warnings.simplefilter("ignore", SkConvergenceWarning)
+            try:
+                model.fit(z_fit)
+                break
+            except ValueError as exc:  # scikit-learn's covariance collapse
+                logger.info(
+                    "DPGMM failed with reg_covar=%g (%s); retrying with more regularisation", reg, exc
+                )
+                model = None
+    if model is None:
+        raise DataError(
+            f"the DPGMM's covariances collapsed even with reg_covar=1e-2 ({x.shape[0]} samples, "
+            f"max_components={k_max}): the samples lie on very few distinct points; lower max_components "
+            "or pass n_states"
+        )
     if not model.converged_:
-        logger.info("DPGMM did not converge in %d iterations; using the last estimate", max_iter)
+        logger.info(
+            "DPGMM did not converge in %d iterations (tol=%g nats per sample); using the last estimate",
+            max_iter,
+            tol,
+        )
+        _warn_once(
+            "the DPGMM did not converge within max_iter; the last estimate is used "
+            "(raise max_iter or tol of fit_dpgmm)"
+        )
     keep = np.flatnonzero(model.weights_ >= weight_threshold)
     if keep.size == 0:
         keep = np.array([int(np.argmax(model.weights_))])

@@ -126,7 +126,7 @@ class KeypointGeneraliser:
     dtw_keypoints_ : array, shape (n_cycles, n_states_ - 1, n_dims)
         Values of ``fit_values_`` at the knots (the time vector, retimed with ``retime``).
     gesture_ : GeneralisedGesture
-        The result (``method='keypoint'``).
+        The result (``method='keypoint'``, or ``'keypoint_retimed'`` with ``retime``).
     fit_times_ : dict of str to float
         Wall-clock seconds spent in each stage and ``total``.
     fit_cpu_times_ : dict of str to float
@@ -357,7 +357,7 @@ class KeypointGeneraliser:
             keypoint_times=knot_times,
             periodic=self.periodic,
             velocity_source=self.velocity_source,
-            method="keypoint",
+            method="keypoint_retimed" if self.retime else "keypoint",
             metadata={
                 "n_cycles": n_cycles,
                 "n_states": n_states,

@@ -111,20 +111,31 @@ def emission_log_prob(x: np.ndarray, params: HMMParams) -> np.ndarray:
     return gaussian_log_density(x, params.means, params.covars)
 
 
+_BLOCK = 8  # time steps between two normalisations of the scaled forward / backward variables
+_BLOCK_FLOOR = 1e-60  # smallest normalisation factor accepted: the rest goes to the log-space pass
+_NORM_FLOOR = 1e-280  # smallest per-sample posterior normaliser accepted (far above the subnormal 2.2e-308)
+
+
+def _log_structural(p: np.ndarray) -> np.ndarray:
+    """``log p`` with the structural zeros mapped to ``-inf`` explicitly (no divide-by-zero warning to silence)."""
+    p = np.asarray(p, dtype=np.float64)
+    return np.log(p, out=np.full(p.shape, -np.inf), where=p > 0)
+
+
 class _Underflow(Exception):
-    """The linear-domain recursion lost every state of a cycle to underflow; redo it in log space."""
+    """The linear-domain recursion cannot be trusted for the whole batch (NaN or a sample no state can emit)."""
 
 
 def forward_backward(
     log_b: np.ndarray, startprob: np.ndarray, transmat: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Forward–backward on all cycles at once (scaled; log-space fallback).
+    """Forward–backward on all cycles at once (scaled; log-space fallback per cycle).
 
-    The emissions are rescaled per sample by their largest density and the forward variables normalised at every
-    step (the likelihood is rebuilt from those factors); the backward variables are normalised by their own
-    maximum, and state and transition posteriors are normalised per sample, so no factor can overflow. If a
-    cycle's reachable states all underflow (emission log-densities ~745 nats below an unreachable state's),
-    everything is recomputed in log space (logsumexp recursions, as hmmlearn's ``implementation="log"``).
+    The emissions are rescaled per sample by their largest density; the forward and backward variables are
+    normalised every few steps (the likelihood is rebuilt from the forward factors), and state and transition
+    posteriors per sample, so no factor can overflow. A cycle whose normalisation factors fall below a safe floor
+    (its reachable states have emission log-densities hundreds of nats below an unreachable state's) is recomputed
+    in log space (logsumexp recursions, as hmmlearn's ``implementation="log"``), alone.
 
     Parameters
     ----------
@@ -148,49 +159,84 @@ def forward_backward(
         A cycle has zero probability under the model (no allowed state sequence).
     """
     try:
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            return _forward_backward_scaled(log_b, startprob, transmat)
+        log_likelihood, gamma, xi_sum, bad = _forward_backward_scaled(log_b, startprob, transmat)
     except _Underflow:
         return _forward_backward_log(log_b, startprob, transmat)
+    if bad.any():
+        ll_bad, gamma_bad, xi_bad = _forward_backward_log(log_b[bad], startprob, transmat)
+        log_likelihood[bad] = ll_bad
+        gamma[bad] = gamma_bad
+        xi_sum = xi_sum + xi_bad
+    return log_likelihood, gamma, xi_sum
 
 
 def _forward_backward_scaled(
     log_b: np.ndarray, startprob: np.ndarray, transmat: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    # No divide/overflow/invalid warning can occur here and none is silenced (tested with np.errstate(..="raise")):
+    # every exp() argument is <= 0 and every divisor is checked against a floor far above 0 (or replaced by 1 for
+    # a cycle that failed the check: its values are then meaningless and it is marked bad, its contribution to
+    # xi_sum is zeroed, and forward_backward redoes it in log space).
     n_cycles, n_t, k = log_b.shape
     shift = log_b.max(axis=2)  # per-sample rescaling keeps exp() in range; added back to the likelihood
-    b = np.exp(log_b - shift[..., None]).transpose(1, 0, 2).copy()  # (T, C, K): contiguous time slices
+    if not np.isfinite(shift).all():
+        raise _Underflow  # a sample no state can emit (all -inf) or NaN: the log-space pass decides
+    # (T, C, K), contiguous time slices; every exponent is <= 0
+    b = np.subtract(log_b.transpose(1, 0, 2), shift.T[:, :, None], out=np.empty((n_t, n_cycles, k)))
+    np.exp(b, out=b)
+    ones = np.ones(k)
+    bad = np.zeros(n_cycles, dtype=bool)
+    # Normalised every _BLOCK steps only (a time step is then 2 numpy calls, not 5). Between normalisations the
+    # forward sum cannot grow (A is row-stochastic, b <= 1) and the backward sum grows at most by the largest
+    # column sum of A (<= K) per step, so requiring every normalisation factor to be >= _BLOCK_FLOOR keeps every
+    # intermediate far from both overflow and the subnormal range; a cycle with a smaller factor is marked bad.
     alpha = np.empty_like(b)
-    scale = np.empty((n_t, n_cycles))
+    factor = np.ones((n_t, n_cycles))  # forward normalisation divisors (1 where none)
     np.multiply(startprob, b[0], out=alpha[0])
     for t in range(n_t):
         a = alpha[t]
         if t:
             np.matmul(alpha[t - 1], transmat, out=a)
-            a *= b[t]
-        s = a.sum(axis=1, out=scale[t])
-        a /= s[:, None]
-    if not (scale > 0).all():
-        raise _Underflow
+            np.multiply(a, b[t], out=a)
+        if t % _BLOCK == 0 or t == n_t - 1:
+            f = np.matmul(a, ones, out=factor[t])
+            low = f < _BLOCK_FLOOR
+            if low.any():
+                bad |= low
+                f[low] = 1.0
+            np.divide(a, f[:, None], out=a)
     beta = np.empty_like(b)
     beta[-1] = 1.0
+    w = np.empty_like(b)  # w[t] = b[t] * beta[t], kept for the transition posteriors
+    divisor = np.empty(n_cycles)
     transmat_t = transmat.T
     for t in range(n_t - 1, 0, -1):
+        np.multiply(b[t], beta[t], out=w[t])
         nxt = beta[t - 1]
-        np.matmul(b[t] * beta[t], transmat_t, out=nxt)
-        nxt /= nxt.max(axis=1, keepdims=True)  # any per-sample factor cancels in the posteriors
-    log_likelihood = np.log(scale).sum(axis=0) + shift.sum(axis=1)
-    gamma = alpha * beta
-    norm = gamma.sum(axis=2, keepdims=True)
-    if not (np.isfinite(norm) & (norm > 0)).all():
-        raise _Underflow
-    gamma /= norm
-    # xi_t(i, j) ∝ alpha_t(i) A_ij b_{t+1}(j) beta_{t+1}(j), normalised to sum 1 over (i, j) for every (t, c)
-    w_next = (b[1:] * beta[1:]).reshape(-1, k)
+        np.matmul(w[t], transmat_t, out=nxt)
+        if t % _BLOCK == 0:  # any positive per-sample factor cancels in the posteriors
+            np.matmul(nxt, ones, out=divisor)
+            low = divisor < _BLOCK_FLOOR
+            if low.any():
+                bad |= low
+                divisor[low] = 1.0
+            np.divide(nxt, divisor[:, None], out=nxt)
+    log_likelihood = np.log(factor).sum(axis=0) + shift.sum(axis=1)
+    gamma = np.multiply(alpha, beta)
+    norm = gamma @ ones  # (T, C)
+    low = norm < _NORM_FLOOR
+    if low.any():
+        bad |= low.any(axis=0)
+        norm[low] = 1.0
+    gamma /= norm[:, :, None]
+    if bad.any():
+        alpha[:, bad] = 0.0  # no transition counts from cycles that are redone in log space
+    # xi_t(i, j) = alpha_t(i) A_ij b_{t+1}(j) beta_{t+1}(j) / Z_t; since alpha_{t+1} = (alpha_t A) * b_{t+1} /
+    # factor_{t+1}, Z_t = sum_ij(...) = factor_{t+1} norm_{t+1} needs no extra product
+    per_sample = (factor[1:] * norm[1:]).reshape(-1)
     a_prev = alpha[:-1].reshape(-1, k)
-    per_sample = np.einsum("nj,nj->n", a_prev @ transmat, w_next)
-    xi_sum = transmat * ((a_prev / per_sample[:, None]).T @ w_next)
-    return log_likelihood, gamma.transpose(1, 0, 2), xi_sum
+    xi_sum = transmat * ((a_prev / per_sample[:, None]).T @ w[1:].reshape(-1, k))
+    return log_likelihood, gamma.transpose(1, 0, 2), xi_sum, bad
 
 
 def _forward_backward_log(
@@ -199,9 +245,8 @@ def _forward_backward_log(
     from scipy.special import logsumexp
 
     n_t = log_b.shape[1]
-    with np.errstate(divide="ignore"):
-        log_a = np.log(transmat)
-        log_pi = np.log(startprob)
+    log_a = _log_structural(transmat)
+    log_pi = _log_structural(startprob)
     lb = log_b.transpose(1, 0, 2)  # (T, C, K)
     log_alpha = np.empty_like(lb)
     log_alpha[0] = log_pi + lb[0]
@@ -228,15 +273,28 @@ def default_covars_prior(x: np.ndarray, strength: float = 1e-2) -> np.ndarray:
     return strength * np.diag(flat.var(axis=0))
 
 
+def _outer_products(x: np.ndarray) -> np.ndarray:
+    """``x x^T`` of every sample, flattened: shape (n_samples, d * d); fixed during Baum–Welch, so computed once."""
+    flat = x.reshape(-1, x.shape[-1])
+    return (flat[:, :, None] * flat[:, None, :]).reshape(flat.shape[0], -1)
+
+
 def _m_step(
-    x: np.ndarray, gamma: np.ndarray, xi_sum: np.ndarray, params: HMMParams, covars_prior: np.ndarray
+    x: np.ndarray,
+    gamma: np.ndarray,
+    xi_sum: np.ndarray,
+    params: HMMParams,
+    covars_prior: np.ndarray,
+    outer: np.ndarray | None = None,
 ) -> HMMParams:
     k, d = gamma.shape[2], x.shape[2]
     g = gamma.reshape(-1, k)
     flat = x.reshape(-1, d)
+    if outer is None:
+        outer = _outer_products(x)
     post = g.sum(axis=0)  # (K,)
     obs = g.T @ flat  # (K, d)
-    obs_obs = (g.T @ (flat[:, :, None] * flat[:, None, :]).reshape(-1, d * d)).reshape(k, d, d)
+    obs_obs = (g.T @ outer).reshape(k, d, d)
     live = post > 1e-10  # a state no sample visits keeps its previous emission
     means = params.means.copy()
     means[live] = obs[live] / post[live, None]
@@ -291,7 +349,7 @@ def baum_welch(
     init: HMMParams,
     *,
     n_iter: int = 50,
-    tol: float = 5e-4,
+    tol: float = 1e-3,
     covars_prior: float | np.ndarray | None = None,
     backend: str = "numpy",
     progress: Callable[[str, int, int], None] | None = None,
@@ -311,9 +369,9 @@ def baum_welch(
         Maximum number of EM iterations.
     tol : float
         Stop when the objective gains less than ``tol`` nats per sample and iteration. On the simulator's
-        models the default stops after 3–21 iterations; running on to full convergence (1e-5) takes 30–250
-        iterations, moves the time vector by up to 90 ms and does not systematically change the learned
-        shape's error (``docs/method.md``).
+        models the default stops after a median of 14 iterations (4–50); running on to full convergence (1e-5)
+        takes 30–250 iterations, moves the time vector by up to 90 ms and does not systematically change the
+        learned shape's error, and 2e-4 … 1e-3 give the same error (``docs/method.md``).
     covars_prior : float or array (d, d), optional
         ``P``; default :func:`default_covars_prior` (1 % of each channel's variance on the diagonal).
         A scalar is added to every entry, as hmmlearn does.
@@ -356,6 +414,7 @@ def _baum_welch_numpy(
     objective: list[float] = []
     converged = False
     cycle_ll = np.zeros(x.shape[0])
+    outer = _outer_products(x)
     for it in range(n_iter + 1):
         cycle_ll, gamma, xi_sum = forward_backward(
             emission_log_prob(x, params), params.startprob, params.transmat
@@ -369,7 +428,7 @@ def _baum_welch_numpy(
             break
         if it == n_iter:
             break
-        params = _m_step(x, gamma, xi_sum, params, prior)
+        params = _m_step(x, gamma, xi_sum, params, prior, outer)
     if not converged:
         logger.info("Baum-Welch did not converge in %d iterations", n_iter)
     return BaumWelchResult(
@@ -450,9 +509,8 @@ def viterbi(x: np.ndarray, params: HMMParams) -> tuple[np.ndarray, np.ndarray]:
     x = as_float_array(x, "cycles", ndim=3)
     log_b = emission_log_prob(x, params)
     n_cycles, n_t, k = log_b.shape
-    with np.errstate(divide="ignore"):
-        log_a = np.log(params.transmat)
-        log_pi = np.log(params.startprob)
+    log_a = _log_structural(params.transmat)
+    log_pi = _log_structural(params.startprob)
     psi = np.empty((n_cycles, n_t, k), dtype=np.int64)
     delta = log_pi[None, :] + log_b[:, 0]
     for t in range(1, n_t):
