@@ -273,3 +273,15 @@ def test_lasa_shape_with_underflowing_cycles_fits_without_floating_point_errors(
         est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
     assert redone and all(n < g.n_cycles for n in redone)  # per cycle, not the whole batch
     assert np.isfinite(est.hmm_.log_likelihood).all() and np.isfinite(est.score(g))
+
+
+def test_array_input_takes_its_meter():
+    from ictus.learn.generaliser import KeypointGeneraliser
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    g = preprocess(simulate(model="3/4-1", n_bars=10, random_state=0).recording)
+    est = KeypointGeneraliser(random_state=0).fit(np.array(g.data), bar_duration=g.bar_duration, meter=3)
+    np.testing.assert_allclose(est.gesture_.goal_times, np.arange(3) * g.bar_duration / 3)
+    with pytest.raises(ParameterError, match="differs from the gestures' own meter"):
+        KeypointGeneraliser().fit(g, meter=4)

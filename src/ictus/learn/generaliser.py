@@ -30,9 +30,16 @@ logger = logging.getLogger(__name__)
 STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
 
 
-def as_gestures(gestures: Any, *, bar_duration: float | None = None) -> Gestures:
-    """Accept :class:`~ictus.data.Gestures` or an array (n_cycles, n_samples, 4 or 6) with ``bar_duration`` (s)."""
+def as_gestures(gestures: Any, *, bar_duration: float | None = None, meter: int | None = None) -> Gestures:
+    """Accept :class:`~ictus.data.Gestures` or an array (n_cycles, n_samples, 4 or 6) with ``bar_duration`` (s).
+
+    ``meter`` (beats per bar) labels an array (default 4); for :class:`Gestures` it must match theirs.
+    """
     if isinstance(gestures, Gestures):
+        if meter is not None and meter != gestures.meter:
+            raise ParameterError(
+                f"meter={meter} differs from the gestures' own meter {gestures.meter}; drop it"
+            )
         return gestures
     data = as_float_array(gestures, "gestures", ndim=3)
     if bar_duration is None:
@@ -52,6 +59,7 @@ def as_gestures(gestures: Any, *, bar_duration: float | None = None) -> Gestures
         channels=channels,
         bars=np.arange(data.shape[0]),
         bar_duration=duration,
+        meter=4 if meter is None else meter,
         normalisation="none",
     )
 
@@ -198,6 +206,7 @@ class KeypointGeneraliser:
         gestures: Gestures | np.ndarray,
         *,
         bar_duration: float | None = None,
+        meter: int | None = None,
         progress: Callable[[str, int, int], None] | None = None,
     ) -> KeypointGeneraliser:
         """Learn the generalised gesture from the cycles.
@@ -208,6 +217,8 @@ class KeypointGeneraliser:
             Preprocessed cycles (``ictus.preprocess.preprocess``); an array needs ``bar_duration``.
         bar_duration : float, optional
             Seconds per bar, for an array input.
+        meter : int, optional
+            Beats per bar of an array input (default 4), so that the goal points are ``k · period / meter``.
         progress : callable, optional
             ``progress(stage, completed, total)`` once per stage.
 
@@ -227,16 +238,17 @@ class KeypointGeneraliser:
         # every matrix here is tiny (4x4 covariances, 10x10 transitions): OpenBLAS's thread hand-off costs more
         # than the arithmetic, 8x more for the DPGMM on a busy 2-core machine (docs/method.md)
         with threadpool_limits(limits=1, user_api="blas"):
-            return self._fit(gestures, bar_duration=bar_duration, progress=progress)
+            return self._fit(gestures, bar_duration=bar_duration, meter=meter, progress=progress)
 
     def _fit(
         self,
         gestures: Gestures | np.ndarray,
         *,
         bar_duration: float | None,
+        meter: int | None,
         progress: Callable[[str, int, int], None] | None,
     ) -> KeypointGeneraliser:
-        g = as_gestures(gestures, bar_duration=bar_duration)
+        g = as_gestures(gestures, bar_duration=bar_duration, meter=meter)
         if self.velocity_source not in VELOCITY_SOURCES:
             raise ParameterError(
                 f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
