@@ -171,9 +171,28 @@ class GMRGeneraliser:
         joint = np.concatenate(
             [np.broadcast_to(feats, (n_cycles, *feats.shape)), gestures.data], axis=-1
         ).reshape(n_cycles * n_samples, -1)
-        self.mixture_ = GaussianMixture(
-            n_components=int(k), covariance_type="full", reg_covar=self.reg_covar, random_state=seed_int(rng)
-        ).fit(joint)
+        import warnings
+
+        from sklearn.exceptions import ConvergenceWarning as SkConvergenceWarning
+
+        from ictus.learn.dpgmm import warn_convergence_once
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SkConvergenceWarning)
+            self.mixture_ = GaussianMixture(
+                n_components=int(k),
+                covariance_type="full",
+                reg_covar=self.reg_covar,
+                random_state=seed_int(rng),
+            ).fit(joint)
+        if any(issubclass(w.category, SkConvergenceWarning) for w in caught):
+            # scikit-learn's warning once per fit is noise in a benchmark; ictus's own is shown once per process
+            warn_convergence_once(
+                "GMR: the Gaussian mixture did not converge in 100 EM iterations; using the last estimate"
+            )
+        for w in caught:
+            if not issubclass(w.category, SkConvergenceWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         self.mean_ = gmr_condition(
             self.mixture_.weights_,
             self.mixture_.means_,

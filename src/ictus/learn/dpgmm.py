@@ -30,13 +30,14 @@ logger = logging.getLogger(__name__)
 _WARNED: set[str] = set()  # texts already warned in this process
 
 
-def _warn_once(message: str) -> None:
+def warn_convergence_once(message: str) -> None:
     """An ictus :class:`ConvergenceWarning`, the first time only in this process (later ones are logged at INFO).
 
     Python's own "default" filter cannot do this here: every fit enters ``warnings.catch_warnings`` (to mute
     scikit-learn's warning), which resets the per-location registry that filter relies on.
     """
     if message in _WARNED:
+        logger.info(message)
         return
     _WARNED.add(message)
     warnings.warn(message, ConvergenceWarning, stacklevel=3)
@@ -270,7 +271,7 @@ def fit_dpgmm(
             max_iter,
             tol,
         )
-        _warn_once(
+        warn_convergence_once(
             "the DPGMM did not converge within max_iter; the last estimate is used "
             "(raise max_iter or tol of fit_dpgmm)"
         )
