@@ -193,6 +193,11 @@ def conduct(
     if progress:
         progress("conducting", 0, steps)
     audio = load_audio(audio_path)
+    if first_downbeat is not None and first_downbeat > audio.duration:
+        raise ParameterError(
+            f"first_downbeat {first_downbeat:g} s is after the end of the audio ({audio.duration:.2f} s); "
+            "give the time of a downbeat inside the piece"
+        )
     if progress:
         progress("conducting", 1, steps)
     if beats is None:

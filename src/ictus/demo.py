@@ -22,6 +22,7 @@ logger = logging.getLogger(__name__)
 Progress = Callable[[str, int, int], None]
 
 MODELS = (1, 2, 3, 4, 5)
+MAX_MUSIC_SECONDS = 600.0  # the demo synthesises its piece in memory
 
 
 @dataclass
@@ -75,6 +76,8 @@ def run_demo(
     -------
     DemoSummary
     """
+    from ictus._validate import positive_float, positive_int
+    from ictus.errors import ParameterError
     from ictus.io.csv_export import trajectory_to_csv
     from ictus.io.npz import save_gestures, save_recording
     from ictus.learn.generaliser import KeypointGeneraliser
@@ -84,6 +87,15 @@ def run_demo(
     from ictus.simulate import simulate
 
     out = Path(out)
+    # validate everything before the output folder is created
+    positive_int(n_bars, "n_bars", minimum=3)
+    if positive_float(music_seconds, "music_seconds") > MAX_MUSIC_SECONDS:
+        raise ParameterError(f"music_seconds must be at most {MAX_MUSIC_SECONDS:g} s, got {music_seconds:g}")
+    max_seed = 2**32 - 1 - max(MODELS)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= max_seed:
+        raise ParameterError(f"seed must be an integer in 0..{max_seed}, got {seed!r}")
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"output folder {out} exists and is not a folder; choose another path")
     out.mkdir(parents=True, exist_ok=True)
     summary = DemoSummary(out=out)
     report = progress or (lambda *_: None)

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import typer
 
+BEAT_SUFFIXES = (".beats", ".txt", ".tsv", ".csv")
+
 
 def parse_meter(text: str) -> int:
     """``"4"`` or ``"4/4"`` → 4 (beats per bar); raises :class:`~ictus.errors.ParameterError` otherwise."""
@@ -44,6 +46,7 @@ def register(app: typer.Typer) -> None:
         """Track beats (tempo-following, at the conducting level) and print them with the local tempo."""
         import numpy as np
 
+        from ictus.cli._checks import check_output_file
         from ictus.cli._progress import console, progress_bar
         from ictus.io.atomic import refuse_overwrite_inputs
         from ictus.music.audio import load_audio
@@ -52,10 +55,18 @@ def register(app: typer.Typer) -> None:
         from ictus.music.evaluate import evaluate_beats
 
         n_meter = parse_meter(meter)
-        if out is not None:
+        if out is not None:  # naming an input as the output is the more important mistake to report
             refuse_overwrite_inputs(out, [song, *([reference] if reference else [])])
+        check_output_file(out, "--out", BEAT_SUFFIXES)
         ref = read_beats(reference, meter=n_meter) if reference is not None else None
         audio = load_audio(song)
+        if first_downbeat is not None and first_downbeat > audio.duration:
+            from ictus.errors import ParameterError
+
+            raise ParameterError(
+                f"--first-downbeat {first_downbeat:g} s is after the end of {song.name} ({audio.duration:.2f} s); "
+                "give the time of a downbeat inside the piece"
+            )
         with progress_bar() as cb:
             beats = track_beats(
                 y=audio.y,

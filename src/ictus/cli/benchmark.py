@@ -121,16 +121,21 @@ def register(app: typer.Typer) -> None:
         """Compare the key-point method with the baselines on simulated takes with a known template (or LASA)."""
         import json
 
+        from ictus.cli._checks import check_output_file, check_output_folder
         from ictus.compare.summary import load_json, render_summary
         from ictus.errors import ParameterError
         from ictus.io.atomic import atomic_open, refuse_overwrite_inputs
 
-        method_list = _names(methods) or []
-        result = None
-        if from_json is not None:
+        if from_json is not None:  # an input named as output is the first thing to report
             for out in (json_out, markdown):
                 if out is not None:
                     refuse_overwrite_inputs(out, [from_json])
+        check_output_file(json_out, "--json", (".json",))
+        check_output_file(markdown, "--markdown", (".md",))
+        check_output_folder(report, "--report")
+        method_list = _names(methods) or []
+        result = None
+        if from_json is not None:
             if report is not None:
                 raise ParameterError(
                     "--report needs the fitted gestures; run the benchmark instead of --from-json"

@@ -8,6 +8,8 @@ import typer
 
 from ictus.conduct_outputs import BEATS_TXT, FIGURE_PNG, TARGETS_JSON, TRAJECTORY_CSV, VIDEO_MP4
 
+MAX_RATE = 10_000.0  # Hz: far above any motion-capture or robot controller rate
+MAX_FPS = 240.0  # video frames per second
 PLAYER_FILES = ("index.html",)  # the rest of the player folder is listed by write_player itself
 
 
@@ -65,8 +67,13 @@ def register(app: typer.Typer) -> None:
         # -- validate everything before anything is written ------------------------------------------------
         if timing not in ("linear", "smooth"):
             raise ParameterError(f"--timing must be linear or smooth, got {timing!r}")
-        positive_float(rate, "--rate")
-        positive_float(fps, "--fps")
+        if positive_float(rate, "--rate") > MAX_RATE:
+            raise ParameterError(f"--rate must be at most {MAX_RATE:g} Hz, got {rate:g}")
+        if positive_float(fps, "--fps") > MAX_FPS:
+            raise ParameterError(f"--fps must be at most {MAX_FPS:g} frames per second, got {fps:g}")
+        from ictus.cli._checks import check_output_folder
+
+        check_output_folder(out, "--out")
         g = load_gesture(gesture)
         m = parse_meter(meter)
         m = g.meter if m is None else m

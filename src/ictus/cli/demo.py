@@ -22,8 +22,11 @@ def register(app: typer.Typer) -> None:
         html: bool = typer.Option(True, "--html/--no-html", help="Write the web player."),
     ) -> None:
         """Simulate five models, learn them, and conduct ictus's own music with the model-1 gesture."""
+        from ictus.cli._checks import check_output_folder
         from ictus.cli._progress import console, progress_bar
         from ictus.demo import run_demo
+
+        check_output_folder(out, "--out")
 
         with progress_bar() as cb:
             summary = run_demo(

@@ -71,7 +71,7 @@ def describe_file(path: Path, *, unit: str | None = None) -> list[str]:
     from ictus.errors import FormatError
 
     if not path.is_file():
-        raise FormatError(f"{path}: no such file")
+        raise FormatError(f"{path}: " + ("is a folder; give a file" if path.is_dir() else "no such file"))
     if path.suffix.lower() == ".json":
         from ictus.learn.gesture import GeneralisedGesture
 
@@ -127,5 +127,9 @@ def register(app: typer.Typer) -> None:
         unit: str = typer.Option(None, "--unit", help="Override the file's length unit (mm, cm, m)."),
     ) -> None:
         """Print what FILE holds: format, frames, frame rate, duration, unit, rigid bodies, markers and gaps."""
+        if unit is not None:  # checked even for files that carry their own unit
+            from ictus.io.take import unit_scale
+
+            unit_scale(unit, source="--unit")
         lines = describe_file(file, unit=unit)
         typer.echo("\n".join(lines))

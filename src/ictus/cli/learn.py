@@ -44,13 +44,23 @@ def register(app: typer.Typer) -> None:
             raise ParameterError(f"--out {out} must end in .json")
         if csv is not None and csv.suffix != ".csv":
             raise ParameterError(f"--csv {csv} must end in .csv")
+        from ictus.cli._checks import check_output_file, check_output_folder, check_seed
+
+        check_output_file(out, "--out", (".json",))
+        check_output_file(csv, "--csv", (".csv",))
+        check_output_folder(report, "--report")
+        check_seed(seed)
+        if report is not None and any(report.resolve() == p.resolve() for p in (out, csv) if p is not None):
+            raise ParameterError("--report is a folder and must differ from --out and --csv")
         targets = [p for p in (out, csv) if p is not None]
         for target in targets:
             refuse_overwrite_inputs(target, [source])
         if csv is not None and csv.resolve() == out.resolve():
             raise ParameterError("--out and --csv must be different files")
         if not source.is_file():
-            raise ParameterError(f"{source}: no such file")
+            raise ParameterError(
+                f"{source}: " + ("is a folder; give a file" if source.is_dir() else "no such file")
+            )
 
         from ictus.io.csv_export import trajectory_to_csv
         from ictus.learn.generaliser import KeypointGeneraliser

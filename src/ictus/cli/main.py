@@ -8,7 +8,9 @@ becomes one red line on stderr and exit code 2 (``--verbose`` adds the traceback
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
+import threading
 import traceback
 
 import typer
@@ -65,16 +67,35 @@ for _name in COMMAND_MODULES:
     importlib.import_module(f"ictus.cli.{_name}").register(app)
 
 
+def _on_sigterm(signum, frame) -> None:
+    # unwind normally, so atomic writes delete their temporary files instead of leaving them behind
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit code (2 for bad input)."""
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _main(argv)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     from ictus.errors import IctusError
 
     try:
         app(args=argv, prog_name="ictus", standalone_mode=False)
     except IctusError as exc:
         return _fail(str(exc))
-    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        return _fail(f"{exc.filename or ''}: {exc.strerror or exc}")
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(f"{where}{exc.strerror or exc}")
+    except MemoryError:
+        return _fail("not enough memory for these inputs; use fewer bars, samples or a lower rate")
     except typer.Exit as exc:
         return int(exc.exit_code or 0)
     except typer.Abort:

@@ -47,6 +47,10 @@ def register(app: typer.Typer) -> None:
         for name, target in (("--out", out), ("--heatmap", heatmap)):
             if target is not None and target.suffix.lower() != ".png":
                 raise ParameterError(f"{name} {target} must end in .png")
+        from ictus.cli._checks import check_output_file
+
+        check_output_file(out, "--out")
+        check_output_file(heatmap, "--heatmap")
         if out is None and heatmap is None:
             raise ParameterError("give --out FIG.png and/or --heatmap HEAT.png")
         if subjects is not None:
@@ -76,6 +80,8 @@ def register(app: typer.Typer) -> None:
             raise ParameterError("give a gestures or recording .npz to plot (or --models)")
         inputs = [source] + ([gesture] if gesture is not None else [])
         targets = [] if out is None else [out, figs.normalisation_path(out)]
+        for target in targets[1:]:
+            check_output_file(target, "Fig. 3 (beside --out)")
         if heatmap is not None:
             from ictus.render.heatmap import check_feature
 

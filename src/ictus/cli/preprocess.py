@@ -78,6 +78,14 @@ def register(app: typer.Typer) -> None:
             raise ParameterError(f"--outlier-threshold must be a positive z-score, got {outlier_threshold:g}")
         if out.suffix != ".npz":
             raise ParameterError(f"--out {out} must end in .npz")
+        from ictus.cli._checks import check_output_file
+
+        check_output_file(out, "--out", (".npz",))
+        check_output_file(csv, "--csv", (".csv",))
+        if unit is not None:  # checked even for an .npz recording, which ignores it
+            from ictus.io.take import unit_scale
+
+            unit_scale(unit, source="--unit")
         inputs = [recording] + ([beats] if beats is not None else [])
         for target in (out, csv):
             if target is not None:

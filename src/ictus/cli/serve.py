@@ -18,7 +18,14 @@ def register(app: typer.Typer) -> None:
         port: int = typer.Option(0, "--port", "-p", help="TCP port on 127.0.0.1 (0 picks a free one)."),
     ) -> None:
         """Serve a player folder on 127.0.0.1 only (files inside DIR only, with seeking audio); Ctrl+C stops."""
+        from ictus.errors import ParameterError
         from ictus.render.serve import serve as serve_folder
+
+        # (a bad --port is reported by the server itself, first)
+        if 0 <= port <= 65535 and directory.is_dir() and not (directory / "index.html").is_file():
+            raise ParameterError(
+                f"{directory} has no index.html; give the folder written by ictus conduct --html"
+            )
 
         def ready(url: str) -> None:
             typer.echo(f"Serving {directory} at {url}  (Ctrl+C to stop)")

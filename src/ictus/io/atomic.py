@@ -39,6 +39,8 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     (matplotlib, numpy) still see the right one.
     """
     target = Path(path)
+    if target.is_dir():
+        raise ParameterError(f"output {target} is a folder; give a file path")
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(
         prefix=f".{target.name}.",

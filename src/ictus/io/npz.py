@@ -56,7 +56,7 @@ def read_npz(
     """
     path = Path(path)
     if not path.is_file():
-        raise FormatError(f"{path}: no such file")
+        raise FormatError(f"{path}: " + ("is a folder; give a file" if path.is_dir() else "no such file"))
     if not zipfile.is_zipfile(path):
         raise FormatError(f"{path}: not a readable .npz file (not a zip archive)")
     try:

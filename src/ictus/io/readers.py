@@ -40,7 +40,7 @@ def detect_format(path: str | os.PathLike) -> str:
     """
     path = Path(path)
     if not path.is_file():
-        raise FormatError(f"{path}: no such file")
+        raise FormatError(f"{path}: " + ("is a folder; give a file" if path.is_dir() else "no such file"))
     with open(path, "rb") as fh:
         head = fh.read(512)
     if not head.strip():
