@@ -16,6 +16,7 @@ import numpy as np
 from ictus.data import Gestures, Recording
 from ictus.errors import DataError, FormatError
 from ictus.io.atomic import atomic_path
+from ictus.io.jsonfile import json_default
 
 RECORDING_FORMAT = "ictus.recording"
 GESTURES_FORMAT = "ictus.gestures"
@@ -24,17 +25,9 @@ VERSION = 1
 
 def _metadata_json(metadata: dict[str, Any]) -> np.ndarray:
     try:
-        return np.array(json.dumps(metadata, sort_keys=True, default=_json_default))
+        return np.array(json.dumps(metadata, sort_keys=True, default=json_default))
     except (TypeError, ValueError) as exc:
         raise DataError(f"metadata is not JSON-serialisable: {exc}") from None
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")
 
 
 def _save(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> Path:

@@ -24,7 +24,7 @@ import numpy as np
 from ictus._validate import as_float_array, positive_float
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_open, atomic_path, refuse_overwrite_inputs
-from ictus.io.jsonfile import read_json
+from ictus.io.jsonfile import json_default, read_json
 
 logger = logging.getLogger(__name__)
 
@@ -481,14 +481,6 @@ def _increasing(arr: np.ndarray, name: str) -> None:
 
 def _jsonable(meta: dict[str, Any], name: str) -> dict[str, Any]:
     try:
-        return json.loads(json.dumps(meta, allow_nan=False, default=_np_default))
+        return json.loads(json.dumps(meta, allow_nan=False, default=json_default))
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"{name} must be JSON-serialisable: {exc}") from None
-
-
-def _np_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")
