@@ -7,19 +7,13 @@ import pytest
 from scipy.stats import multivariate_normal
 
 from ictus.baselines import GMRGeneraliser, gmr_condition, time_features
-from ictus.data import CHANNELS_2D, Gestures
+from ictus.data import Gestures
 from ictus.errors import DataError, ParameterError
+from ictus.learn.generaliser import as_gestures
 
 
 def gestures_of(data: np.ndarray, bar: float = 2.0) -> Gestures:
-    n = data.shape[1]
-    return Gestures(
-        data=data,
-        t=np.arange(n) * bar / n,
-        channels=CHANNELS_2D,
-        bars=np.arange(data.shape[0]),
-        bar_duration=bar,
-    )
+    return as_gestures(data, bar_duration=bar)
 
 
 def noisy_cycles(n_cycles: int = 8, n: int = 100, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -6,19 +6,13 @@ import numpy as np
 import pytest
 
 from ictus.baselines import UniformSplineGeneraliser, interior_knot_count
-from ictus.data import CHANNELS_2D, Gestures
+from ictus.data import Gestures
 from ictus.errors import DataError, ParameterError
+from ictus.learn.generaliser import as_gestures
 
 
 def gestures_of(data: np.ndarray, bar: float = 2.0) -> Gestures:
-    n = data.shape[1]
-    return Gestures(
-        data=data,
-        t=np.arange(n) * bar / n,
-        channels=CHANNELS_2D,
-        bars=np.arange(data.shape[0]),
-        bar_duration=bar,
-    )
+    return as_gestures(data, bar_duration=bar)
 
 
 def smooth_cycles(n_cycles: int = 4, n: int = 100) -> np.ndarray:
