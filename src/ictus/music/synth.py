@@ -272,16 +272,7 @@ def synthesise_demo(
     out *= 10.0 ** (DYNAMIC_RANGE_DB * (level - 1.0) / 20.0)
     out *= 0.9 / max(np.max(np.abs(out)), 1e-9)
     dyn_t = np.arange(0.0, duration, 0.01)
-    beats = Beats(
-        times=times,
-        beat_in_bar=bib.astype(np.int64),
-        meter=meter,
-        tempo_times=grid[::10],
-        tempo_bpm=bpm[::10],
-        confidence=1.0,
-        source="synthesised",
-        metadata={"generator": "synthesise_demo"},
-    )
+    beats = _exact_beats(times, bib, meter, grid, bpm, "synthesise_demo")
     return DemoMusic(
         y=out.astype(np.float32),
         sr=sr,
@@ -289,6 +280,22 @@ def synthesise_demo(
         dynamics_t=dyn_t,
         dynamics=np.interp(dyn_t, df * duration, dv),
         metadata={"tempo": [tuple(p) for p in np.column_stack([tf, tv]).tolist()], "tempo_span": span},
+    )
+
+
+def _exact_beats(
+    times: np.ndarray, bib: np.ndarray, meter: int, grid: np.ndarray, bpm: np.ndarray, generator: str
+) -> Beats:
+    """The synthesised beats, known exactly, with the tempo curve every 10 ms of its 1 ms ``grid``."""
+    return Beats(
+        times=times,
+        beat_in_bar=bib.astype(np.int64),
+        meter=meter,
+        tempo_times=grid[::10],
+        tempo_bpm=bpm[::10],
+        confidence=1.0,
+        source="synthesised",
+        metadata={"generator": generator},
     )
 
 
@@ -354,16 +361,7 @@ def synthesise_glide(
         if b == 1:
             _add(out, start, 0.5 * boom)
     out *= 0.9 / max(np.max(np.abs(out)), 1e-9)
-    beats = Beats(
-        times=times,
-        beat_in_bar=bib.astype(np.int64),
-        meter=meter,
-        tempo_times=grid[::10],
-        tempo_bpm=bpm[::10],
-        confidence=1.0,
-        source="synthesised",
-        metadata={"generator": "synthesise_glide"},
-    )
+    beats = _exact_beats(times, bib, meter, grid, bpm, "synthesise_glide")
     dyn_t = np.arange(0.0, duration, 0.01)
     return DemoMusic(
         y=out.astype(np.float32), sr=sr, beats=beats, dynamics_t=dyn_t, dynamics=np.ones_like(dyn_t)
