@@ -75,7 +75,7 @@ def step_tempo_beats():
 def main(duration: float = 180.0) -> dict:
     import soundfile as sf
 
-    from ictus.music.adapt import adapt
+    from ictus.conduct.adapt import adapt
     from ictus.music.audio import load_audio
     from ictus.music.beats import track_beats
     from ictus.music.evaluate import evaluate_beats

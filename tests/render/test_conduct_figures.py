@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.interpolate import splrep
 
+from ictus.conduct.adapt import adapt
 from ictus.errors import DataError
 from ictus.learn.gesture import GeneralisedGesture
-from ictus.music.adapt import adapt
 from ictus.music.types import Beats, Trajectory
 from ictus.render.conduct_figures import plot_goal_mapping, plot_timing_jerk
 

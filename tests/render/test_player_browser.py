@@ -357,7 +357,7 @@ def test_phone_viewport_has_no_horizontal_overflow(open_page, url, request, data
 
 def test_the_demo_page_plays_and_the_hand_follows_its_trajectory(open_page, tmp_path_factory):
     """What `make demo` writes: the player of the five learned models on the synthesised music."""
-    from ictus.demo import run_demo
+    from ictus.conduct.demo import run_demo
 
     out = tmp_path_factory.mktemp("demo")
     run_demo(out, n_bars=6, music_seconds=20.0, video=False, html=True)

@@ -10,8 +10,8 @@ import pytest
 def test_other_meter_goal_points_land_on_the_beats(meter, tmp_path):
     sf = pytest.importorskip("soundfile")
     from ictus.conduct import conduct
+    from ictus.conduct.adapt import pattern_centre
     from ictus.learn.generaliser import KeypointGeneraliser
-    from ictus.music.adapt import pattern_centre
     from ictus.music.synth import synthesise_demo
     from ictus.preprocess import preprocess
     from ictus.simulate import simulate

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ictus.conduct_outputs import BEATS_TXT, FIGURE_PNG, TARGETS_JSON, TRAJECTORY_CSV, VIDEO_MP4
+from ictus.conduct.outputs import BEATS_TXT, FIGURE_PNG, TARGETS_JSON, TRAJECTORY_CSV, VIDEO_MP4
 
 MAX_RATE = 10_000.0  # Hz: far above any motion-capture or robot controller rate
 MAX_FPS = 240.0  # video frames per second
@@ -58,8 +58,8 @@ def register(app: typer.Typer) -> None:
 
         from ictus._validate import positive_float
         from ictus.cli._progress import console, progress_bar
-        from ictus.conduct import conduct, load_gesture
-        from ictus.conduct_outputs import write_outputs
+        from ictus.conduct.offline import conduct, load_gesture
+        from ictus.conduct.outputs import write_outputs
         from ictus.errors import ParameterError
         from ictus.io.atomic import refuse_overwrite_inputs
         from ictus.robot.pd import simulate_pd

@@ -24,7 +24,7 @@ def register(app: typer.Typer) -> None:
         """Simulate five models, learn them, and conduct ictus's own music with the model-1 gesture."""
         from ictus.cli._checks import check_output_folder
         from ictus.cli._progress import console, progress_bar
-        from ictus.demo import run_demo
+        from ictus.conduct.demo import run_demo
 
         check_output_folder(out, "--out")
 

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ictus.conduct.adapt import adapt, time_map
 from ictus.errors import DataError
 from ictus.io.atomic import atomic_path
 from ictus.learn.gesture import GeneralisedGesture
-from ictus.music.adapt import adapt, time_map
 from ictus.music.types import Beats, Trajectory
 
 

@@ -232,7 +232,7 @@ def timing_jerk(
         ``n_changes``, and ``target_peak_all`` / ``robot_peak_all`` over the whole piece (10 samples trimmed
         at each end, where the finite differences are one-sided).
     """
-    from ictus.music.adapt import adapt
+    from ictus.conduct.adapt import adapt
 
     idx = tempo_change_beats(beats.times, min_change=min_change)
     out: dict[str, dict[str, float | int | None]] = {}

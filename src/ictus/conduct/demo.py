@@ -163,8 +163,8 @@ def _conduct_demo_music(
     import numpy as np
     import soundfile as sf
 
-    from ictus.conduct import conduct
-    from ictus.conduct_outputs import write_outputs
+    from ictus.conduct.offline import conduct
+    from ictus.conduct.outputs import write_outputs
     from ictus.io.atomic import atomic_path
     from ictus.music.beatfile import write_beats
     from ictus.music.evaluate import evaluate_beats

@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 
 from ictus._validate import positive_float, positive_int
+from ictus.conduct.adapt import TIMINGS, adapt, goal_errors, pattern_centre
 from ictus.errors import DataError, ParameterError
 from ictus.learn.gesture import GeneralisedGesture
-from ictus.music.adapt import TIMINGS, adapt, goal_errors, pattern_centre
 from ictus.music.types import Beats, Trajectory
 
 logger = logging.getLogger(__name__)
@@ -148,7 +148,7 @@ def conduct(
     first_downbeat : float, optional
         Time (s) of a downbeat; overrides the estimated (or file's) bar phase.
     timing : {"linear", "smooth"}
-        Time mapping between goal points (see :func:`ictus.music.adapt.adapt`).
+        Time mapping between goal points (see :func:`ictus.conduct.adapt.adapt`).
     rate : float
         Trajectory sampling rate in Hz.
     loudness : bool

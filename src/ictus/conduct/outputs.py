@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the CLI imports the file names below without loading the pipeline
-    from ictus.conduct import Performance, Progress
+    from ictus.conduct.offline import Performance, Progress
 
 TRAJECTORY_CSV = "trajectory.csv"
 BEATS_TXT = "beats.txt"

@@ -3,7 +3,7 @@ import json
 import pytest
 
 from ictus.cli.main import main
-from ictus.demo import run_demo
+from ictus.conduct.demo import run_demo
 
 
 @pytest.mark.slow

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.interpolate import splrep
 
+from ictus.conduct.adapt import AdaptedGesture, adapt, goal_errors, goal_times_for, pattern_centre, time_map
 from ictus.errors import DataError, ParameterError
 from ictus.learn.gesture import GeneralisedGesture
-from ictus.music.adapt import AdaptedGesture, adapt, goal_errors, goal_times_for, pattern_centre, time_map
 from ictus.music.types import Beats
 
 
