@@ -181,3 +181,20 @@ def test_streaming_step_matches_sampled(timing: str) -> None:
         assert np.allclose(x, traj.position[i], atol=1e-12) and np.allclose(v, traj.velocity[i], atol=1e-9)
     with pytest.raises(ParameterError, match="gain must be a callable"):
         AdaptedGesture(g, beats, gain=np.ones(3))
+
+
+def test_loudness_gain_adds_no_jerk_spikes():
+    """Issue 15 item 8: with the C¹ loudness gain, smooth timing keeps its peak jerk (no velocity kinks)."""
+    from ictus.music.loudness import loudness_envelope
+    from ictus.music.synth import synthesise_demo
+    from ictus.robot.pd import jerk
+
+    demo = synthesise_demo(duration=30.0, sr=8000, random_state=0)
+    loud = loudness_envelope(y=demo.y, sr=demo.sr, smooth_s=2.0)
+    gesture = make_gesture()
+    peaks = []
+    for gain in (None, loud.gain_function(min_gain=0.6, max_gain=1.0)):
+        traj = adapt(gesture, demo.beats, rate=1000.0, timing="smooth", gain=gain, gain_limits=(0.6, 1.0), t_end=29.0)
+        inside = (traj.t > 1.0) & (traj.t < 28.0)
+        peaks.append(float(np.linalg.norm(jerk(traj.t, traj.position)[inside], axis=-1).max()))
+    assert peaks[1] < 1.5 * peaks[0]

@@ -77,3 +77,22 @@ def test_blockwise_power_sum_matches_cumsum():
     idx = np.array([0, 1, 63, 64, 65, 500, 999, 1000])
     expect = np.concatenate([[0.0], np.cumsum(y.astype(np.float64) ** 2)])[idx]
     np.testing.assert_allclose(_cumulative_power_at(y, idx, block=64), expect, rtol=1e-12)
+
+
+def test_gain_is_c1_and_its_derivative_is_exact():
+    """Issue 15 item 8: the gain has no slope steps (C¹), and ``nu=1`` is its true derivative."""
+    from ictus.music.loudness import soft_clip
+
+    demo = synthesise_demo(duration=20.0, sr=SR)
+    env = loudness_envelope(y=demo.y, sr=demo.sr, smooth_s=2.0)
+    g = env.gain_function(min_gain=0.6, max_gain=1.0)
+    t = np.arange(0.5, 19.5, 1e-3)
+    values, slope = g(t), g.derivative(t)
+    assert values.min() >= 0.6 and values.max() <= 1.0 and np.ptp(values) > 0.2  # it does follow the dynamics
+    np.testing.assert_allclose(np.gradient(values, t)[1:-1], slope[1:-1], atol=2e-4)
+    # C¹: the largest change of slope between neighbouring samples shrinks with the spacing (a step would not)
+    fine = g.derivative(np.arange(0.5, 19.5, 1e-4))
+    assert np.abs(np.diff(fine)).max() < 0.2 * np.abs(np.diff(slope)).max()
+    x = np.linspace(-0.5, 1.5, 20001)
+    assert np.abs(np.diff(soft_clip(x))).max() < 1.01 * (x[1] - x[0])
+    assert np.abs(np.diff(soft_clip(x, nu=1))).max() < 0.01  # the slope of the clip is continuous too

@@ -205,6 +205,10 @@ def _resolve_gain(
             return np.clip(as_float_array(gain(x), "gain(t)", shape=x.shape), lo, hi)
 
         g = f(t)
+        derivative = getattr(gain, "derivative", None)
+        if callable(derivative):  # an analytic derivative (a C¹ gain such as Loudness.gain_function)
+            dg = as_float_array(derivative(t), "gain.derivative(t)", shape=t.shape)
+            return g, np.where((g > lo) & (g < hi), dg, 0.0)  # no slope where the limits hold the gain
         dg = (f(t + _GAIN_STEP_S) - f(t - _GAIN_STEP_S)) / (2 * _GAIN_STEP_S)
         return g, dg
     g = np.clip(as_float_array(gain, "gain", shape=t.shape), lo, hi)

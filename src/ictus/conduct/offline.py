@@ -234,9 +234,7 @@ def conduct(
         from ictus.music.loudness import loudness_envelope
 
         loud = loudness_envelope(y=audio.y, sr=audio.sr, smooth_s=LOUDNESS_SMOOTH_S)
-
-        def gain(t: np.ndarray) -> np.ndarray:
-            return loud.gain(t, min_gain=MIN_GAIN, max_gain=MAX_GAIN)
+        gain = loud.gain_function(min_gain=MIN_GAIN, max_gain=MAX_GAIN)  # C¹: no velocity kinks
 
     trajectory = adapt(
         gesture, beats_used, rate=rate, timing=timing, gain=gain, gain_limits=(MIN_GAIN, MAX_GAIN),

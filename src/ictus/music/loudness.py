@@ -6,6 +6,7 @@ The gesture's amplitude follows it (paper §4: louder music, larger beats) throu
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -40,8 +41,42 @@ class Loudness:
         t = np.asarray(t, dtype=np.float64)
         return np.interp(t, self.t, self.value)
 
-    def gain(self, t, *, min_gain: float = 0.6, max_gain: float = 1.0) -> np.ndarray:
-        """Amplitude factor at times ``t``: ``min_gain + (max_gain - min_gain) * value(t)``.
+    @cached_property
+    def _db_curve(self):
+        """Smooth curve of the dB envelope: a least-squares cubic B-spline with knots every
+        :data:`GAIN_KNOT_S` seconds (C², so neither the gain nor its slope nor its curvature steps)."""
+        from scipy.interpolate import make_lsq_spline
+
+        t, db = self.t, self.db
+        if t.size < 8 or t[-1] - t[0] < 2 * GAIN_KNOT_S:
+            return None
+        n_int = int((t[-1] - t[0]) / GAIN_KNOT_S)
+        inner = np.linspace(t[0], t[-1], n_int + 1)[1:-1]
+        knots = np.concatenate([[t[0]] * 4, inner, [t[-1]] * 4])
+        return make_lsq_spline(t, db, knots, k=3)
+
+    def level(self, t, *, nu: int = 0) -> np.ndarray:
+        """Unclipped normalised level ``(db(t) - floor) / (ceiling - floor)`` (``nu=0``) or its time derivative
+        (``nu=1``, 1/s) at times ``t`` (s): a smooth (C²) curve through the envelope, held outside it."""
+        t = np.asarray(t, dtype=np.float64)
+        curve = self._db_curve
+        if curve is None:  # too short for a spline: the mean level, constant
+            db = np.full(t.shape, float(self.db.mean()) if self.db.size else 0.0)
+            return (db - self.floor) / (self.ceiling - self.floor) if nu == 0 else np.zeros(t.shape)
+        tc = np.clip(t, self.t[0], self.t[-1])
+        out = curve(tc, nu)
+        if nu:
+            out = np.where((t < self.t[0]) | (t > self.t[-1]), 0.0, out)
+            return out / (self.ceiling - self.floor)
+        return (out - self.floor) / (self.ceiling - self.floor)
+
+    def gain(self, t, *, min_gain: float = 0.6, max_gain: float = 1.0, nu: int = 0) -> np.ndarray:
+        """Amplitude factor at times ``t``: ``min_gain + (max_gain - min_gain) * soft_clip(level(t))``.
+
+        The level is a least-squares cubic spline of the smoothed dB envelope (knots every 0.25 s) and
+        :func:`soft_clip` bends it into [0, 1] with quadratic arcs instead of corners, so the gain is C¹ in
+        time: no velocity kinks in a gesture scaled by it (the piecewise-linear, hard-clipped gain put jerk
+        spikes of thousands of m/s³ into 1 kHz targets; docs/conduct.md).
 
         Parameters
         ----------
@@ -49,18 +84,74 @@ class Loudness:
             Times in seconds.
         min_gain, max_gain : float
             Gain at the quietest (``value = 0``) and loudest (``value = 1``) levels; ``0 <= min_gain <= max_gain``.
+        nu : {0, 1}
+            0 for the gain, 1 for its time derivative (1/s).
 
         Returns
         -------
         array, shape (n,)
-            Gains, always within ``[min_gain, max_gain]``.
+            Gains, always within ``[min_gain, max_gain]`` (or their derivatives).
         """
         if not (np.isfinite(min_gain) and np.isfinite(max_gain)) or min_gain < 0 or max_gain < min_gain:
             raise ParameterError(
                 f"need 0 <= min_gain <= max_gain, got min_gain={min_gain!r}, max_gain={max_gain!r}"
             )
-        g = min_gain + (max_gain - min_gain) * self.at(t)
-        return np.clip(g, min_gain, max_gain)
+        if nu not in (0, 1):
+            raise ParameterError(f"nu must be 0 or 1, got {nu!r}")
+        x = self.level(t)
+        if nu == 0:
+            return np.clip(min_gain + (max_gain - min_gain) * soft_clip(x), min_gain, max_gain)
+        return (max_gain - min_gain) * soft_clip(x, nu=1) * self.level(t, nu=1)
+
+    def gain_function(self, *, min_gain: float = 0.6, max_gain: float = 1.0) -> GainFunction:
+        """The C¹ gain as a callable ``g(t)`` with ``g.derivative(t)``, for :func:`ictus.conduct.adapt.adapt`."""
+        return GainFunction(self, float(min_gain), float(max_gain))
+
+
+@dataclass(frozen=True, eq=False)
+class GainFunction:
+    """``g(t)`` and ``g.derivative(t)`` of a :class:`Loudness` gain between ``min_gain`` and ``max_gain``."""
+
+    loudness: Loudness
+    min_gain: float
+    max_gain: float
+
+    def __call__(self, t) -> np.ndarray:
+        return self.loudness.gain(t, min_gain=self.min_gain, max_gain=self.max_gain)
+
+    def derivative(self, t) -> np.ndarray:
+        """dg/dt (1/s) at times ``t``."""
+        return self.loudness.gain(t, min_gain=self.min_gain, max_gain=self.max_gain, nu=1)
+
+
+#: Knot spacing (s) of the spline through the dB envelope behind :meth:`Loudness.gain`.
+GAIN_KNOT_S = 0.25
+#: Width of the quadratic arcs with which :func:`soft_clip` enters its bounds (in units of the level).
+SOFT_CLIP_WIDTH = 0.1
+
+
+def soft_clip(x, *, width: float = SOFT_CLIP_WIDTH, nu: int = 0) -> np.ndarray:
+    """Clip ``x`` to [0, 1] with C¹ corners: quadratic arcs over ``[-w, w]`` and ``[1 - w, 1 + w]``.
+
+    ``soft_clip(x) = x`` on ``[w, 1 - w]``, 0 below ``-w``, 1 above ``1 + w``; value and slope are continuous
+    everywhere (a hard clip has a slope step at 0 and 1). ``nu=1`` gives the slope.
+
+    Examples
+    --------
+    >>> soft_clip(np.array([-1.0, 0.0, 0.5, 1.0, 2.0])).round(3).tolist()
+    [0.0, 0.025, 0.5, 0.975, 1.0]
+    """
+    x = np.asarray(x, dtype=np.float64)
+    w = float(width)
+    lo_arc = (x > -w) & (x < w)
+    hi_arc = (x > 1 - w) & (x < 1 + w)
+    if nu == 0:
+        out = np.clip(x, 0.0, 1.0)
+        out = np.where(lo_arc, (x + w) ** 2 / (4 * w), out)
+        return np.where(hi_arc, 1.0 - (1 + w - x) ** 2 / (4 * w), out)
+    out = ((x >= w) & (x <= 1 - w)).astype(np.float64)
+    out = np.where(lo_arc, (x + w) / (2 * w), out)
+    return np.where(hi_arc, (1 + w - x) / (2 * w), out)
 
 
 def loudness_envelope(
