@@ -1,0 +1,396 @@
+"""Causal beat, tempo and bar tracking for live conducting: onset frames in, *predicted* beats out.
+
+Nothing looks beyond the current frame. The tempo comes from the recent onset strength (autocorrelation ×
+Fourier salience as off-line, a conducting-range log-normal prior, and a forward tempo filter that allows
+sudden changes); the phase from a cumulative beat score (Ellis's recursion run forward only, as in Stark et
+al.'s real-time BTrack) that predicts each next beat half a beat ahead, or — for comparison — from a
+phase-locked loop. The predictions are what a conductor needs: the hand must reach a beat before it sounds.
+docs/live.md compares the two phase trackers.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ictus._validate import positive_int
+from ictus.errors import ParameterError
+from ictus.music.onset_stream import OnsetFrames
+from ictus.music.tempo import TempoPrior
+
+logger = logging.getLogger(__name__)
+
+METHODS = ("score", "pll")
+#: Onset history kept for tempo and phase (s): bounded memory whatever the length of the piece.
+HISTORY_S = 8.0
+#: Recent-weighted tempo window: weights fall as exp(-age / TEMPO_DECAY_S) over the history.
+TEMPO_DECAY_S = 2.5
+#: Tempo re-estimated every this many seconds.
+TEMPO_EVERY_S = 0.25
+#: First tempo estimate (and first beats) after this much audio (s).
+START_S = 1.5
+#: Tempo filter: Gaussian step in octaves per second, plus a small chance of a sudden jump anywhere.
+TEMPO_STEP_OCT_PER_S = 0.15
+TEMPO_JUMP_PROB = 0.1
+#: Cumulative score: weight of the past (BTrack's alpha) and tightness of the beat-interval window.
+SCORE_ALPHA = 0.9
+SCORE_TIGHTNESS = 5.0
+#: PLL gains: fraction of the phase error corrected per beat, and of the period error.
+PLL_PHASE_GAIN = 0.3
+PLL_PERIOD_GAIN = 0.1
+#: Delay of the flux peak behind the sound's start (s), subtracted from predicted beat times.
+ONSET_LATENCY_S = -0.012
+#: The music counts as stopped after this many beat periods below the silence level …
+STOP_BEATS = 1.5
+#: … which is this far (dB) below the loudest frame so far.
+SILENCE_DB = 35.0
+#: Tempo observation: salience ** SAL_POWER × prior (0.5: the prior weighs twice as much as off-line, which
+#: keeps the causal estimate, seeing only the last seconds, off the eighth-note level; measured in docs/live.md).
+SAL_POWER = 0.5
+#: Weight of the autocorrelation at twice the period (a beat is also felt in pairs) in the salience.
+ACF2_WEIGHT = 0.5
+#: Bar phase is decided once after this many beats (then kept, so the hand never skips a bar later).
+BAR_DECISION_BEATS = 8
+
+
+@dataclass(frozen=True)
+class BeatEvent:
+    """A beat the tracker has declared (at its predicted time, which may be just ahead of the audio)."""
+
+    index: int  # 0, 1, 2 … in order
+    time: float  # s
+    beat_in_bar: int  # 1 = downbeat
+    bpm: float  # tempo at that beat
+
+
+@dataclass
+class TrackerState:
+    """What the tracker believes after the latest frame (read by the gesture)."""
+
+    time: float = 0.0  # s of audio processed
+    bpm: float = float("nan")
+    period_s: float = float("nan")
+    next_beat: float = float("nan")  # predicted time of the next beat (s)
+    next_beat_in_bar: int = 1
+    active: bool = False  # music is playing and a tempo is known
+    stopped: bool = False  # the music went silent after having played
+    beats: list[BeatEvent] = field(default_factory=list)
+
+
+class _History:
+    """The last ``n`` values of a stream, oldest first, in O(1) per push (a buffer twice as long, folded)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self._buf = np.zeros(2 * n)
+        self._w = n
+
+    def push(self, value: float) -> None:
+        if self._w == self._buf.size:
+            self._buf[: self.n] = self._buf[self.n :]
+            self._w = self.n
+        self._buf[self._w] = value
+        self._w += 1
+
+    @property
+    def view(self) -> np.ndarray:
+        """The last ``n`` values (newest last); a view, valid until the next push."""
+        return self._buf[self._w - self.n : self._w]
+
+
+class LiveBeatTracker:
+    """Causal beat tracker fed with :class:`~ictus.music.onset_stream.OnsetFrames`.
+
+    Parameters
+    ----------
+    fps : float
+        Onset frames per second.
+    meter : int
+        Beats per bar.
+    first_downbeat : float, optional
+        Time (s) of a downbeat; otherwise the bar phase is estimated from the low band after
+        :data:`BAR_DECISION_BEATS` beats and then kept.
+    min_bpm, max_bpm : float
+        Tempo range (BPM), the conducting range by default.
+    prior : TempoPrior
+        Log-normal tempo prior (centred at 90 BPM).
+    method : {"score", "pll"}
+        Phase tracker: forward cumulative beat score (default) or phase-locked loop.
+
+    Examples
+    --------
+    >>> from ictus.music.onset_stream import OnsetStream
+    >>> stream = OnsetStream(sr=22050)
+    >>> tracker = LiveBeatTracker(fps=stream.fps)
+    >>> new_beats = tracker.process(stream.process(np.zeros(512, dtype=np.float32)))
+    """
+
+    def __init__(
+        self,
+        *,
+        fps: float,
+        meter: int = 4,
+        first_downbeat: float | None = None,
+        min_bpm: float = 40.0,
+        max_bpm: float = 200.0,
+        prior: TempoPrior | None = None,
+        method: str = "score",
+    ) -> None:
+        if method not in METHODS:
+            raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
+        if not (0 < min_bpm < max_bpm):
+            raise ParameterError(f"need 0 < min_bpm < max_bpm, got {min_bpm!r}, {max_bpm!r}")
+        self.fps = float(fps)
+        self.meter = positive_int(meter, "meter")
+        self.first_downbeat = first_downbeat
+        self.method = method
+        self.prior = TempoPrior() if prior is None else prior
+        n_oct = np.log2(max_bpm / min_bpm)
+        self.bpm_grid = min_bpm * 2.0 ** (np.arange(int(np.ceil(n_oct * 36)) + 1) / 36)
+        self.bpm_grid = self.bpm_grid[self.bpm_grid <= max_bpm * 1.0001]
+        self._log_prior = self.prior.log_pdf(self.bpm_grid)
+        dt = TEMPO_EVERY_S
+        d_oct = np.log2(self.bpm_grid)[:, None] - np.log2(self.bpm_grid)[None, :]
+        trans = np.exp(-0.5 * (d_oct / (TEMPO_STEP_OCT_PER_S * dt)) ** 2)
+        trans /= trans.sum(axis=1, keepdims=True)
+        self._trans = (1 - TEMPO_JUMP_PROB) * trans + TEMPO_JUMP_PROB / self.bpm_grid.size
+        self._belief: np.ndarray | None = None
+        self.n_hist = round(HISTORY_S * self.fps)
+        self._onset = _History(self.n_hist)  # newest last
+        self._low = _History(self.n_hist)
+        self._score = _History(self.n_hist)
+        self._n = 0  # frames seen
+        self._frame_time0: float | None = None
+        self._since_tempo = 0
+        self._peak_db = -np.inf
+        self._quiet_frames = 0
+        self._period = float("nan")  # frames
+        self._next = float("nan")  # predicted next beat (frame index, fractional)
+        self._predicted = False  # refined prediction done for the current beat
+        self._last_beat = float("nan")
+        self._beat_low: list[float] = []
+        self._bar_phase: int | None = None
+        self._onset_norm = 1e-9
+        self._pll_pending: float | None = None
+        self._windows: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._level = 1.0  # beat tempo / the tempo filter's tempo (1/2 when the salience is on subdivisions)
+
+        self.state = TrackerState()
+
+    # -- helpers --------------------------------------------------------------------------------------
+    def _t(self, frame: float) -> float:
+        return float(self._frame_time0 + frame / self.fps)
+
+    def _hist(self, arr: np.ndarray, k: int) -> np.ndarray:
+        """The last ``k`` values (oldest first)."""
+        return arr[-k:]
+
+    # -- tempo ----------------------------------------------------------------------------------------
+    def _tempo_update(self) -> None:
+        n = min(self._n, self.n_hist)
+        o = self._onset.view[-n:]
+        age = (n - 1 - np.arange(n)) / self.fps
+        w = np.exp(-age / TEMPO_DECAY_S)
+        seg = (o - np.average(o, weights=w)) * w
+        n_fft = 1 << int(np.ceil(np.log2(2 * n)))
+        spec = np.fft.rfft(seg, n=n_fft)
+        acf = np.fft.irfft(np.abs(spec) ** 2, n=n_fft)[:n]
+        acf /= max(acf[0], 1e-12)
+        period = 60.0 * self.fps / self.bpm_grid
+        ok = period < n * 0.75
+        acf_at = np.interp(period, np.arange(n), acf)
+        # comb: a beat period also shows at twice the period (bars of two beats) — weight it a little
+        acf2 = np.interp(np.minimum(2 * period, n - 1), np.arange(n), acf)
+        # Fourier magnitude at each tempo's beat rate, read off the same zero-padded FFT
+        mag = np.interp(self.bpm_grid / 60.0 / self.fps * n_fft, np.arange(spec.size), np.abs(spec))
+        mag /= max(mag.max(), 1e-12)
+        sal = np.clip(acf_at + ACF2_WEIGHT * np.clip(acf2, 0, None), 0.0, None) * mag
+        sal = np.where(ok, sal, 0.0)
+        if sal.max() <= 0:
+            return
+        sal /= sal.max()
+        obs = np.exp(np.log(np.maximum(sal, 1e-6)) * SAL_POWER + self._log_prior)
+        if self._belief is None:
+            belief = obs
+        else:
+            belief = (self._belief @ self._trans) * obs
+        self._belief = belief / belief.sum()
+        i = int(np.argmax(self._belief))
+        bpm = self.bpm_grid[i]
+        if 0 < i < self.bpm_grid.size - 1:  # parabolic refinement on the log grid
+            a, b, c = np.log(self._belief[i - 1 : i + 2] + 1e-300)
+            den = a - 2 * b + c
+            if den < 0:
+                bpm *= 2.0 ** (0.5 * (a - c) / den / 36)
+        self._set_filter_bpm(float(bpm))
+
+    def _set_filter_bpm(self, filt: float) -> None:
+        """Beat tempo = the filter's tempo × the metrical level; octave jumps of the filter keep the beat tempo."""
+        if np.isfinite(self._period):
+            prev = 60.0 * self.fps / self._period
+            jump = np.log2(filt * self._level / prev)
+            if abs(abs(jump) - 1.0) < 0.2:  # the salience moved to the other octave of the same beat
+                self._level *= 2.0 ** -np.round(jump)
+        bpm = filt * self._level
+        lo, hi = self.bpm_grid[0], self.bpm_grid[-1]
+        while bpm < lo:
+            self._level *= 2
+            bpm *= 2
+        while bpm > hi:
+            self._level /= 2
+            bpm /= 2
+        self._period = 60.0 * self.fps / bpm
+
+    # -- phase ----------------------------------------------------------------------------------------
+    def _score_update(self, onset_value: float) -> None:
+        p = self._period
+        if not np.isfinite(p):
+            self._score.push(onset_value)
+            return
+        v, w = self._score_window(p)
+        best = float(np.max(w * self._score.view[-v]))  # score[t - v]
+        self._score.push((1 - SCORE_ALPHA) * onset_value + SCORE_ALPHA * best)
+
+    def _score_window(self, p: float) -> tuple[np.ndarray, np.ndarray]:
+        """Beat-interval lags ``v`` (frames, p/2 … 2p) and their log-Gaussian weights, cached per period."""
+        key = round(4 * p)
+        hit = self._windows.get(key)
+        if hit is None:
+            lo, hi = max(1, round(p / 2)), min(self.n_hist - 1, round(2 * p))
+            v = np.arange(lo, hi + 1)
+            hit = (v, np.exp(-0.5 * (SCORE_TIGHTNESS * np.log(v / p)) ** 2))
+            self._windows[key] = hit
+        return hit
+
+    def _predict_score(self) -> float:
+        """Frame of the next beat: the best future cumulative score (no onsets assumed) near last + period."""
+        p = self._period
+        now = self._n - 1
+        horizon = max(2, round(1.5 * p))
+        v, w = self._score_window(p)
+        score = self._score.view
+        ext = np.concatenate([score, np.zeros(horizon)])
+        base = score.size
+        for j in range(horizon):
+            ext[base + j] = SCORE_ALPHA * float(np.max(w * ext[base + j - v]))
+        future = ext[base:]
+        centre = (self._last_beat + p) - now if np.isfinite(self._last_beat) else p
+        k = np.arange(1, horizon + 1)
+        gauss = np.exp(-0.5 * ((k - centre) / (p / 4)) ** 2)
+        return now + float(k[int(np.argmax(future * gauss))])
+
+    def _pll_correct(self, beat_frame: float) -> float:
+        """After a beat: phase error to the strongest onset within ±p/4 of it, partly corrected."""
+        p = self._period
+        now = self._n - 1
+        r = max(1, round(p / 4))
+        lo = round(beat_frame) - r
+        if lo < now - self.n_hist + 1 or round(beat_frame) + r > now:
+            return beat_frame + p
+        idx = np.arange(lo, round(beat_frame) + r + 1)
+        vals = self._onset.view[idx - now - 1]
+        err = float(idx[int(np.argmax(vals))] - beat_frame) if vals.max() > 0 else 0.0
+        self._period += PLL_PERIOD_GAIN * err
+        return beat_frame + PLL_PHASE_GAIN * err + self._period
+
+    # -- bars -----------------------------------------------------------------------------------------
+    def _label(self, index: int) -> int:
+        """beat_in_bar of beat ``index``: counted from the first beat until the bar phase is decided."""
+        phase = 0 if self._bar_phase is None else self._bar_phase
+        return ((index - phase) % self.meter) + 1
+
+    def _decide_bar(self, index: int, time: float) -> None:
+        if self._bar_phase is not None or self.meter == 1:
+            return
+        if self.first_downbeat is not None:
+            if time >= self.first_downbeat - 0.5 * self.state.period_s:
+                self._bar_phase = index
+            return
+        if len(self._beat_low) >= BAR_DECISION_BEATS:
+            low = np.asarray(self._beat_low)
+            scores = [low[p :: self.meter].mean() for p in range(self.meter)]
+            # beats so far were labelled from index 0 = beat 1; keep the phase that puts beat 1 on the bass
+            self._bar_phase = int(np.argmax(scores))
+
+    # -- main entry -----------------------------------------------------------------------------------
+    def process(self, frames: OnsetFrames) -> list[BeatEvent]:
+        """Consume the frames of one block; return the beats declared meanwhile (at their predicted times)."""
+        new: list[BeatEvent] = []
+        for t, o, lo, pw in zip(frames.times, frames.onset, frames.low, frames.power, strict=True):
+            if self._frame_time0 is None:
+                self._frame_time0 = float(t)
+            self._onset.push(o)
+            self._low.push(lo)
+            self._n += 1
+            db = 10 * np.log10(max(pw, 1e-12))
+            self._peak_db = max(self._peak_db, db)
+            self._quiet_frames = self._quiet_frames + 1 if db < self._peak_db - SILENCE_DB else 0
+            self._onset_norm = max(0.999 * self._onset_norm, 1e-9) if o < self._onset_norm else o
+            self._since_tempo += 1
+            if self._n >= START_S * self.fps and self._since_tempo >= TEMPO_EVERY_S * self.fps:
+                self._since_tempo = 0
+                self._tempo_update()
+            self._score_update(o / max(self._onset_norm, 1e-9))
+            now = self._n - 1
+            p = self._period
+            stopped = np.isfinite(p) and self._quiet_frames > STOP_BEATS * p
+            if stopped:
+                self.state.stopped = self.state.active or self.state.stopped
+                self.state.active = False
+                self._next = float("nan")
+                self._last_beat = float("nan")
+                continue
+            if not np.isfinite(p):
+                continue
+            if not np.isfinite(self._next):
+                self._next = self._predict_score() if self.method == "score" else now + p
+                self._predicted = self.method == "pll"
+            if self.method == "score" and not self._predicted and now >= self._next - p / 2:
+                # half a beat before the predicted beat: refine it on the score so far
+                if not np.isfinite(self._last_beat) or now >= self._last_beat + p / 2:
+                    self._next = self._predict_score()
+                    self._predicted = True
+            if now >= self._next - 1e-9:
+                beat_frame = self._next
+                index = len(self.state.beats)
+                time = self._t(beat_frame) - ONSET_LATENCY_S
+                if self.state.beats and time <= self.state.beats[-1].time + 0.2 * p / self.fps:
+                    self._next = beat_frame + p
+                    continue
+                self._decide_bar(index, time)
+                ev = BeatEvent(index, time, self._label(index), 60.0 * self.fps / p)
+                self.state.beats.append(ev)
+                new.append(ev)
+                self._beat_low.append(float(self._low.view[-3:].max()))
+                self._last_beat = beat_frame
+                if self.method == "pll":
+                    self._next = beat_frame + p  # corrected when the onsets around the beat have arrived
+                    self._pll_pending = beat_frame
+                else:
+                    self._next = beat_frame + p
+                    self._predicted = False
+            if self.method == "pll" and self._pll_pending is not None:
+                bf = self._pll_pending
+                if now >= bf + p / 4:
+                    self._pll_pending = None
+                    self._next = self._pll_correct(bf)
+            self.state.active = True
+            self.state.stopped = False
+        self._publish(frames)
+        return new
+
+    def _publish(self, frames: OnsetFrames) -> None:
+        st = self.state
+        if frames.times.size:
+            st.time = float(frames.times[-1])
+        p = self._period
+        if np.isfinite(p):
+            st.bpm = 60.0 * self.fps / p
+            st.period_s = p / self.fps
+        if st.active and np.isfinite(self._next):
+            st.next_beat = self._t(self._next) - ONSET_LATENCY_S
+            st.next_beat_in_bar = self._label(len(st.beats))
+        else:
+            st.next_beat = float("nan")
