@@ -1,0 +1,400 @@
+"""Live conducting: the learned gesture follows music as it arrives, always heading for the *predicted* next beat.
+
+:class:`LiveGesture` is the anticipating stepper (``step(t)`` / ``advance(dt)``): its time map τ(t) from music
+time to gesture time is a chain of cubic Hermite pieces, each from the hand's current (τ, dτ/dt) to the next
+goal point at the predicted beat, with the slope of the predicted tempo there. A new prediction starts a new
+piece from where the hand is, so τ stays C¹; slopes are limited (Fritsch–Carlson) so τ never runs backwards.
+:class:`LiveConductor` chains the causal onset stream, the live beat tracker, the causal loudness gain and the
+stepper, and hands every control tick to a list of sinks (OSC, the live page, a robot …).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from ictus._validate import positive_float
+from ictus.conduct.adapt import pattern_centre
+from ictus.errors import ParameterError
+from ictus.learn.gesture import GeneralisedGesture
+from ictus.music.live_beats import BeatEvent, LiveBeatTracker
+from ictus.music.loudness_stream import CausalGain
+from ictus.music.onset_stream import OnsetStream
+
+logger = logging.getLogger(__name__)
+
+#: Control rates accepted (Hz).
+MIN_RATE, MAX_RATE = 1.0, 1000.0
+#: The hand comes to rest over this many beat durations after the last goal of the bar.
+_REST_STRETCH = 1.5
+#: Fritsch–Carlson bound on the end slopes of a piece, relative to its secant (3 is the limit).
+_MONOTONE = 2.9
+
+
+# -- the anticipating stepper ------------------------------------------------------------------------------
+@dataclass
+class _Piece:
+    t0: float
+    tau0: float
+    r0: float
+    t1: float
+    tau1: float
+    r1: float
+
+    def at(self, t):
+        """τ and dτ/dt at music time(s) ``t`` (straight line at ``r1`` after ``t1``); scalars or arrays."""
+        t = np.asarray(t, dtype=np.float64)
+        h = self.t1 - self.t0
+        if h <= 0:
+            return self.tau1 + self.r1 * (t - self.t1), np.full(t.shape, self.r1)
+        s = np.clip((t - self.t0) / h, 0.0, 1.0)
+        d0, d1 = self.r0 * h, self.r1 * h
+        s2, s3 = s * s, s * s * s
+        tau = (
+            (2 * s3 - 3 * s2 + 1) * self.tau0
+            + (s3 - 2 * s2 + s) * d0
+            + (-2 * s3 + 3 * s2) * self.tau1
+            + (s3 - s2) * d1
+        )
+        rate = ((6 * s2 - 6 * s) * self.tau0 + (3 * s2 - 4 * s + 1) * d0 + (-6 * s2 + 6 * s) * self.tau1
+                + (3 * s2 - 2 * s) * d1) / h  # fmt: skip
+        after = t > self.t1
+        tau = np.where(after, self.tau1 + self.r1 * (t - self.t1), tau)
+        return tau, np.where(after, self.r1, rate)
+
+
+def monotone_piece(t0: float, tau0: float, r0: float, t1: float, tau1: float, r1: float) -> _Piece:
+    """A cubic Hermite piece from (t0, τ0, r0) to (t1, τ1, r1) that never runs backwards.
+
+    The start (τ0, r0) is kept (continuity of position and velocity). If the end slope is too steep for the
+    secant, it is reduced; if even the start slope is (the hand is far too fast for a goal this near in
+    τ), the piece arrives earlier — the only way to stay monotone without a velocity jump.
+    """
+    r0, r1 = max(r0, 0.0), max(r1, 0.0)
+    h = t1 - t0
+    dtau = tau1 - tau0
+    if dtau <= 0 or h <= 0:
+        return _Piece(t0, tau0, r0, t0, tau0, r0)  # nothing ahead: keep going as now
+    delta = dtau / h
+    a = r0 / delta
+    if a > _MONOTONE:  # arrive earlier, with a flat end
+        h = _MONOTONE * dtau / r0
+        return _Piece(t0, tau0, r0, t0 + h, tau1, 0.0)
+    b = r1 / delta
+    if a * a + b * b > _MONOTONE**2:
+        r1 = np.sqrt(_MONOTONE**2 - a * a) * delta
+    return _Piece(t0, tau0, r0, t1, tau1, r1)
+
+
+class LiveGesture:
+    """The learned bar, stepped in music time towards predicted beats (paper §4, made causal).
+
+    Parameters
+    ----------
+    gesture : GeneralisedGesture
+        The learned bar; goal point ``k`` is at ``k · period / meter``.
+    gain_limits : (float, float)
+        Floor and ceiling of the amplitude gain.
+
+    Examples
+    --------
+    >>> # g = LiveGesture(gesture); g.aim(0.0, beat_index=0, beat_time=0.6, beat_in_bar=1, period_s=0.6)
+    >>> # x, v = g.step(0.01)
+    """
+
+    def __init__(self, gesture: GeneralisedGesture, *, gain_limits: tuple[float, float] = (0.0, 4.0)) -> None:
+        self.gesture = gesture
+        self.meter = gesture.meter
+        self.step_tau = gesture.period / gesture.meter  # gesture seconds per beat
+        self.centre = pattern_centre(gesture)
+        self.gain_limits = gain_limits
+        # at rest on the last beat's goal point, so that the first beat (a downbeat) is one beat ahead: the
+        # conductor's preparation
+        start = -self.step_tau
+        self._piece = _Piece(0.0, start, 0.0, 0.0, start, 0.0)
+        self._goal_of: dict[int, tuple[int, int]] = {}  # beat index -> (goal index, beat_in_bar)
+        self._t = 0.0
+        self.resting = True
+        self.crossings: list[tuple[int, float]] = []  # (goal index, music time the hand passed it)
+        self._next_goal_check = 0  # first goal index not yet passed
+
+    @property
+    def time(self) -> float:
+        return self._t
+
+    def tau(self, t: float) -> tuple[float, float]:
+        """Gesture time τ (s) and its rate dτ/dt at music time ``t``."""
+        return self._piece.at(t)
+
+    def _goal_index(self, beat_index: int, beat_in_bar: int, tau_now: float) -> int:
+        if beat_index in self._goal_of:
+            return self._goal_of[beat_index][0]
+        prev = self._goal_of.get(beat_index - 1)
+        if prev is not None:
+            k = prev[0] + ((beat_in_bar - prev[1] - 1) % self.meter) + 1
+        else:  # the first beat (or after a gap): the next goal point with that label ahead of the hand
+            k = int(np.ceil(tau_now / self.step_tau - 1e-9))
+            k += (beat_in_bar - 1 - k) % self.meter
+        self._goal_of[beat_index] = (k, beat_in_bar)
+        for old in [i for i in self._goal_of if i < beat_index - 4]:
+            del self._goal_of[old]
+        return k
+
+    def aim(self, now: float, *, beat_index: int, beat_time: float, beat_in_bar: int, period_s: float) -> None:
+        """Head for beat ``beat_index`` (label ``beat_in_bar``) predicted at ``beat_time``, tempo ``period_s``."""
+        tau0, r0 = (float(v) for v in self._piece.at(now))
+        k = self._goal_index(beat_index, beat_in_bar, tau0)
+        tau1 = k * self.step_tau
+        r1 = self.step_tau / period_s
+        if tau1 <= tau0 + 1e-9:  # already there (or past): keep moving at the new tempo
+            self._piece = monotone_piece(now, tau0, r0, now + 0.05, tau0 + 0.05 * r1, r1)
+        else:
+            if beat_time <= now + 1e-3:  # the prediction is late: get there soon, at most at the new tempo
+                beat_time = now + max(0.02, (tau1 - tau0) / max(r1, r0, 1e-6))
+            self._piece = monotone_piece(now, tau0, r0, beat_time, tau1, r1)
+        self.resting = False
+
+    def settled(self, t: float) -> bool:
+        """Whether the hand stands still from ``t`` on (at rest and past the end of its last piece)."""
+        return self._piece.r1 <= 0 and t >= self._piece.t1
+
+    def rest(self, now: float) -> None:
+        """Finish the bar and come to rest on the next bar line (the downbeat's goal point), gently."""
+        tau0, r0 = (float(v) for v in self._piece.at(now))
+        if r0 <= 1e-6:
+            self._piece = _Piece(now, tau0, 0.0, now, tau0, 0.0)
+            self.resting = True
+            return
+        period = self.gesture.period
+        tau_end = np.ceil((tau0 + 0.5 * self.step_tau) / period) * period
+        h = _REST_STRETCH * (tau_end - tau0) / r0
+        self._piece = _Piece(now, tau0, r0, now + h, tau_end, 0.0)
+        self.resting = True
+
+    def step(self, t: float, gain: float = 1.0, dgain: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Target position (m) and velocity (m/s) at music time ``t`` (non-decreasing between calls).
+
+        ``x = c + g (X(τ) − c)``, ``ẋ = g V(τ) τ' + g' (X(τ) − c)`` with the gesture's position ``X`` and
+        velocity ``V``, the pattern centre ``c`` and the (causal, C¹) loudness gain ``g``.
+        """
+        pos, vel = self.step_many(np.array([float(t)]), np.array([gain]), np.array([dgain]))
+        return pos[0], vel[0]
+
+    def step_many(
+        self, t: np.ndarray, gain: np.ndarray | None = None, dgain: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`step` at increasing times ``t`` (n,) in one call: position and velocity, each (n, n_spatial)."""
+        t = np.asarray(t, dtype=np.float64)
+        if t.size == 0:
+            return np.zeros((0, self.gesture.n_spatial)), np.zeros((0, self.gesture.n_spatial))
+        if t[0] < self._t - 1e-12 or (t.size > 1 and (np.diff(t) < 0).any()):
+            raise ParameterError(f"step times must not decrease: {t[0]} after {self._t}")
+        self._t = float(t[-1])
+        tau, rate = self._piece.at(t)
+        for ti, ta, ra in zip(t, tau, rate, strict=True):
+            self._record_crossings(float(ta), float(ra), float(ti))
+        g = np.ones_like(t) if gain is None else np.clip(gain, *self.gain_limits)
+        dg = np.zeros_like(t) if dgain is None else np.asarray(dgain, dtype=np.float64)
+        phase = np.mod(tau, self.gesture.period)
+        rel = self.gesture.position(phase) - self.centre
+        vel = self.gesture.velocity(phase) * rate[:, None]
+        return self.centre + g[:, None] * rel, g[:, None] * vel + dg[:, None] * rel
+
+    def advance(self, dt: float, gain: float = 1.0, dgain: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`step` at ``dt`` seconds after the previous call."""
+        return self.step(self._t + float(dt), gain, dgain)
+
+    def _record_crossings(self, tau: float, rate: float, t: float) -> None:
+        k = int(np.floor(tau / self.step_tau + 1e-9))
+        if rate <= 1e-9:
+            return  # standing still on a goal point is not reaching it
+        while self._next_goal_check <= k:
+            goal_tau = self._next_goal_check * self.step_tau
+            # interpolate the crossing time back from this tick at the current rate
+            when = t - (tau - goal_tau) / rate if rate > 1e-9 else t
+            self.crossings.append((self._next_goal_check, when))
+            self._next_goal_check += 1
+        del self.crossings[:-4096]
+
+
+# -- sinks --------------------------------------------------------------------------------------------------
+class Sink(Protocol):
+    """Receives the live stream. Every method is called from the conducting loop and must return quickly."""
+
+    def tick(self, t: float, position: np.ndarray, velocity: np.ndarray) -> None: ...
+
+    def beat(self, event: BeatEvent) -> None: ...
+
+    def tempo(self, bpm: float) -> None: ...
+
+    def close(self) -> None: ...
+
+
+@dataclass
+class LiveStats:
+    """What the loop measured (wall-clock costs in seconds)."""
+
+    block_s: list[float] = field(default_factory=list)
+    latency_s: list[float] = field(default_factory=list)
+    n_ticks: int = 0
+    jerk_peak: float = 0.0
+
+
+class LiveConductor:
+    """Causal conducting of an audio stream: blocks in, control ticks out to ``sinks``.
+
+    Parameters
+    ----------
+    gesture : GeneralisedGesture
+        The learned bar (its meter is the music's).
+    sr : int
+        Sampling rate of the blocks (Hz).
+    rate : float
+        Control rate (Hz), 1 … 1000.
+    sinks : sequence of Sink
+        Receivers of every tick, beat and tempo change (a robot bridge appends its own).
+    loudness : bool
+        Scale the amplitude by the causal loudness gain (0.6–1×).
+    first_downbeat : float, optional
+        Time (s) of a downbeat, else estimated.
+    method : {"score", "pll"}
+        Phase tracker (docs/live.md).
+    record : bool
+        Keep every tick (for ``--out``; memory grows with the length), else only running statistics.
+    """
+
+    def __init__(
+        self,
+        gesture: GeneralisedGesture,
+        *,
+        sr: int,
+        rate: float = 100.0,
+        sinks: Sequence[Sink] = (),
+        loudness: bool = True,
+        first_downbeat: float | None = None,
+        method: str = "score",
+        record: bool = False,
+    ) -> None:
+        rate = positive_float(rate, "rate")
+        if not MIN_RATE <= rate <= MAX_RATE:
+            raise ParameterError(f"rate must lie in {MIN_RATE:g}..{MAX_RATE:g} Hz, got {rate:g}")
+        self.gesture = gesture
+        self.rate = rate
+        self.sinks = list(sinks)
+        self.onsets = OnsetStream(sr=sr)
+        self.tracker = LiveBeatTracker(
+            fps=self.onsets.fps, meter=gesture.meter, first_downbeat=first_downbeat, method=method
+        )
+        from ictus.conduct.offline import MAX_GAIN, MIN_GAIN
+
+        self.gain = CausalGain(min_gain=MIN_GAIN, max_gain=MAX_GAIN) if loudness else None
+        self.hand = LiveGesture(gesture)
+        self.sr = int(sr)
+        self.samples = 0
+        self.n_tick = 1  # tick 0 (t = 0) is the rest position before any audio
+        self.record = record
+        self.ticks: list[np.ndarray] = []  # rows t, x…, v…, gain (when recording)
+        self.stats = LiveStats()
+        self._aimed: tuple[int, float] | None = None
+        self._last_bpm = float("nan")
+        self._recent = np.full((4, gesture.n_spatial), np.nan)  # last positions, for the running jerk
+
+    @property
+    def time(self) -> float:
+        """Music time (s) of the audio consumed so far."""
+        return self.samples / self.sr
+
+    def process(self, block: np.ndarray, *, arrival: float | None = None) -> int:
+        """Consume one block of mono samples; emit the ticks up to its end. Returns the number of ticks."""
+        t_in = time.perf_counter() if arrival is None else arrival
+        start = time.perf_counter()
+        block = np.asarray(block, dtype=np.float32).ravel()
+        self.samples += block.size
+        now = self.time
+        frames = self.onsets.process(block)
+        beats = self.tracker.process(frames)
+        if self.gain is not None and frames.power.size:
+            self.gain.update(now, power=float(frames.power.mean()))
+        for ev in beats:
+            for sink in self.sinks:
+                sink.beat(ev)
+        self._steer(self.hand.time)  # the new piece starts where the last tick left the hand
+        n = self._ticks_until(now, t_in)
+        self.stats.block_s.append(time.perf_counter() - start)
+        return n
+
+    def _steer(self, now: float) -> None:
+        st = self.tracker.state
+        if st.active and np.isfinite(st.next_beat):
+            key = (len(st.beats), round(st.next_beat, 4))
+            if key != self._aimed:
+                self._aimed = key
+                self.hand.aim(now, beat_index=len(st.beats), beat_time=st.next_beat,
+                              beat_in_bar=st.next_beat_in_bar, period_s=st.period_s)  # fmt: skip
+        elif not self.hand.resting and (st.stopped or not st.active) and st.beats:
+            self.hand.rest(now)
+            self._aimed = None
+        if np.isfinite(st.bpm) and not abs(st.bpm - self._last_bpm) < 0.5:
+            self._last_bpm = st.bpm
+            for sink in self.sinks:
+                sink.tempo(st.bpm)
+
+    def _ticks_until(self, t_end: float, t_in: float) -> int:
+        first = True
+        n = 0
+        while self.n_tick / self.rate <= t_end + 1e-12:
+            t = self.n_tick / self.rate
+            self._emit(t)
+            if first:
+                self.stats.latency_s.append(time.perf_counter() - t_in)
+                first = False
+            self.n_tick += 1
+            n += 1
+        return n
+
+    def _emit(self, t: float) -> None:
+        g, dg = (1.0, 0.0) if self.gain is None else (float(v) for v in self.gain.at(t))
+        pos, vel = self.hand.step(t, g, dg)
+        for sink in self.sinks:
+            sink.tick(t, pos, vel)
+        self.stats.n_ticks += 1
+        r = self._recent
+        r[:-1] = r[1:]
+        r[-1] = pos
+        if np.isfinite(r[0, 0]):
+            j = np.linalg.norm(r[3] - 3 * r[2] + 3 * r[1] - r[0]) * self.rate**3
+            self.stats.jerk_peak = max(self.stats.jerk_peak, float(j))
+        if self.record:
+            self.ticks.append(np.concatenate([[t], pos, vel, [g]]))
+
+    def finish(self, *, settle_s: float = 4.0) -> None:
+        """End of input: finish the bar, come to rest (ticks continue until the hand stands still), close sinks."""
+        now = self.time
+        self.hand.rest(now)
+        end = now + settle_s
+        while self.n_tick / self.rate <= end:
+            t = self.n_tick / self.rate
+            self._emit(t)
+            self.n_tick += 1
+            if self.hand.settled(t):
+                break
+
+    def close(self) -> None:
+        for sink in self.sinks:
+            try:
+                sink.close()
+            except Exception as exc:  # one failing sink must not lose the others' output
+                logger.warning("closing %s failed: %s", type(sink).__name__, exc)
+
+    # -- results ------------------------------------------------------------------------------------------
+    def beat_times(self) -> np.ndarray:
+        return np.array([b.time for b in self.tracker.state.beats])
+
+    def goal_times(self) -> np.ndarray:
+        """Music times (s) at which the hand passed its goal points, in order."""
+        return np.array([t for _, t in self.hand.crossings])
