@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "benchmark",
     "beats",
     "conduct",
+    "live",
     "info",
     "serve",
     "demo",

@@ -32,6 +32,8 @@ logger = logging.getLogger(__name__)
 MIN_RATE, MAX_RATE = 1.0, 1000.0
 #: The hand comes to rest over this many beat durations after the last goal of the bar.
 _REST_STRETCH = 1.5
+#: Samples per bar of the stepper's gesture table.
+_TABLE_SAMPLES = 4096
 #: Fritsch–Carlson bound on the end slopes of a piece, relative to its secant (3 is the limit).
 _MONOTONE = 2.9
 
@@ -39,56 +41,84 @@ _MONOTONE = 2.9
 # -- the anticipating stepper ------------------------------------------------------------------------------
 @dataclass
 class _Piece:
+    """τ(t) on [t0, t1] as a polynomial in s = (t − t0)/h (degree ≤ 5), then a straight line at slope ``r1``."""
+
     t0: float
-    tau0: float
-    r0: float
     t1: float
+    coefs: tuple[float, ...]  # c0 … c5 of τ(s)
     tau1: float
     r1: float
 
-    def at(self, t):
-        """τ and dτ/dt at music time(s) ``t`` (straight line at ``r1`` after ``t1``); scalars or arrays."""
+    def at(self, t, nu: int = 1):
+        """τ and dτ/dt (and d²τ/dt² if ``nu=2``) at music time(s) ``t``; scalars or arrays."""
         t = np.asarray(t, dtype=np.float64)
         h = self.t1 - self.t0
+        after = t >= self.t1
+        line = self.tau1 + self.r1 * (t - self.t1)
         if h <= 0:
-            return self.tau1 + self.r1 * (t - self.t1), np.full(t.shape, self.r1)
+            out = (line, np.full(t.shape, self.r1), np.zeros(t.shape))
+            return out[: nu + 1]
         s = np.clip((t - self.t0) / h, 0.0, 1.0)
-        d0, d1 = self.r0 * h, self.r1 * h
-        s2, s3 = s * s, s * s * s
-        tau = (
-            (2 * s3 - 3 * s2 + 1) * self.tau0
-            + (s3 - 2 * s2 + s) * d0
-            + (-2 * s3 + 3 * s2) * self.tau1
-            + (s3 - s2) * d1
-        )
-        rate = ((6 * s2 - 6 * s) * self.tau0 + (3 * s2 - 4 * s + 1) * d0 + (-6 * s2 + 6 * s) * self.tau1
-                + (3 * s2 - 2 * s) * d1) / h  # fmt: skip
-        after = t > self.t1
-        tau = np.where(after, self.tau1 + self.r1 * (t - self.t1), tau)
-        return tau, np.where(after, self.r1, rate)
+        c = self.coefs
+        tau = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))))
+        rate = (c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))) / h
+        tau, rate = np.where(after, line, tau), np.where(after, self.r1, rate)
+        if nu < 2:
+            return tau, rate
+        acc = (2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))) / h**2
+        return tau, rate, np.where(after, 0.0, acc)
 
 
-def monotone_piece(t0: float, tau0: float, r0: float, t1: float, tau1: float, r1: float) -> _Piece:
-    """A cubic Hermite piece from (t0, τ0, r0) to (t1, τ1, r1) that never runs backwards.
+def _quintic(t0: float, tau0: float, r0: float, a0: float, t1: float, tau1: float, r1: float) -> _Piece:
+    """C² piece: value, slope and curvature at the start, value and slope and zero curvature at the end."""
+    h = t1 - t0
+    c0, c1, c2 = tau0, r0 * h, 0.5 * a0 * h * h
+    d = tau1 - (c0 + c1 + c2)
+    v = r1 * h - (c1 + 2 * c2)
+    acc = -2 * c2
+    c3, c4, c5 = 10 * d - 4 * v + acc / 2, -15 * d + 7 * v - acc, 6 * d - 3 * v + acc / 2
+    return _Piece(t0, t1, (c0, c1, c2, c3, c4, c5), tau1, r1)
 
-    The start (τ0, r0) is kept (continuity of position and velocity). If the end slope is too steep for the
-    secant, it is reduced; if even the start slope is (the hand is far too fast for a goal this near in
-    τ), the piece arrives earlier — the only way to stay monotone without a velocity jump.
+
+def _cubic(t0: float, tau0: float, r0: float, t1: float, tau1: float, r1: float) -> _Piece:
+    h = t1 - t0
+    d0, d1 = r0 * h, r1 * h
+    return _Piece(t0, t1, (tau0, d0, 3 * (tau1 - tau0) - 2 * d0 - d1, 2 * (tau0 - tau1) + d0 + d1, 0.0, 0.0), tau1, r1)
+
+
+def _rest_piece(t: float, tau: float) -> _Piece:
+    return _Piece(t, t, (tau, 0.0, 0.0, 0.0, 0.0, 0.0), tau, 0.0)
+
+
+def monotone_piece(
+    t0: float, tau0: float, r0: float, t1: float, tau1: float, r1: float, a0: float | None = None
+) -> _Piece:
+    """A piece of the time map from (t0, τ0, r0[, a0]) to (t1, τ1, r1) that never runs backwards.
+
+    With the start curvature ``a0`` it is a quintic (C²: not even the acceleration steps) when that stays
+    monotone (checked on 33 points); otherwise a cubic Hermite (C¹) whose slopes obey the Fritsch–Carlson bound:
+    the end slope is reduced if too steep for the secant, and if even the start slope is (the hand is far too
+    fast for a goal this near in τ) the piece arrives earlier — the only way to stay monotone without a jump.
     """
     r0, r1 = max(r0, 0.0), max(r1, 0.0)
     h = t1 - t0
     dtau = tau1 - tau0
     if dtau <= 0 or h <= 0:
-        return _Piece(t0, tau0, r0, t0, tau0, r0)  # nothing ahead: keep going as now
+        return _Piece(t0, t0, (tau0, 0.0, 0.0, 0.0, 0.0, 0.0), tau0, r0)  # nothing ahead: keep going as now
+    if a0 is not None:
+        piece = _quintic(t0, tau0, r0, a0, t1, tau1, r1)
+        s = np.linspace(0.0, 1.0, 33)
+        _, rate = piece.at(t0 + s * h)
+        if rate.min() >= 0.0:
+            return piece
     delta = dtau / h
     a = r0 / delta
     if a > _MONOTONE:  # arrive earlier, with a flat end
-        h = _MONOTONE * dtau / r0
-        return _Piece(t0, tau0, r0, t0 + h, tau1, 0.0)
+        return _cubic(t0, tau0, r0, t0 + _MONOTONE * dtau / r0, tau1, 0.0)
     b = r1 / delta
     if a * a + b * b > _MONOTONE**2:
-        r1 = np.sqrt(_MONOTONE**2 - a * a) * delta
-    return _Piece(t0, tau0, r0, t1, tau1, r1)
+        r1 = float(np.sqrt(_MONOTONE**2 - a * a) * delta)
+    return _cubic(t0, tau0, r0, t1, tau1, r1)
 
 
 class LiveGesture:
@@ -113,10 +143,14 @@ class LiveGesture:
         self.step_tau = gesture.period / gesture.meter  # gesture seconds per beat
         self.centre = pattern_centre(gesture)
         self.gain_limits = gain_limits
+        # one bar tabulated densely (linear interpolation error < 1 µm at 4096 samples per bar): a control
+        # tick then costs a few np.interp calls instead of two B-spline evaluations
+        n = _TABLE_SAMPLES
+        self._phase = np.arange(n + 1) * gesture.period / n
+        self._table = np.hstack([gesture.position(self._phase), gesture.velocity(self._phase)])
         # at rest on the last beat's goal point, so that the first beat (a downbeat) is one beat ahead: the
         # conductor's preparation
-        start = -self.step_tau
-        self._piece = _Piece(0.0, start, 0.0, 0.0, start, 0.0)
+        self._piece = _rest_piece(0.0, -self.step_tau)
         self._goal_of: dict[int, tuple[int, int]] = {}  # beat index -> (goal index, beat_in_bar)
         self._t = 0.0
         self.resting = True
@@ -147,16 +181,16 @@ class LiveGesture:
 
     def aim(self, now: float, *, beat_index: int, beat_time: float, beat_in_bar: int, period_s: float) -> None:
         """Head for beat ``beat_index`` (label ``beat_in_bar``) predicted at ``beat_time``, tempo ``period_s``."""
-        tau0, r0 = (float(v) for v in self._piece.at(now))
+        tau0, r0, a0 = (float(v) for v in self._piece.at(now, nu=2))
         k = self._goal_index(beat_index, beat_in_bar, tau0)
         tau1 = k * self.step_tau
         r1 = self.step_tau / period_s
-        if tau1 <= tau0 + 1e-9:  # already there (or past): keep moving at the new tempo
-            self._piece = monotone_piece(now, tau0, r0, now + 0.05, tau0 + 0.05 * r1, r1)
+        if tau1 <= tau0 + 1e-9:  # already there (or past): keep moving, easing into the new tempo
+            self._piece = monotone_piece(now, tau0, r0, now + 0.1, tau0 + 0.1 * 0.5 * (r0 + r1), r1, a0)
         else:
             if beat_time <= now + 1e-3:  # the prediction is late: get there soon, at most at the new tempo
                 beat_time = now + max(0.02, (tau1 - tau0) / max(r1, r0, 1e-6))
-            self._piece = monotone_piece(now, tau0, r0, beat_time, tau1, r1)
+            self._piece = monotone_piece(now, tau0, r0, beat_time, tau1, r1, a0)
         self.resting = False
 
     def settled(self, t: float) -> bool:
@@ -165,15 +199,15 @@ class LiveGesture:
 
     def rest(self, now: float) -> None:
         """Finish the bar and come to rest on the next bar line (the downbeat's goal point), gently."""
-        tau0, r0 = (float(v) for v in self._piece.at(now))
+        tau0, r0, a0 = (float(v) for v in self._piece.at(now, nu=2))
         if r0 <= 1e-6:
-            self._piece = _Piece(now, tau0, 0.0, now, tau0, 0.0)
+            self._piece = _rest_piece(now, tau0)
             self.resting = True
             return
         period = self.gesture.period
-        tau_end = np.ceil((tau0 + 0.5 * self.step_tau) / period) * period
+        tau_end = float(np.ceil((tau0 + 0.5 * self.step_tau) / period) * period)
         h = _REST_STRETCH * (tau_end - tau0) / r0
-        self._piece = _Piece(now, tau0, r0, now + h, tau_end, 0.0)
+        self._piece = monotone_piece(now, tau0, r0, now + h, tau_end, 0.0, a0)
         self.resting = True
 
     def step(self, t: float, gain: float = 1.0, dgain: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -201,8 +235,10 @@ class LiveGesture:
         g = np.ones_like(t) if gain is None else np.clip(gain, *self.gain_limits)
         dg = np.zeros_like(t) if dgain is None else np.asarray(dgain, dtype=np.float64)
         phase = np.mod(tau, self.gesture.period)
-        rel = self.gesture.position(phase) - self.centre
-        vel = self.gesture.velocity(phase) * rate[:, None]
+        n_sp = self.gesture.n_spatial
+        cols = [np.interp(phase, self._phase, self._table[:, j]) for j in range(2 * n_sp)]
+        rel = np.column_stack(cols[:n_sp]) - self.centre
+        vel = np.column_stack(cols[n_sp:]) * rate[:, None]
         return self.centre + g[:, None] * rel, g[:, None] * vel + dg[:, None] * rel
 
     def advance(self, dt: float, gain: float = 1.0, dgain: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -302,7 +338,7 @@ class LiveConductor:
         self.stats = LiveStats()
         self._aimed: tuple[int, float] | None = None
         self._last_bpm = float("nan")
-        self._recent = np.full((4, gesture.n_spatial), np.nan)  # last positions, for the running jerk
+        self._recent = np.full((3, gesture.n_spatial), np.nan)  # last positions, for the running jerk
 
     @property
     def time(self) -> float:
@@ -319,7 +355,8 @@ class LiveConductor:
         frames = self.onsets.process(block)
         beats = self.tracker.process(frames)
         if self.gain is not None and frames.power.size:
-            self.gain.update(now, power=float(frames.power.mean()))
+            # from the last tick sent on (the block's ticks are all computed now, after it has arrived)
+            self.gain.update(self.hand.time, power=float(frames.power.mean()))
         for ev in beats:
             for sink in self.sinks:
                 sink.beat(ev)
@@ -336,51 +373,65 @@ class LiveConductor:
                 self._aimed = key
                 self.hand.aim(now, beat_index=len(st.beats), beat_time=st.next_beat,
                               beat_in_bar=st.next_beat_in_bar, period_s=st.period_s)  # fmt: skip
+                self._notify("next_beat", st.next_beat, st.next_beat_in_bar)
+                self._notify("state", "playing")
         elif not self.hand.resting and (st.stopped or not st.active) and st.beats:
             self.hand.rest(now)
             self._aimed = None
+            self._notify("state", "resting")
         if np.isfinite(st.bpm) and not abs(st.bpm - self._last_bpm) < 0.5:
             self._last_bpm = st.bpm
             for sink in self.sinks:
                 sink.tempo(st.bpm)
 
-    def _ticks_until(self, t_end: float, t_in: float) -> int:
-        first = True
-        n = 0
-        while self.n_tick / self.rate <= t_end + 1e-12:
-            t = self.n_tick / self.rate
-            self._emit(t)
-            if first:
-                self.stats.latency_s.append(time.perf_counter() - t_in)
-                first = False
-            self.n_tick += 1
-            n += 1
-        return n
-
-    def _emit(self, t: float) -> None:
-        g, dg = (1.0, 0.0) if self.gain is None else (float(v) for v in self.gain.at(t))
-        pos, vel = self.hand.step(t, g, dg)
+    def _notify(self, what: str, *args) -> None:
+        """Optional sink methods (``next_beat``, ``state``): called on the sinks that have them."""
         for sink in self.sinks:
-            sink.tick(t, pos, vel)
-        self.stats.n_ticks += 1
-        r = self._recent
-        r[:-1] = r[1:]
-        r[-1] = pos
-        if np.isfinite(r[0, 0]):
-            j = np.linalg.norm(r[3] - 3 * r[2] + 3 * r[1] - r[0]) * self.rate**3
-            self.stats.jerk_peak = max(self.stats.jerk_peak, float(j))
+            fn = getattr(sink, what, None)
+            if fn is not None:
+                fn(*args)
+
+    def _ticks_until(self, t_end: float, t_in: float | None) -> int:
+        """Emit the ticks up to music time ``t_end``; the first one's send time gives the latency."""
+        last = int(np.floor(t_end * self.rate + 1e-9))
+        if last < self.n_tick:
+            return 0
+        t = np.arange(self.n_tick, last + 1) / self.rate
+        self.n_tick = last + 1
+        if self.gain is None:
+            g, dg = np.ones_like(t), np.zeros_like(t)
+        else:
+            g, dg = self.gain.at(t)
+        pos, vel = self.hand.step_many(t, g, dg)
+        for i in range(t.size):
+            for sink in self.sinks:
+                sink.tick(float(t[i]), pos[i], vel[i])
+            if i == 0 and t_in is not None:
+                self.stats.latency_s.append(time.perf_counter() - t_in)
+        self._track_jerk(pos)
+        self.stats.n_ticks += t.size
         if self.record:
-            self.ticks.append(np.concatenate([[t], pos, vel, [g]]))
+            self.ticks.append(np.column_stack([t, pos, vel, g]))
+        return int(t.size)
+
+    def _track_jerk(self, pos: np.ndarray) -> None:
+        """Running peak of the third difference of the streamed positions (m/s³), in bounded memory."""
+        r = np.concatenate([self._recent, pos])
+        r = r[np.isfinite(r[:, 0])]
+        if r.shape[0] >= 4:
+            j = np.linalg.norm(np.diff(r, 3, axis=0), axis=1) * self.rate**3
+            self.stats.jerk_peak = max(self.stats.jerk_peak, float(j.max()))
+        self._recent = np.concatenate([self._recent, pos])[-3:]
 
     def finish(self, *, settle_s: float = 4.0) -> None:
-        """End of input: finish the bar, come to rest (ticks continue until the hand stands still), close sinks."""
-        now = self.time
+        """End of input: finish the bar and come to rest (ticks go on until the hand stands still)."""
+        now = self.hand.time
         self.hand.rest(now)
+        self._notify("state", "resting")
         end = now + settle_s
         while self.n_tick / self.rate <= end:
             t = self.n_tick / self.rate
-            self._emit(t)
-            self.n_tick += 1
+            self._ticks_until(t, None)
             if self.hand.settled(t):
                 break
 

@@ -47,13 +47,14 @@ def tempo_changes(ref: np.ndarray) -> list[int]:
     ibi = np.diff(ref)
     if ibi.size < 2:
         return []
-    ratio = ibi[1:] / ibi[:-1]
-    jumps = np.flatnonzero((ratio > TEMPO_CHANGE_RATIO) | (ratio < 1 / TEMPO_CHANGE_RATIO)) + 1
     out: list[int] = []
-    for j in jumps:  # one change per jump, not one per irregular beat (human annotations wobble)
-        if not out or j - out[-1] > 8:
+    k = 3  # the tempo must hold: median of the 3 intervals after a beat against the 3 before it
+    for j in range(k, ibi.size - k + 1):
+        before, after = np.median(ibi[j - k : j]), np.median(ibi[j : j + k])
+        ratio = after / before
+        if (ratio > TEMPO_CHANGE_RATIO or ratio < 1 / TEMPO_CHANGE_RATIO) and (not out or j - out[-1] > 8):
             out.append(int(j))
-    return out
+    return [j for j in out if j + LOCK_RUN < ref.size]
 
 
 def live_scores(reference: np.ndarray, beats: np.ndarray, goals: np.ndarray) -> dict[str, Any]:
@@ -89,7 +90,8 @@ def live_scores(reference: np.ndarray, beats: np.ndarray, goals: np.ndarray) -> 
     goal_ms: np.ndarray = np.zeros(0)
     if start is not None and goals.size:
         t_lock = ref[start]
-        g = goals[goals >= t_lock - 0.05]
+        last = ref[-1] + 0.5 * float(np.diff(ref)[-1]) if ref.size > 1 else ref[-1]
+        g = goals[(goals >= t_lock - 0.05) & (goals <= last)]  # not the bar finished after the music
         if g.size:
             nearest = ref[np.clip(np.searchsorted(ref, g), 1, ref.size - 1)]
             before = ref[np.clip(np.searchsorted(ref, g) - 1, 0, ref.size - 1)]

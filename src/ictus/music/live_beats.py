@@ -52,7 +52,9 @@ SAL_POWER = 0.5
 #: Weight of the autocorrelation at twice the period (a beat is also felt in pairs) in the salience.
 ACF2_WEIGHT = 0.5
 #: Bar phase is decided once after this many beats (then kept, so the hand never skips a bar later).
-BAR_DECISION_BEATS = 8
+BAR_DECISION_BEATS = 12
+#: … from the beats after the first few (which come before the tracker has locked).
+BAR_SKIP_BEATS = 4
 
 
 @dataclass(frozen=True)
@@ -160,6 +162,7 @@ class LiveBeatTracker:
         self.n_hist = round(HISTORY_S * self.fps)
         self._onset = _History(self.n_hist)  # newest last
         self._low = _History(self.n_hist)
+        self._db = _History(self.n_hist)  # frame level (dB), for accents
         self._score = _History(self.n_hist)
         self._n = 0  # frames seen
         self._frame_time0: float | None = None
@@ -170,7 +173,8 @@ class LiveBeatTracker:
         self._next = float("nan")  # predicted next beat (frame index, fractional)
         self._predicted = False  # refined prediction done for the current beat
         self._last_beat = float("nan")
-        self._beat_low: list[float] = []
+        self._beat_low: list[tuple[float, float]] = []
+        self._feature_due: list[int] = []  # beat frames whose features are still to be read
         self._bar_phase: int | None = None
         self._onset_norm = 1e-9
         self._pll_pending: float | None = None
@@ -309,8 +313,13 @@ class LiveBeatTracker:
                 self._bar_phase = index
             return
         if len(self._beat_low) >= BAR_DECISION_BEATS:
-            low = np.asarray(self._beat_low)
-            scores = [low[p :: self.meter].mean() for p in range(self.meter)]
+            feats = np.asarray(self._beat_low)  # (n_beats, 2): low-band flux and level (dB) at each beat
+            skip = BAR_SKIP_BEATS - BAR_SKIP_BEATS % self.meter  # the first beats come before the lock
+            feats = feats[skip:]
+            # both in dB: the bass's rise marks bar lines; an accent (level) helps where there is no bass. Not
+            # z-scored, so a band with nothing in it (clicks have no bass) adds nothing instead of its noise.
+            score = feats[:, 0] + 0.5 * feats[:, 1]
+            scores = [score[p :: self.meter].mean() for p in range(self.meter)]  # phase p ≡ index p + skip
             # beats so far were labelled from index 0 = beat 1; keep the phase that puts beat 1 on the bass
             self._bar_phase = int(np.argmax(scores))
 
@@ -323,6 +332,7 @@ class LiveBeatTracker:
                 self._frame_time0 = float(t)
             self._onset.push(o)
             self._low.push(lo)
+            self._db.push(10 * np.log10(max(pw, 1e-12)))
             self._n += 1
             db = 10 * np.log10(max(pw, 1e-12))
             self._peak_db = max(self._peak_db, db)
@@ -363,7 +373,7 @@ class LiveBeatTracker:
                 ev = BeatEvent(index, time, self._label(index), 60.0 * self.fps / p)
                 self.state.beats.append(ev)
                 new.append(ev)
-                self._beat_low.append(float(self._low.view[-3:].max()))
+                self._feature_due.append(round(beat_frame))
                 self._last_beat = beat_frame
                 if self.method == "pll":
                     self._next = beat_frame + p  # corrected when the onsets around the beat have arrived
@@ -371,6 +381,12 @@ class LiveBeatTracker:
                 else:
                     self._next = beat_frame + p
                     self._predicted = False
+            if self._feature_due and now >= self._feature_due[0] + 3:
+                # the low band and the flux around a beat, once its onset is in (frames beat-2 … beat+3)
+                k = now - self._feature_due.pop(0)
+                lo, hi = -k - 3, -k + 3  # frame f is at index -(now - f) - 1
+                self._beat_low.append((float(self._low.view[lo : hi or None].max()),
+                                       float(self._db.view[lo : hi or None].max())))  # fmt: skip
             if self.method == "pll" and self._pll_pending is not None:
                 bf = self._pll_pending
                 if now >= bf + p / 4:

@@ -17,6 +17,10 @@ from ictus.music.loudness import soft_clip
 #: Natural frequencies (rad/s) of the level and of the reference (loudest so far) filters.
 LEVEL_OMEGA = 3.0
 REFERENCE_OMEGA = 0.5
+#: Block powers are averaged over about this long (s) before they drive the level filter.
+POWER_AVERAGE_S = 0.4
+#: Levels below this (dB full scale) count as this (digital silence would be −120 dB).
+FLOOR_DBFS = -80.0
 
 
 class _CriticalLowPass:
@@ -78,10 +82,20 @@ class CausalGain:
         self._level = _CriticalLowPass(LEVEL_OMEGA)
         self._reference = _CriticalLowPass(REFERENCE_OMEGA)
         self._peak = -np.inf
+        self._power: float | None = None
+        self._t_last = float("nan")
 
     def update(self, t: float, *, power: float) -> None:
-        """A block that ended at time ``t`` (s) had mean-square ``power``: it drives the filters from ``t`` on."""
-        db = 10.0 * np.log10(max(float(power), 1e-12))
+        """A block that ended at time ``t`` (s) had mean-square ``power``: it drives the filters from ``t`` on.
+
+        The power is first averaged over about :data:`POWER_AVERAGE_S` (an exponential moving average, so single
+        hits and the silence between clicks do not swing the level by tens of dB from one block to the next).
+        """
+        dt = t - self._t_last if np.isfinite(self._t_last) else 0.0
+        self._t_last = t
+        a = float(np.exp(-max(dt, 0.0) / POWER_AVERAGE_S))
+        self._power = float(power) if self._power is None else a * self._power + (1 - a) * float(power)
+        db = max(10.0 * np.log10(max(self._power, 1e-12)), FLOOR_DBFS)
         self._peak = max(self._peak, db)
         self._level.update(t, db)
         self._reference.update(t, self._peak)

@@ -1,0 +1,138 @@
+"""Live conducting: the anticipating stepper (monotone, C¹, goal points on the aimed beats, rest), the causal
+loudness gain, and the whole causal chain on clicks (beats found, nothing looked ahead)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_adapt import make_gesture
+
+from ictus.conduct.live import LiveConductor, LiveGesture, monotone_piece
+from ictus.conduct.live_report import live_scores
+from ictus.errors import ParameterError
+from ictus.music.loudness_stream import CausalGain
+
+SR = 22050
+
+
+def clicks(bpm: float = 100.0, seconds: float = 12.0, first: float = 0.5, sr: int = SR) -> tuple[np.ndarray, np.ndarray]:
+    """Clicks (1 kHz decaying tone) on every beat, an accent every fourth; audio and beat times."""
+    times = np.arange(first, seconds - 0.2, 60.0 / bpm)
+    y = np.zeros(round(seconds * sr), dtype=np.float32)
+    k = np.arange(400)
+    click = (np.sin(2 * np.pi * 1000 * k / sr) * np.exp(-k / 80)).astype(np.float32)
+    for i, t in enumerate(times):
+        j = round(t * sr)
+        y[j : j + 400] += (1.0 if i % 4 == 0 else 0.5) * click
+    return y, times
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_monotone_piece_never_runs_backwards_and_keeps_the_start(seed):
+    rng = np.random.default_rng(seed)
+    t0, tau0 = rng.uniform(0, 5), rng.uniform(-1, 1)
+    r0, r1 = rng.uniform(0, 4, size=2)
+    t1, tau1 = t0 + rng.uniform(0.05, 1.0), tau0 + rng.uniform(0.01, 1.0)
+    piece = monotone_piece(t0, tau0, r0, t1, tau1, r1)
+    t = np.linspace(t0, max(t1, piece.t1) + 0.5, 2001)
+    tau, rate = piece.at(t)
+    assert (np.diff(tau) >= -1e-12).all() and (rate >= -1e-9).all()
+    assert tau[0] == pytest.approx(tau0) and rate[0] == pytest.approx(r0)
+    assert piece.at(piece.t1)[0] == pytest.approx(tau1)  # it reaches the goal (early only if it must)
+    assert piece.t1 <= t1 + 1e-12
+
+
+def test_goal_points_land_on_the_aimed_beats_and_velocity_has_no_steps():
+    g = make_gesture()  # 2 s bar, 4 beats: 0.5 s of gesture per beat
+    hand = LiveGesture(g)
+    beats = 0.4 + 0.6 * np.arange(12)
+    t = np.arange(1, 8000) / 1000.0
+    pos, vel = [], []
+    k = 0
+    for i, ti in enumerate(t):
+        while k < beats.size and (k == 0 or ti > beats[k - 1]):  # aim at the next beat once the last one passed
+            predicted = beats[k] + (0.03 if k % 3 == 1 else 0.0)  # a prediction that is first late …
+            hand.aim(ti - 1e-3 if i else 0.0, beat_index=k, beat_time=predicted, beat_in_bar=k % 4 + 1, period_s=0.6)
+            k += 1
+        if k and abs(ti - (beats[k - 1] - 0.25)) < 5e-4:  # … and corrected a quarter beat before
+            hand.aim(ti - 1e-3, beat_index=k - 1, beat_time=beats[k - 1], beat_in_bar=(k - 1) % 4 + 1, period_s=0.6)
+        x, v = hand.step(ti)
+        pos.append(x)
+        vel.append(v)
+    crossings = dict(hand.crossings)
+    for j, b in enumerate(beats[:11]):
+        assert crossings[j] == pytest.approx(b, abs=1.5e-3)
+    vel = np.array(vel)
+    dv = np.linalg.norm(np.diff(vel, axis=0), axis=1)
+    assert dv.max() < 25 * np.median(dv) + 1e-3  # no velocity step at any re-aim (C¹ time map)
+    with pytest.raises(ParameterError, match="must not decrease"):
+        hand.step(1.0)
+
+
+def test_rest_finishes_the_bar_and_stops_smoothly():
+    g = make_gesture()
+    hand = LiveGesture(g)
+    hand.aim(0.0, beat_index=0, beat_time=0.5, beat_in_bar=1, period_s=0.5)
+    for t in np.arange(0.001, 1.2, 0.001):
+        hand.step(t)
+    hand.rest(1.2)
+    taus, speeds = [], []
+    for t in np.arange(1.201, 5.0, 0.001):
+        _, v = hand.step(t)
+        tau, rate = hand.tau(t)
+        taus.append(float(tau))
+        speeds.append(float(np.linalg.norm(v)))
+    assert (np.diff(taus) >= -1e-12).all()
+    assert taus[-1] == pytest.approx(round(taus[-1] / g.period) * g.period)  # at rest on a bar line
+    assert speeds[-1] == pytest.approx(0.0, abs=1e-9) and hand.settled(5.0)
+    assert max(np.abs(np.diff(speeds))) < 0.05  # no jerk into rest
+
+
+def test_causal_gain_is_c1_and_follows_the_level():
+    gain = CausalGain()
+    t = np.arange(0, 8, 0.0116)
+    power = np.where(t < 4, 1e-4, 1e-1)  # quiet, then 30 dB louder
+    values, slopes, fine = [], [], []
+    for i, ti in enumerate(t):
+        gain.update(ti, power=power[i])
+        ts = ti + np.arange(0, 0.0116, 0.001)
+        g, dg = gain.at(ts)
+        values.append(g)
+        slopes.append(dg)
+    values, slopes = np.concatenate(values), np.concatenate(slopes)
+    assert values.min() >= 0.6 - 1e-12 and values.max() <= 1.0 + 1e-12
+    np.testing.assert_allclose(np.gradient(values, 0.001)[5:-5], slopes[5:-5], atol=0.02)
+    assert np.abs(np.diff(slopes)).max() < 0.02  # the slope never steps: C¹
+
+
+def test_tracks_clicks_and_looks_no_further_than_the_current_block():
+    y, times = clicks(100.0, 12.0)
+    c = LiveConductor(make_gesture(), sr=SR, rate=100.0)
+    for i in range(0, y.size, 512):
+        c.process(y[i : i + 512])
+    scores = live_scores(times, c.beat_times(), c.goal_times())
+    assert scores["f_measure"] > 0.95 and scores["lock_start"] is not None and scores["lock_start"] <= 4
+    assert scores["goal_error_ms_median"] < 25.0
+    # causality: replacing everything after 8 s by other audio changes nothing declared before 8 s
+    y2 = y.copy()
+    y2[8 * SR :] = np.random.default_rng(0).standard_normal(y2.size - 8 * SR).astype(np.float32) * 0.1
+    c2 = LiveConductor(make_gesture(), sr=SR, rate=100.0)
+    for i in range(0, y2.size, 512):
+        c2.process(y2[i : i + 512])
+    a, b = c.beat_times(), c2.beat_times()
+    np.testing.assert_array_equal(a[a < 7.9], b[b < 7.9])
+
+
+def test_music_stopping_brings_the_hand_to_rest():
+    y, _ = clicks(120.0, 10.0)
+    y[6 * SR :] = 0.0
+    c = LiveConductor(make_gesture(), sr=SR, rate=100.0, record=True)
+    for i in range(0, y.size, 512):
+        c.process(y[i : i + 512])
+    ticks = np.vstack(c.ticks)
+    late = ticks[ticks[:, 0] > 8.5]
+    assert c.hand.settled(8.5) and c.hand.tau(9.0)[1] == 0.0  # the gesture stands still on a bar line …
+    speed = np.linalg.norm(ticks[:, 3:5], axis=1)
+    assert speed[ticks[:, 0] > 8.5].max() < 0.1 * speed.max()  # … only the amplitude still fades with the level
+    assert c.tracker.state.stopped and not c.tracker.state.active
+    assert c.stats.jerk_peak < 2000
