@@ -19,12 +19,13 @@ def test_help_lists_every_command(capsys):
         "benchmark",
         "beats",
         "conduct",
+        "live",
         "info",
         "serve",
         "demo",
     ):
         assert name in out
-    assert len(COMMAND_MODULES) == 10
+    assert len(COMMAND_MODULES) == 11
 
 
 def test_help_imports_no_heavy_library():

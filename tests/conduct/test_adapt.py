@@ -194,7 +194,9 @@ def test_loudness_gain_adds_no_jerk_spikes():
     gesture = make_gesture()
     peaks = []
     for gain in (None, loud.gain_function(min_gain=0.6, max_gain=1.0)):
-        traj = adapt(gesture, demo.beats, rate=1000.0, timing="smooth", gain=gain, gain_limits=(0.6, 1.0), t_end=29.0)
+        traj = adapt(
+            gesture, demo.beats, rate=1000.0, timing="smooth", gain=gain, gain_limits=(0.6, 1.0), t_end=29.0
+        )
         inside = (traj.t > 1.0) & (traj.t < 28.0)
         peaks.append(float(np.linalg.norm(jerk(traj.t, traj.position)[inside], axis=-1).max()))
     assert peaks[1] < 1.5 * peaks[0]

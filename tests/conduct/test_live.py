@@ -15,7 +15,9 @@ from ictus.music.loudness_stream import CausalGain
 SR = 22050
 
 
-def clicks(bpm: float = 100.0, seconds: float = 12.0, first: float = 0.5, sr: int = SR) -> tuple[np.ndarray, np.ndarray]:
+def clicks(
+    bpm: float = 100.0, seconds: float = 12.0, first: float = 0.5, sr: int = SR
+) -> tuple[np.ndarray, np.ndarray]:
     """Clicks (1 kHz decaying tone) on every beat, an accent every fourth; audio and beat times."""
     times = np.arange(first, seconds - 0.2, 60.0 / bpm)
     y = np.zeros(round(seconds * sr), dtype=np.float32)
@@ -50,12 +52,22 @@ def test_goal_points_land_on_the_aimed_beats_and_velocity_has_no_steps():
     pos, vel = [], []
     k = 0
     for i, ti in enumerate(t):
-        while k < beats.size and (k == 0 or ti > beats[k - 1]):  # aim at the next beat once the last one passed
+        while k < beats.size and (
+            k == 0 or ti > beats[k - 1]
+        ):  # aim at the next beat once the last one passed
             predicted = beats[k] + (0.03 if k % 3 == 1 else 0.0)  # a prediction that is first late …
-            hand.aim(ti - 1e-3 if i else 0.0, beat_index=k, beat_time=predicted, beat_in_bar=k % 4 + 1, period_s=0.6)
+            hand.aim(
+                ti - 1e-3 if i else 0.0,
+                beat_index=k,
+                beat_time=predicted,
+                beat_in_bar=k % 4 + 1,
+                period_s=0.6,
+            )
             k += 1
         if k and abs(ti - (beats[k - 1] - 0.25)) < 5e-4:  # … and corrected a quarter beat before
-            hand.aim(ti - 1e-3, beat_index=k - 1, beat_time=beats[k - 1], beat_in_bar=(k - 1) % 4 + 1, period_s=0.6)
+            hand.aim(
+                ti - 1e-3, beat_index=k - 1, beat_time=beats[k - 1], beat_in_bar=(k - 1) % 4 + 1, period_s=0.6
+            )
         x, v = hand.step(ti)
         pos.append(x)
         vel.append(v)
@@ -79,7 +91,7 @@ def test_rest_finishes_the_bar_and_stops_smoothly():
     taus, speeds = [], []
     for t in np.arange(1.201, 5.0, 0.001):
         _, v = hand.step(t)
-        tau, rate = hand.tau(t)
+        tau, _ = hand.tau(t)
         taus.append(float(tau))
         speeds.append(float(np.linalg.norm(v)))
     assert (np.diff(taus) >= -1e-12).all()
@@ -92,7 +104,7 @@ def test_causal_gain_is_c1_and_follows_the_level():
     gain = CausalGain()
     t = np.arange(0, 8, 0.0116)
     power = np.where(t < 4, 1e-4, 1e-1)  # quiet, then 30 dB louder
-    values, slopes, fine = [], [], []
+    values, slopes = [], []
     for i, ti in enumerate(t):
         gain.update(ti, power=power[i])
         ts = ti + np.arange(0, 0.0116, 0.001)
@@ -129,10 +141,14 @@ def test_music_stopping_brings_the_hand_to_rest():
     c = LiveConductor(make_gesture(), sr=SR, rate=100.0, record=True)
     for i in range(0, y.size, 512):
         c.process(y[i : i + 512])
+    c.finish()
     ticks = np.vstack(c.ticks)
-    late = ticks[ticks[:, 0] > 8.5]
-    assert c.hand.settled(8.5) and c.hand.tau(9.0)[1] == 0.0  # the gesture stands still on a bar line …
+    end = c.hand.time
+    assert c.hand.settled(end) and c.hand.tau(end)[1] == 0.0  # the gesture stands still on a bar line …
+    tau = c.hand.tau(end)[0]
+    assert tau == pytest.approx(round(tau / 2.0) * 2.0)
     speed = np.linalg.norm(ticks[:, 3:5], axis=1)
-    assert speed[ticks[:, 0] > 8.5].max() < 0.1 * speed.max()  # … only the amplitude still fades with the level
+    assert speed[-10:].max() < 0.1 * speed.max()  # … only the amplitude may still fade with the level
+    assert end < 6.0 + 2 * 2.0 + 1.0  # within about a bar after the music stopped (a 2 s bar at 120 BPM)
     assert c.tracker.state.stopped and not c.tracker.state.active
     assert c.stats.jerk_peak < 2000

@@ -14,22 +14,32 @@ def register(app: typer.Typer) -> None:
     @app.command("live")
     def live_cmd(
         song: Path | None = typer.Argument(None, help="The music: WAV, FLAC, OGG or MP3 (not with --input)."),
-        gesture: Path | None = typer.Option(None, "--gesture", "-g", help="Learned gesture JSON (ictus learn)."),
+        gesture: Path | None = typer.Option(
+            None, "--gesture", "-g", help="Learned gesture JSON (ictus learn)."
+        ),
         replay: bool = typer.Option(False, "--replay", help="As fast as the CPU allows (same causal code)."),
-        speed: float | None = typer.Option(None, "--speed", help="Play the file at this many times real time."),
+        speed: float | None = typer.Option(
+            None, "--speed", help="Play the file at this many times real time."
+        ),
         input_device: str | None = typer.Option(
             None, "--input", help="Capture device: 'default', a name or an index (needs ictus[live])."
         ),
         list_devices: bool = typer.Option(False, "--list-devices", help="List audio devices and exit."),
         osc: str = typer.Option("127.0.0.1:9000", "--osc", help="OSC destination HOST:PORT (UDP)."),
         no_osc: bool = typer.Option(False, "--no-osc", help="Send no OSC."),
-        rate: float = typer.Option(100.0, "--rate", help="Control (tick) rate of the hand in Hz, up to 1000."),
+        rate: float = typer.Option(
+            100.0, "--rate", help="Control (tick) rate of the hand in Hz, up to 1000."
+        ),
         serve: bool = typer.Option(False, "--serve", help="Serve the live page on 127.0.0.1."),
         port: int = typer.Option(0, "--port", help="Port of the live page (0 picks a free one)."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Folder for trajectory.csv, beats.txt, live_report.json."),
+        out: Path | None = typer.Option(
+            None, "--out", "-o", help="Folder for trajectory.csv, beats.txt, live_report.json."
+        ),
         reference: Path | None = typer.Option(None, "--reference", help="Annotated beats to score against."),
         report: Path | None = typer.Option(None, "--report", help="Write the live report JSON here too."),
-        meter: str | None = typer.Option(None, "--meter", help="Time signature, e.g. 4/4 (default: the gesture's)."),
+        meter: str | None = typer.Option(
+            None, "--meter", help="Time signature, e.g. 4/4 (default: the gesture's)."
+        ),
         first_downbeat: float | None = typer.Option(None, "--first-downbeat", help="Time (s) of a downbeat."),
         method: str = typer.Option("score", "--method", help="Phase tracker: score (default) or pll."),
         no_loudness: bool = typer.Option(False, "--no-loudness", help="Keep the amplitude constant."),
@@ -45,7 +55,9 @@ def register(app: typer.Typer) -> None:
             from ictus.conduct.live_run import list_devices as devices
 
             for d in devices():
-                typer.echo(f"{d['index']:3d}  {d['name']}  (in {d['inputs']}, out {d['outputs']}, {d['sample_rate']:g} Hz)")
+                typer.echo(
+                    f"{d['index']:3d}  {d['name']}  (in {d['inputs']}, out {d['outputs']}, {d['sample_rate']:g} Hz)"
+                )
             return
         # -- validate everything before any audio is touched or anything is written ---------------------------
         from ictus._validate import positive_float
@@ -56,7 +68,9 @@ def register(app: typer.Typer) -> None:
         if gesture is None:
             raise ParameterError("--gesture is required: the learned gesture JSON written by ictus learn")
         if (song is None) == (input_device is None):
-            raise ParameterError("give either SONG (a file) or --input DEVICE (a capture device), not both or neither")
+            raise ParameterError(
+                "give either SONG (a file) or --input DEVICE (a capture device), not both or neither"
+            )
         if input_device is not None and (replay or speed is not None):
             raise ParameterError("--replay and --speed apply to a file, not to --input")
         if replay and speed is not None:
@@ -80,20 +94,25 @@ def register(app: typer.Typer) -> None:
         from ictus.io.atomic import refuse_overwrite_inputs
 
         inputs = [p for p in (song, gesture, reference) if p is not None]
-        for target in [*(out / n for n in (TRAJECTORY_CSV, BEATS_TXT, REPORT_JSON) if out), *([report] if report else [])]:
+        for target in [
+            *(out / n for n in (TRAJECTORY_CSV, BEATS_TXT, REPORT_JSON) if out),
+            *([report] if report else []),
+        ]:
             refuse_overwrite_inputs(target, inputs)
         g = load_gesture(gesture)
         m = parse_meter(meter)
         if m is not None and m != g.meter:
-            raise ParameterError(f"--meter {meter} differs from the gesture's {g.meter}/4; learn a gesture for that meter")
+            raise ParameterError(
+                f"--meter {meter} differs from the gesture's {g.meter}/4; learn a gesture for that meter"
+            )
         ref_times = None
         if reference is not None:
             from ictus.music.beatfile import read_beats
 
             ref_times = read_beats(reference, meter=g.meter).times
+        from ictus.cli._progress import console
         from ictus.conduct.live import LiveConductor
         from ictus.conduct.live_run import DeviceSource, FileSource, LiveSession, Speaker
-        from ictus.cli._progress import console
 
         con = console()
         source = FileSource(song, block=block) if song is not None else None
@@ -126,7 +145,9 @@ def register(app: typer.Typer) -> None:
                 s.close()
             raise
         pace = None if replay else (speed if speed is not None else 1.0)
-        session = LiveSession(conductor, source, speed=None if input_device else pace, speaker=speaker, max_s=seconds)
+        session = LiveSession(
+            conductor, source, speed=None if input_device else pace, speaker=speaker, max_s=seconds
+        )
         where = [f"OSC → {osc}" if not no_osc else None, f"live page {page.url}" if page else None]
         con.print(f"conducting {song or input_device} live ({'replay' if replay else f'{pace or 1:g}× real time'}"
                   f"; {', '.join(w for w in where if w) or 'no output stream'}; Ctrl+C stops)")  # fmt: skip

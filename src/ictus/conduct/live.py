@@ -83,7 +83,9 @@ def _quintic(t0: float, tau0: float, r0: float, a0: float, t1: float, tau1: floa
 def _cubic(t0: float, tau0: float, r0: float, t1: float, tau1: float, r1: float) -> _Piece:
     h = t1 - t0
     d0, d1 = r0 * h, r1 * h
-    return _Piece(t0, t1, (tau0, d0, 3 * (tau1 - tau0) - 2 * d0 - d1, 2 * (tau0 - tau1) + d0 + d1, 0.0, 0.0), tau1, r1)
+    return _Piece(
+        t0, t1, (tau0, d0, 3 * (tau1 - tau0) - 2 * d0 - d1, 2 * (tau0 - tau1) + d0 + d1, 0.0, 0.0), tau1, r1
+    )
 
 
 def _rest_piece(t: float, tau: float) -> _Piece:
@@ -179,7 +181,9 @@ class LiveGesture:
             del self._goal_of[old]
         return k
 
-    def aim(self, now: float, *, beat_index: int, beat_time: float, beat_in_bar: int, period_s: float) -> None:
+    def aim(
+        self, now: float, *, beat_index: int, beat_time: float, beat_in_bar: int, period_s: float
+    ) -> None:
         """Head for beat ``beat_index`` (label ``beat_in_bar``) predicted at ``beat_time``, tempo ``period_s``."""
         tau0, r0, a0 = (float(v) for v in self._piece.at(now, nu=2))
         k = self._goal_index(beat_index, beat_in_bar, tau0)

@@ -30,7 +30,10 @@ def _matched(ref: np.ndarray, est: np.ndarray, i: int) -> bool:
         tol = min(0.07, 0.175 * period)
         if np.count_nonzero(np.abs(est - ref[j]) <= tol) != 1:
             return False
-    lo, hi = ref[i] - 0.5 * ibi[min(i, ibi.size - 1)], ref[i + LOCK_RUN - 1] + 0.5 * ibi[min(i + LOCK_RUN - 2, ibi.size - 1)]
+    lo, hi = (
+        ref[i] - 0.5 * ibi[min(i, ibi.size - 1)],
+        ref[i + LOCK_RUN - 1] + 0.5 * ibi[min(i + LOCK_RUN - 2, ibi.size - 1)],
+    )
     return np.count_nonzero((est > lo) & (est < hi)) == LOCK_RUN  # no extra (doubled) beats in between
 
 
@@ -144,7 +147,9 @@ def write_report(path: str | os.PathLike, report: dict[str, Any]) -> Path:
     return Path(path)
 
 
-def write_live_outputs(folder: str | os.PathLike, conductor, report: dict[str, Any], *, song: str) -> list[Path]:
+def write_live_outputs(
+    folder: str | os.PathLike, conductor, report: dict[str, Any], *, song: str
+) -> list[Path]:
     """``trajectory.csv`` (every tick), ``beats.txt`` (as tracked live) and ``live_report.json`` into ``folder``."""
     from ictus.io.atomic import atomic_open
     from ictus.io.csv_export import trajectory_to_csv

@@ -110,7 +110,9 @@ class DeviceSource:
         try:
             info = sd.query_devices(dev, "input")
         except (ValueError, sd.PortAudioError) as exc:
-            raise ParameterError(f"--input {device!r}: no such capture device ({exc}); see ictus live --list-devices") from None
+            raise ParameterError(
+                f"--input {device!r}: no such capture device ({exc}); see ictus live --list-devices"
+            ) from None
         self.sr = int(sample_rate or info["default_samplerate"])
         self.block = block
         self.error: str | None = None
@@ -139,7 +141,9 @@ class DeviceSource:
                 try:
                     block = self._queue.get(timeout=DEVICE_TIMEOUT_S)
                 except queue.Empty:
-                    self.error = f"the capture device stopped delivering audio (nothing for {DEVICE_TIMEOUT_S:g} s)"
+                    self.error = (
+                        f"the capture device stopped delivering audio (nothing for {DEVICE_TIMEOUT_S:g} s)"
+                    )
                     return
                 yield block
         finally:
@@ -176,7 +180,14 @@ class Speaker:
             pass
 
 
-def run(conductor, source, *, speed: float | None = 1.0, speaker: Speaker | None = None, max_s: float | None = None):
+def run(
+    conductor,
+    source,
+    *,
+    speed: float | None = 1.0,
+    speaker: Speaker | None = None,
+    max_s: float | None = None,
+):
     """Feed ``source`` through ``conductor`` block by block.
 
     ``speed=None`` replays as fast as the CPU allows; ``speed=x`` holds ``x`` times real time (1 = live pace)

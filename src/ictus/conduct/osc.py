@@ -67,7 +67,9 @@ class OscSink:
         try:
             info = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM)
         except (socket.gaierror, UnicodeError) as exc:
-            raise ParameterError(f"--osc: cannot resolve host {host!r} ({exc}); give a reachable HOST:PORT") from None
+            raise ParameterError(
+                f"--osc: cannot resolve host {host!r} ({exc}); give a reachable HOST:PORT"
+            ) from None
         family, _, _, _, address = info[0]
         self._sock = socket.socket(family, socket.SOCK_DGRAM)
         try:

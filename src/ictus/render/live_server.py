@@ -69,7 +69,9 @@ class LivePageSink:
             ) from None
         self.port = int(self._server.socket.getsockname()[1])
         self.url = f"http://{HOST}:{self.port}/"
-        self._serve_thread = threading.Thread(target=self._server.serve_forever, name="ictus-live-page", daemon=True)
+        self._serve_thread = threading.Thread(
+            target=self._server.serve_forever, name="ictus-live-page", daemon=True
+        )
         self._serve_thread.start()
         self._send_thread = threading.Thread(target=self._sender, name="ictus-live-send", daemon=True)
         self._send_thread.start()
@@ -85,7 +87,10 @@ class LivePageSink:
         path = request.path.split("?", 1)[0]
         if path == "/ws":
             origin = request.headers.get("Origin")
-            if origin is not None and origin not in (f"http://{HOST}:{self.port}", f"http://localhost:{self.port}"):
+            if origin is not None and origin not in (
+                f"http://{HOST}:{self.port}",
+                f"http://localhost:{self.port}",
+            ):
                 return connection.respond(HTTPStatus.FORBIDDEN, "foreign origin\n")
             return None  # go on with the WebSocket handshake
         if path not in _FILES:
