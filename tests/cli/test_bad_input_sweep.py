@@ -154,7 +154,7 @@ def test_unknown_unit_is_refused_even_for_npz(capsys, inputs, tmp_path):
 
 def test_demo_refuses_a_huge_piece(capsys, tmp_path):
     _fails(
-        capsys, ["demo", "--out", tmp_path / "d", "--music-seconds", "1e9"], "music_seconds must be at most"
+        capsys, ["demo", "--out", tmp_path / "d", "--music-seconds", "1e9"], "music_seconds must be between"
     )
     assert not (tmp_path / "d").exists()
 
@@ -213,3 +213,44 @@ def test_sigterm_mid_write_leaves_no_temporary_file(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 143, proc.stderr
     assert _listing(tmp_path) == []
+
+
+def test_a_later_output_that_cannot_be_written_leaves_no_earlier_one(capsys, tmp_path):
+    rec = tmp_path / "rec.npz"
+    assert main(["simulate", "--out", str(rec), "--bars", "6"]) == 0
+    _fails(
+        capsys, ["preprocess", rec, "--out", tmp_path / "ok.npz", "--csv", "/proc/self/g.csv"], "cannot write"
+    )
+    _fails(capsys, ["simulate", "--out", tmp_path / "s.npz", "--truth", "/proc/self/t.csv"], "cannot write")
+    _fails(capsys, ["learn", rec, "--out", tmp_path / "g.json", "--report", "/proc/self/rep"], "cannot write")
+    assert _listing(tmp_path) == ["rec.npz"]
+
+
+def test_fifos_are_refused_not_waited_on(capsys, tmp_path):
+    import os
+
+    fifo = tmp_path / "f.wav"
+    os.mkfifo(fifo)
+    _fails(capsys, ["beats", fifo], "is not a regular file")
+    _fails(capsys, ["info", fifo], "is not a regular file")
+    _fails(capsys, ["preprocess", fifo, "--out", tmp_path / "g.npz"], "is not a regular file")
+    _fails(capsys, ["benchmark", "--from-json", fifo], "is not a regular file")
+
+
+def test_counts_are_bounded(capsys, tmp_path):
+    _fails(capsys, ["benchmark", "--seeds", "1000000000"], "--seeds must be an integer in 1..")
+    _fails(capsys, ["benchmark", "--seeds", "0"], "--seeds must be an integer in 1..")
+
+
+def test_demo_refuses_the_current_folder(capsys):
+    _fails(capsys, ["demo", "--out", ""], "must be named")
+    _fails(capsys, ["demo", "--out", "."], "must be named")
+
+
+def test_rich_markup_in_names_is_shown_literally(capsys, tmp_path):
+    out = tmp_path / "take[/b][live].npz"
+    capsys.readouterr()
+    assert main(["simulate", "--out", str(out), "--bars", "3"]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    assert main(["info", str(out)]) == 0
+    assert str(out) in capsys.readouterr().out

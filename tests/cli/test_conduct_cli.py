@@ -61,7 +61,7 @@ def test_run_with_beat_file_writes_everything(song, gesture_file: Path, tmp_path
     printed = capsys.readouterr().out
     assert rc == 0
     assert {p.name for p in out.iterdir()} == {
-        "trajectory.csv", "beats.txt", "targets.json", "fig13_mapping.png", "conduct.mp4"
+        "trajectory.csv", "beats.txt", "targets.json", "fig13_mapping.png", "conduct.mp4", ".ictus-manifest.json"
     }  # fmt: skip
     with (out / "trajectory.csv").open() as fh:
         rows = list(csv.reader(fh))
@@ -177,6 +177,35 @@ def test_html_player(song, gesture_file: Path, tmp_path: Path) -> None:
                "--no-video", "--html"])  # fmt: skip
     assert rc == 0 and (out / "index.html").is_file() and (out / "audio.wav").is_file()
     assert list(out.glob("trajectory-*.json"))
+    # a later run without --html into the same folder removes the earlier player, keeps the user's own file
+    (out / "notes.txt").write_text("mine")
+    assert main(["conduct", str(wav), "--gesture", str(gesture_file), "--out", str(out), "--beats",
+                 str(beat_file), "--no-video"]) == 0  # fmt: skip
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".ictus-manifest.json", "beats.txt", "fig13_mapping.png", "notes.txt", "targets.json", "trajectory.csv"
+    ]  # fmt: skip
+
+
+def test_a_failing_run_leaves_the_earlier_folder(
+    song, gesture_file: Path, tmp_path: Path, monkeypatch, capsys
+):
+    import ictus.conduct.outputs as outputs
+    from ictus.errors import DataError
+
+    wav, beat_file, _ = song
+    out = tmp_path / "o"
+    args = ["conduct", str(wav), "--gesture", str(gesture_file), "--out", str(out), "--beats", str(beat_file)]
+    assert main([*args, "--no-video"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def fail(*a, **k):
+        raise DataError("the video failed")
+
+    monkeypatch.setattr("ictus.render.video.render_video", fail)
+    assert outputs.VIDEO_MP4 == "conduct.mp4"
+    assert main([*args, "--rate", "50"]) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
 
 
 @pytest.mark.slow
@@ -217,7 +246,7 @@ def test_missing_song_and_bad_gesture(song, tmp_path: Path, capsys) -> None:
         main(["conduct", str(tmp_path / "nope.wav"), "--gesture", str(good), "--out", str(tmp_path / "o")])
         == 2
     )
-    assert "No such file" in capsys.readouterr().err
+    assert "no such audio file" in capsys.readouterr().err
     assert main(["conduct", str(wav), "--gesture", str(good), "--out", str(wav)]) == 2
     assert "is not a folder" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()

@@ -55,3 +55,54 @@ def test_library_errors_become_one_line_and_exit_2(tmp_path, capsys, verbose):
 
 def test_usage_errors_exit_2(capsys):
     assert main(["simulate", "--no-such-option"]) == 2
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (
+            ["simulate", "--no-such-option"],
+            "error: no such option: --no-such-option (see 'ictus simulate --help')",
+        ),
+        (["simulate"], "error: missing option '--out'"),
+        (["simulate", "--out", "x.npz", "--bars", "abc"], "error: invalid value for '--bars'"),
+        (["no-such-command"], "error: no such command 'no-such-command'"),
+    ],
+)
+def test_usage_errors_are_one_error_line(capsys, argv, match):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(match), err
+
+
+@pytest.mark.parametrize("sig, code, name", [("SIGINT", 130, "Ctrl+C"), ("SIGTERM", 143, "SIGTERM")])
+def test_signals_exit_130_and_143_with_one_line_and_no_output(tmp_path, sig, code, name):
+    import os
+    import signal
+
+    script = (
+        "import sys, time\n"
+        "import ictus.simulate\n"
+        "def slow(**_):\n"
+        "    print('ready', flush=True)\n"
+        "    time.sleep(60)\n"
+        "ictus.simulate.simulate = slow\n"
+        "from ictus.cli.main import main\n"
+        f"sys.exit(main(['simulate', '--out', {str(tmp_path / 'o.npz')!r}, '--truth', {str(tmp_path / 't.csv')!r}]))\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert proc.stdout.readline().strip() == "ready"
+    os.kill(proc.pid, getattr(signal, sig))
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code
+    assert err.splitlines() == [f"error: interrupted ({name}); nothing half-written was left behind"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_markup_in_a_file_name_is_printed_literally(tmp_path, capsys):
+    for name in ("take[/b].csv", "take[live].csv", "take[bold red]x.csv"):
+        assert main(["info", str(tmp_path / name)]) == 2
+        err = capsys.readouterr().err
+        assert err == f"error: {tmp_path / name}: no such file\n", err

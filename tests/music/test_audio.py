@@ -99,7 +99,7 @@ def test_bad_audio_gives_one_clear_error(tmp_path, kind, error, match):
 
 
 def test_missing_file_and_bad_rate(tmp_path):
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(FormatError, match="nowhere.wav: no such audio file"):
         load_audio(tmp_path / "nowhere.wav")
     path = tmp_path / "tone.wav"
     sf.write(path, _tone(), SR)

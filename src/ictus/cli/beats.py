@@ -47,7 +47,7 @@ def register(app: typer.Typer) -> None:
         import numpy as np
 
         from ictus.cli._checks import check_output_file
-        from ictus.cli._progress import console, progress_bar
+        from ictus.cli._progress import console, esc, progress_bar
         from ictus.io.atomic import refuse_overwrite_inputs
         from ictus.music.audio import load_audio
         from ictus.music.beatfile import read_beats, write_beats
@@ -92,12 +92,12 @@ def register(app: typer.Typer) -> None:
         con = console()
         bpm = beats.tempo_bpm
         con.print(
-            f"[bold]{song.name}[/]: {audio.duration:.1f} s, {beats.n_beats} beats, "
+            f"[bold]{esc(song.name)}[/]: {audio.duration:.1f} s, {beats.n_beats} beats, "
             f"tempo {np.median(bpm):.1f} BPM (range {bpm.min():.1f}–{bpm.max():.1f}), "
             f"{n_meter} per bar, confidence {beats.confidence:.2f}"
         )
         con.print(
-            f"octave decision: {beats.metadata.get('octave')}; bar phase {beats.metadata.get('bar_phase_source')}; "
+            f"octave decision: {esc(beats.metadata.get('octave'))}; bar phase {esc(beats.metadata.get('bar_phase_source'))}; "
             f"{100 * beats.metadata.get('snapped_fraction', 0.0):.0f}% of beats snapped to an onset"
         )
         table = Table(title="beats" if limit == 0 or beats.n_beats <= limit else f"first {limit} beats")
@@ -114,10 +114,10 @@ def register(app: typer.Typer) -> None:
         con.print(table)
         if scores is not None:
             scope = "beats after 5 s" if min_beat_time > 0 else "all beats: reference ends before 5 s"
-            score_table = Table(title=f"against {reference.name} (mir_eval, {scope})")
+            score_table = Table(title=f"against {esc(reference.name)} (mir_eval, {scope})")
             for name in ("F-measure", "Cemgil", "CMLt", "AMLt"):
                 score_table.add_column(name, justify="right")
             score_table.add_row(*(f"{scores[k]:.3f}" for k in ("f_measure", "cemgil", "cmlt", "amlt")))
             con.print(score_table)
         if out is not None:
-            con.print(f"wrote {out}")
+            con.print(f"wrote {esc(out)}")

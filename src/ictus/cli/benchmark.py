@@ -6,6 +6,9 @@ from pathlib import Path
 
 import typer
 
+MAX_SEEDS = 1000  # takes per model and subject; each costs about a second
+MAX_BARS = 10_000
+
 
 def _ints(text: str, name: str) -> list[int]:
     from ictus.errors import ParameterError
@@ -30,7 +33,7 @@ def _print_table(doc: dict, group: str) -> None:
     metric per group (the rest is in the JSON)."""
     from rich.table import Table
 
-    from ictus.cli._progress import console
+    from ictus.cli._progress import console, esc
     from ictus.compare.summary import DISPLAY, SLOW_DISPLAY, _table_cells
 
     groups = None
@@ -45,7 +48,7 @@ def _print_table(doc: dict, group: str) -> None:
     table = Table(title=f"ictus benchmark: {over}, ± std over {spread}")
     table.add_column("metric")
     for method in methods:
-        table.add_column(method, justify="right")
+        table.add_column(esc(method), justify="right")
     for metric, (name, unit, scale, dec, _) in display.items():
         if not any((m, metric) in cells for m in methods):
             continue
@@ -68,11 +71,11 @@ def _print_table(doc: dict, group: str) -> None:
         per = Table(title="extrema amplitude error per model [%] (mean |ratio - 1|, 0 = exact)")
         per.add_column("model")
         for method in methods:
-            per.add_column(method, justify="right")
+            per.add_column(esc(method), justify="right")
         for g in dict.fromkeys(r["model"] for r in rows):
             value = {r["method"]: r for r in rows if r["model"] == g}
             per.add_row(
-                str(g),
+                esc(g),
                 *[
                     f"{100 * value[m]['mean']:.1f} ± {100 * (value[m]['std'] or 0):.1f}"
                     if m in value
@@ -124,7 +127,7 @@ def register(app: typer.Typer) -> None:
         from ictus.cli._checks import check_output_file, check_output_folder
         from ictus.compare.summary import load_json, render_summary
         from ictus.errors import ParameterError
-        from ictus.io.atomic import atomic_open, refuse_overwrite_inputs
+        from ictus.io.atomic import atomic_outputs, refuse_overwrite_inputs
 
         if from_json is not None:  # an input named as output is the first thing to report
             for out in (json_out, markdown):
@@ -134,53 +137,64 @@ def register(app: typer.Typer) -> None:
         check_output_file(markdown, "--markdown", (".md",))
         check_output_folder(report, "--report")
         method_list = _names(methods) or []
-        result = None
-        if from_json is not None:
-            if report is not None:
-                raise ParameterError(
-                    "--report needs the fitted gestures; run the benchmark instead of --from-json"
-                )
-            doc = load_json(from_json)
-            group = "shape" if doc.get("config", {}).get("kind") == "lasa_leave_one_out" else "model"
-        else:
-            from ictus.cli._progress import progress_bar
+        if not 1 <= seeds <= MAX_SEEDS:
+            raise ParameterError(f"--seeds must be an integer in 1..{MAX_SEEDS}, got {seeds}")
+        if not 3 <= bars <= MAX_BARS:
+            raise ParameterError(f"--bars must be an integer in 3..{MAX_BARS}, got {bars}")
+        if from_json is not None and report is not None:
+            raise ParameterError(
+                "--report needs the fitted gestures; run the benchmark instead of --from-json"
+            )
+        inputs = [from_json] if from_json is not None else []
+        with atomic_outputs(inputs=inputs) as staged:  # JSON, markdown and report folder together, or none
+            tmp_json = staged.file(json_out) if json_out is not None else None
+            tmp_md = staged.file(markdown) if markdown is not None else None
+            tmp_report = (
+                staged.folder(report, command="ictus benchmark --report") if report is not None else None
+            )
+            result = None
+            if from_json is not None:
+                doc = load_json(from_json)
+                group = "shape" if doc["config"].get("kind") == "lasa_leave_one_out" else "model"
+            else:
+                from ictus.cli._progress import progress_bar
 
-            with progress_bar() as cb:
-                if real:
-                    from ictus.compare.real import real_json, run_real
+                with progress_bar() as cb:
+                    if real:
+                        from ictus.compare.real import real_json, run_real
 
-                    result = run_real(
-                        shapes=_names(shapes), methods=method_list, threads=threads or None, progress=cb
-                    )
-                    doc = real_json(result)
-                    group = "shape"
-                else:
-                    from ictus.compare.run import run_benchmark, to_json
+                        result = run_real(
+                            shapes=_names(shapes), methods=method_list, threads=threads or None, progress=cb
+                        )
+                        doc = real_json(result)
+                        group = "shape"
+                    else:
+                        from ictus.compare.run import run_benchmark, to_json
 
-                    result = run_benchmark(
-                        models=_ints(models, "models"),
-                        subjects=_ints(subjects, "subjects"),
-                        seeds=seeds,
-                        n_bars=bars,
-                        methods=method_list,
-                        realism=None if warp is None else {"warp": warp},
-                        threads=threads or None,
-                        progress=cb,
-                    )
-                    doc = to_json(result)
-                    group = "model"
-        _print_table(doc, group)
-        if json_out is not None:
-            with atomic_open(json_out, "w") as fh:
-                json.dump(doc, fh, indent=1, allow_nan=False)
-                fh.write("\n")
-        if markdown is not None:
-            with atomic_open(markdown, "w") as fh:
-                fh.write(render_summary(doc))
-        if report is not None and result is not None:
-            from ictus.compare.figures import write_report
+                        result = run_benchmark(
+                            models=_ints(models, "models"),
+                            subjects=_ints(subjects, "subjects"),
+                            seeds=seeds,
+                            n_bars=bars,
+                            methods=method_list,
+                            realism=None if warp is None else {"warp": warp},
+                            threads=threads or None,
+                            progress=cb,
+                        )
+                        doc = to_json(result)
+                        group = "model"
+            _print_table(doc, group)
+            if tmp_json is not None:
+                with open(tmp_json, "w", encoding="utf-8") as fh:
+                    json.dump(doc, fh, indent=1, allow_nan=False)
+                    fh.write("\n")
+            if tmp_md is not None:
+                tmp_md.write_text(render_summary(doc), encoding="utf-8")
+            if tmp_report is not None and result is not None:
+                from ictus.compare.figures import write_report
 
-            paths = write_report(result, doc, report, group=group)
-            from ictus.cli._progress import console
+                paths = write_report(result, doc, tmp_report, group=group)
+        if report is not None:
+            from ictus.cli._progress import console, esc
 
-            console().print(f"report: {len(paths)} files in {report}")
+            console().print(f"report: {len(paths)} files in {esc(report)}")

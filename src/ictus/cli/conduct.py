@@ -50,18 +50,14 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Conduct SONG with a learned gesture: trajectory.csv, beats.txt, targets.json, Fig. 13 and conduct.mp4."""
-        import os
-        import shutil
-        import tempfile
-
         import numpy as np
 
         from ictus._validate import positive_float
-        from ictus.cli._progress import console, progress_bar
+        from ictus.cli._progress import console, esc, progress_bar
         from ictus.conduct.offline import conduct, load_gesture
         from ictus.conduct.outputs import write_outputs
         from ictus.errors import ParameterError
-        from ictus.io.atomic import refuse_overwrite_inputs
+        from ictus.io.atomic import atomic_folder, refuse_overwrite_inputs
         from ictus.robot.pd import simulate_pd
 
         # -- validate everything before anything is written ------------------------------------------------
@@ -89,37 +85,22 @@ def register(app: typer.Typer) -> None:
             refuse_overwrite_inputs(out / name, inputs)
 
         con = console()
-        with progress_bar() as cb:
+        # the folder is written as a whole: a temporary folder beside it, swapped in at the end (or discarded)
+        with progress_bar() as cb, atomic_folder(out, command="ictus conduct", inputs=inputs) as tmp:
             perf = conduct(
                 song, gesture, beats=beats, meter=m, first_downbeat=first_downbeat, timing=timing, rate=rate,
                 loudness=not no_loudness, progress=cb,
             )  # fmt: skip
-            # -- write into a temporary folder beside --out, then move the files in at the end --------------
-            parent = out.resolve().parent
-            parent.mkdir(parents=True, exist_ok=True)
-            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
-            try:
-                video_info = write_outputs(
-                    tmp, perf, song=song, fps=fps, video=not no_video, html=html, progress=cb
-                )
-                for item in tmp.iterdir():  # temporary files are created 0600; outputs are meant to be shared
-                    item.chmod(0o644)
-                tmp.chmod(0o755)
-                if not out.exists():
-                    os.replace(tmp, out)
-                else:
-                    for item in sorted(tmp.iterdir()):
-                        os.replace(item, out / item.name)
-                    tmp.rmdir()
-            finally:
-                if tmp.exists():
-                    shutil.rmtree(tmp, ignore_errors=True)
+            video_info = write_outputs(
+                tmp, perf, song=song, fps=fps, video=not no_video, html=html, progress=cb
+            )
+            names = sorted(p.name for p in tmp.iterdir())
 
         b = perf.beats
         bpm = b.tempo_bpm
         tempo = f"{bpm.min():.0f}–{bpm.max():.0f} BPM (median {np.median(bpm):.0f})" if bpm.size else "n/a"
         err = perf.goal_error[np.isfinite(perf.goal_error)]
-        con.print(f"[bold]{song.name}[/]: {perf.duration:.1f} s, {b.n_beats} beats ({b.source}, confidence "
+        con.print(f"[bold]{esc(song.name)}[/]: {perf.duration:.1f} s, {b.n_beats} beats ({b.source}, confidence "
                   f"{b.confidence:.2f}), meter {b.meter}, tempo {tempo}")  # fmt: skip
         con.print(
             f"goal points: at every one of {err.size} beats the trajectory is within "
@@ -134,4 +115,4 @@ def register(app: typer.Typer) -> None:
         pd = simulate_pd(perf.trajectory.t, perf.trajectory.position, perf.trajectory.velocity)
         con.print(f"robot check (Eq. 1 point mass, κp={pd.kappa_p:g}/s², κv={pd.kappa_v:g}/s): tracking RMSE "
                   f"{pd.rmse * 1000:.2f} mm, max {pd.max_error * 1000:.2f} mm")  # fmt: skip
-        con.print(f"wrote {out}/: {', '.join(names)}")
+        con.print(f"wrote {esc(out)}/: {esc(', '.join(names))}")

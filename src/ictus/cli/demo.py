@@ -56,4 +56,6 @@ def _print_summary(con, summary) -> None:
             f"demo music: {music.get('beats_tracked')} beats tracked of {music.get('beats_true')} true, "
             f"F-measure {music.get('f_measure', float('nan')):.3f}, CMLt {music.get('cmlt', float('nan')):.3f}"
         )
-    con.print(f"wrote {len(summary.files)} files under {summary.out}")
+    from ictus.cli._progress import esc
+
+    con.print(f"wrote {len(summary.files)} files under {esc(summary.out)}")

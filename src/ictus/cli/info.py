@@ -68,10 +68,9 @@ def describe_take(take, *, beats=None) -> list[str]:
 
 def describe_file(path: Path, *, unit: str | None = None) -> list[str]:
     """Lines describing any file ``ictus`` reads."""
-    from ictus.errors import FormatError
+    from ictus.io.inputs import require_file
 
-    if not path.is_file():
-        raise FormatError(f"{path}: " + ("is a folder; give a file" if path.is_dir() else "no such file"))
+    require_file(path)
     if path.suffix.lower() == ".json":
         from ictus.learn.gesture import GeneralisedGesture
 

@@ -35,10 +35,10 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Learn the generalised gesture: DPGMM → Bakis HMM → key points → DTW → periodic spline."""
-        from ictus.cli._progress import console, progress_bar
+        from ictus.cli._progress import console, esc, progress_bar
         from ictus.data import Recording
         from ictus.errors import ParameterError
-        from ictus.io.atomic import refuse_overwrite_inputs
+        from ictus.io.atomic import atomic_outputs, refuse_overwrite_inputs
 
         if out.suffix != ".json":
             raise ParameterError(f"--out {out} must end in .json")
@@ -57,10 +57,9 @@ def register(app: typer.Typer) -> None:
             refuse_overwrite_inputs(target, [source])
         if csv is not None and csv.resolve() == out.resolve():
             raise ParameterError("--out and --csv must be different files")
-        if not source.is_file():
-            raise ParameterError(
-                f"{source}: " + ("is a folder; give a file" if source.is_dir() else "no such file")
-            )
+        from ictus.io.inputs import require_file
+
+        require_file(source)
 
         from ictus.io.csv_export import trajectory_to_csv
         from ictus.learn.generaliser import KeypointGeneraliser
@@ -79,7 +78,7 @@ def register(app: typer.Typer) -> None:
 
             rate = data.sample_rate
             gestures = preprocess(data)
-            con.print(f"preprocessed {source} → gestures {gestures.shape}")
+            con.print(f"preprocessed {esc(source)} → gestures {gestures.shape}")
         else:
             gestures = data
             rate = float(gestures.metadata.get("preprocess", {}).get("sample_rate", gestures.sample_rate))
@@ -92,20 +91,26 @@ def register(app: typer.Typer) -> None:
             retime=retime,
             random_state=seed,
         )
-        with progress_bar() as cb:
-            est.fit(gestures, progress=cb)
-        gesture = est.gesture_
-        gesture.save(out)
+        with atomic_outputs(inputs=[source]) as staged:  # the gesture, its CSV and the figures, or nothing
+            tmp_out = staged.file(out)
+            tmp_csv = staged.file(csv) if csv is not None else None
+            tmp_report = staged.folder(report, command="ictus learn --report") if report is not None else None
+            with progress_bar() as cb:
+                est.fit(gestures, progress=cb)
+            gesture = est.gesture_
+            gesture.save(tmp_out)
+            if tmp_csv is not None:
+                t, values = gesture.sample(rate=rate)
+                trajectory_to_csv(tmp_csv, t, values, gesture.channels)
+            if tmp_report is not None:
+                from ictus.render.learn_figures import write_report
+
+                paths = write_report(est, gestures, tmp_report)
         con.print(
             f"[bold]learned[/] {est.n_states_} states ({est.dpgmm_.n_components} DPGMM components) from "
-            f"{gestures.n_cycles} cycles in {est.fit_times_['total'] * 1e3:.0f} ms; wrote {out}"
+            f"{gestures.n_cycles} cycles in {est.fit_times_['total'] * 1e3:.0f} ms; wrote {esc(out)}"
         )
         if csv is not None:
-            t, values = gesture.sample(rate=rate)
-            trajectory_to_csv(csv, t, values, gesture.channels)
-            con.print(f"  wrote {csv} ({t.size} samples at {rate:g} Hz)")
+            con.print(f"  wrote {esc(csv)} ({t.size} samples at {rate:g} Hz)")
         if report is not None:
-            from ictus.render.learn_figures import write_report
-
-            paths = write_report(est, gestures, report)
-            con.print(f"  wrote {len(paths)} figures to {report}")
+            con.print(f"  wrote {len(paths)} figures to {esc(report)}")

@@ -7,6 +7,7 @@ becomes one red line on stderr and exit code 2 (``--verbose`` adds the traceback
 
 from __future__ import annotations
 
+import errno
 import importlib
 import signal
 import sys
@@ -67,18 +68,26 @@ for _name in COMMAND_MODULES:
     importlib.import_module(f"ictus.cli.{_name}").register(app)
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks (atomic writes) unwind; exit 143."""
+
+
 def _on_sigterm(signum, frame) -> None:
-    # unwind normally, so atomic writes delete their temporary files instead of leaving them behind
-    raise SystemExit(128 + signum)
+    raise _Terminated(128 + signum)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; return the exit code (2 for bad input)."""
+    """Run the command line; return the exit code (2 for bad input, 130 for Ctrl+C, 143 for SIGTERM)."""
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        return _main(argv)
+        try:
+            return _main(argv)
+        except KeyboardInterrupt:  # a second Ctrl+C while the first was being reported
+            return _interrupted(130)
+        except _Terminated as exc:
+            return _interrupted(int(exc.args[0]))
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
@@ -88,38 +97,69 @@ def _main(argv: list[str] | None) -> int:
     from ictus.errors import IctusError
 
     try:
-        app(args=argv, prog_name="ictus", standalone_mode=False)
+        # under standalone_mode=False typer *returns* the code of an Exit (and 130 for Ctrl+C) instead of raising
+        code = app(args=argv, prog_name="ictus", standalone_mode=False)
     except IctusError as exc:
         return _fail(str(exc))
     except OSError as exc:
+        if exc.errno == errno.EPIPE:  # stdout closed early (| head): not an error of the command
+            return 0
         where = f"{exc.filename}: " if exc.filename else ""
         return _fail(f"{where}{exc.strerror or exc}")
     except MemoryError:
         return _fail("not enough memory for these inputs; use fewer bars, samples or a lower rate")
+    except RecursionError:
+        return _fail("the input is nested too deeply to read; it is not a file ictus wrote")
     except typer.Exit as exc:
         return int(exc.exit_code or 0)
     except typer.Abort:
-        typer.echo("Aborted.", err=True)
-        return 1
+        return _interrupted(130)
+    except _Terminated as exc:
+        return _interrupted(int(exc.args[0]))
     except KeyboardInterrupt:
-        typer.echo("Interrupted.", err=True)
-        return 130
+        return _interrupted(130)
     except Exception as exc:
         # click's usage errors (typer re-exports or vendors click, depending on its version) carry their own code
-        show, code = getattr(exc, "show", None), getattr(exc, "exit_code", None)
-        if callable(show) and isinstance(code, int):
-            show()
-            return code
+        fmt, exit_code = getattr(exc, "format_message", None), getattr(exc, "exit_code", None)
+        if callable(fmt) and isinstance(exit_code, int):
+            return _usage_error(exc, exit_code)
         raise
-    return 0
+    if code == 130:
+        return _interrupted(130)
+    return code if isinstance(code, int) else 0
+
+
+def _usage_error(exc: Exception, exit_code: int) -> int:
+    """click's four-line ``Error:`` block as one ``error:`` line, with the ``--help`` to read."""
+    message = " ".join(str(exc.format_message()).split()).rstrip(".")
+    ctx = getattr(exc, "ctx", None)
+    hint = ""
+    if ctx is not None and getattr(ctx, "command_path", None):
+        hint = f" (see '{ctx.command_path} --help')"
+    if message and message[0].isupper() and not message[:2].isupper():
+        message = message[0].lower() + message[1:]
+    _print_error(f"{message}{hint}")
+    return exit_code
+
+
+def _interrupted(code: int) -> int:
+    name = "Ctrl+C" if code == 130 else "SIGTERM"
+    _print_error(f"interrupted ({name}); nothing half-written was left behind", colour="yellow")
+    return code
+
+
+def _print_error(message: str, *, colour: str = "red") -> None:
+    from rich.console import Console
+    from rich.text import Text
+
+    line = Text.assemble(("error:", f"bold {colour}"), " ", message)  # the message is never markup
+    Console(stderr=True, highlight=False, soft_wrap=True).print(line)
 
 
 def _fail(message: str) -> int:
     if _state.VERBOSE:
         traceback.print_exc()
-    from rich.console import Console
-
-    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {message}", markup=True)
+    _print_error(" ".join(message.split()) if "\n" in message else message)
     return 2
 
 

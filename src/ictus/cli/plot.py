@@ -38,7 +38,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Plot gestures: OUT is Fig. 4, OUT-normalisation.png is Fig. 3 (when the raw cycles are known);
         --heatmap draws a local feature along every cycle."""
-        from ictus.cli._progress import console
+        from ictus.cli._progress import console, esc
         from ictus.errors import ParameterError
         from ictus.io.atomic import refuse_overwrite_inputs
         from ictus.render import preprocess_figures as figs
@@ -68,13 +68,13 @@ def register(app: typer.Typer) -> None:
 
             mdl = get_model(int(model) if model.strip().isdigit() else model)
             figs.plot_subjects(out, model=mdl.number, subjects=chosen)
-            con.print(f"wrote {out}")
+            con.print(f"wrote {esc(out)}")
             return
         if models:
             if out is None:
                 raise ParameterError("--models needs --out FIG.png")
             figs.plot_models(out)
-            con.print(f"wrote {out}")
+            con.print(f"wrote {esc(out)}")
             return
         if source is None:
             raise ParameterError("give a gestures or recording .npz to plot (or --models)")
@@ -108,11 +108,11 @@ def register(app: typer.Typer) -> None:
                 source, heatmap, feature=feature, gesture=loaded_gesture, threshold=outlier_threshold
             )
             flagged = ", ".join(str(b) for b in bars) or "none"
-            con.print(f"wrote {path} ({feature}; outlier bars flagged: {flagged})")
+            con.print(f"wrote {esc(path)} ({esc(feature)}; outlier bars flagged: {flagged})")
         if out is not None:
             written = figs.plot_file(source, out)
             for path in written:
-                con.print(f"wrote {path}")
+                con.print(f"wrote {esc(path)}")
             if len(written) == 1:
                 con.print(
                     "[yellow]note:[/] Fig. 3 needs the raw cycles (cycle-mean gestures or a recording); skipped"

@@ -63,9 +63,9 @@ def register(app: typer.Typer) -> None:
         """Project, differentiate, segment and normalise a recording into gestures."""
         import warnings
 
-        from ictus.cli._progress import console
+        from ictus.cli._progress import console, esc
         from ictus.errors import ParameterError, QualityWarning
-        from ictus.io.atomic import refuse_overwrite_inputs
+        from ictus.io.atomic import atomic_outputs, refuse_overwrite_inputs
         from ictus.io.csv_export import gestures_to_csv
         from ictus.io.npz import save_gestures
         from ictus.io.readers import read_recording
@@ -116,29 +116,30 @@ def register(app: typer.Typer) -> None:
                 up=None if up.lower() == "none" else up,
             )
         for w in caught:
-            con.print(f"[yellow]warning:[/] {w.message}")
+            con.print(f"[yellow]warning:[/] {esc(w.message)}")
         report = None
         if not no_outliers:
             report = find_outliers(gestures, threshold=outlier_threshold)
             gestures, report = (drop_outliers if drop else flag_outliers)(gestures, report)
-        save_gestures(gestures, out)
-        if csv is not None:
-            gestures_to_csv(gestures, csv)
+        with atomic_outputs(inputs=inputs) as staged:  # both outputs, or neither
+            save_gestures(gestures, staged.file(out))
+            if csv is not None:
+                gestures_to_csv(gestures, staged.file(csv))
         excluded = gestures.metadata["preprocess"]["excluded_bars"]
-        dropped = ", ".join(f"{b} ({r})" for b, r in excluded.items()) or "none"
+        dropped = esc(", ".join(f"{b} ({r})" for b, r in excluded.items()) or "none")
         con.print(
-            f"[bold]gestures[/] {gestures.shape} ({gestures.normalisation}, channels {', '.join(gestures.channels)}) "
+            f"[bold]gestures[/] {gestures.shape} ({gestures.normalisation}, channels {esc(', '.join(gestures.channels))}) "
             f"from {rec.n_bars} bars; dropped bars: {dropped}"
         )
         lab_up = gestures.metadata["preprocess"].get("lab_up", {})
         if lab_up.get("used"):
-            con.print(f"  lab vertical: {lab_up['used']} ({lab_up['source']})")
+            con.print(f"  lab vertical: {esc(lab_up['used'])} ({esc(lab_up['source'])})")
         elif lab_up:
-            con.print(f"  lab vertical: unknown ({lab_up['source']})")
+            con.print(f"  lab vertical: unknown ({esc(lab_up['source'])})")
         if report is not None:
             colour = "yellow" if report.n_outliers else "green"
             action = ""
             if report.n_outliers:
                 action = " — dropped" if drop else " — kept (use --drop-outliers to drop them)"
-            con.print(f"  [{colour}]outliers:[/] {report.summary()}{action}")
-        con.print(f"  wrote {out}" + (f" and {csv}" if csv is not None else ""))
+            con.print(f"  [{colour}]outliers:[/] {esc(report.summary())}{action}")
+        con.print(f"  wrote {esc(out)}" + (f" and {esc(csv)}" if csv is not None else ""))

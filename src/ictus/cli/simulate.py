@@ -76,8 +76,9 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Simulate a conducting take to a metronome, with its ground truth."""
         from ictus.cli._checks import check_output_file, check_seed
-        from ictus.cli._progress import console
+        from ictus.cli._progress import console, esc
         from ictus.errors import ParameterError
+        from ictus.io.atomic import atomic_outputs
         from ictus.io.csv_export import recording_to_csv, trajectory_to_csv
         from ictus.io.npz import save_recording
         from ictus.simulate import NO_VARIABILITY, simulate
@@ -104,30 +105,34 @@ def register(app: typer.Typer) -> None:
         model_id: int | str | None = model
         if model is not None and model.strip().isdigit():
             model_id = int(model)
-        sim = simulate(
-            model=model_id,
-            meter=meter,
-            lab_up=lab_up,
-            subject=subject,
-            n_bars=bars,
-            tempo_bpm=tempo,
-            sample_rate=rate,
-            lag=lag,
-            random_state=seed,
-            **realism,
-        )
-        save_recording(sim.recording, out)
-        if truth is not None:
-            trajectory_to_csv(truth, sim.truth.t, sim.truth.template, sim.truth.channels)
-        if csv is not None:
-            recording_to_csv(sim.recording, csv)
+        with atomic_outputs() as staged:  # every output reserved first, all committed together at the end
+            tmp_out = staged.file(out)
+            tmp_truth = staged.file(truth) if truth is not None else None
+            tmp_csv = staged.file(csv) if csv is not None else None
+            sim = simulate(
+                model=model_id,
+                meter=meter,
+                lab_up=lab_up,
+                subject=subject,
+                n_bars=bars,
+                tempo_bpm=tempo,
+                sample_rate=rate,
+                lag=lag,
+                random_state=seed,
+                **realism,
+            )
+            save_recording(sim.recording, tmp_out)
+            if tmp_truth is not None:
+                trajectory_to_csv(tmp_truth, sim.truth.t, sim.truth.template, sim.truth.channels)
+            if tmp_csv is not None:
+                recording_to_csv(sim.recording, tmp_csv)
         rec = sim.recording
         con = console()
         con.print(
-            f"[bold]simulated[/] model {rec.metadata['model']} ({rec.metadata['model_key']}, "
+            f"[bold]simulated[/] model {esc(rec.metadata['model'])} ({esc(rec.metadata['model_key'])}, "
             f"{rec.metadata['model_name']}), subject {subject}, "
             f"seed {seed}: {rec.n_bars} bars at {tempo:g} BPM, {rec.n_frames} frames at {rate:g} Hz "
             f"({rec.duration:.1f} s), hand {rec.hand.shape[1]} + chest {rec.chest.shape[1]} markers"
         )
         for path in outputs:
-            con.print(f"  wrote {path}")
+            con.print(f"  wrote {esc(path)}")

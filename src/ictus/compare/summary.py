@@ -168,8 +168,49 @@ def render_summary(doc: dict[str, Any]) -> str:
 
 
 def load_json(path: str | Path) -> dict[str, Any]:
-    """Read a benchmark JSON document."""
+    """Read a benchmark JSON document written by ``ictus benchmark --json``, checking its structure.
+
+    Raises
+    ------
+    FormatError
+        Not an object with a ``results`` list of rows (``method``, ``metric`` strings, numeric or null
+        ``mean``/``std``), ``config``/``machine`` objects and a ``reference`` list.
+    """
     doc = read_json(path)
     if not isinstance(doc, dict):
-        raise FormatError(f"{path}: not a benchmark document")
+        raise FormatError(
+            f"{path}: not a benchmark document (a JSON object written by ictus benchmark --json)"
+        )
+    for key, kind, default in (("config", dict, {}), ("machine", dict, {}), ("reference", list, [])):
+        value = doc.get(key, default)
+        if value is None:
+            value = default
+        if not isinstance(value, kind):
+            raise FormatError(f"{path}: '{key}' must be a JSON {'object' if kind is dict else 'list'}")
+        doc[key] = value
+    results = doc.get("results")
+    if not isinstance(results, list) or not results:
+        raise FormatError(f"{path}: no 'results' list; write it with ictus benchmark --json")
+    group = "shape" if doc["config"].get("kind") == "lasa_leave_one_out" else "model"
+    for where, rows in (("results", results), ("reference", doc["reference"])):
+        for i, row in enumerate(rows):
+            ok = (
+                isinstance(row, dict)
+                and isinstance(row.get("metric"), str)
+                and isinstance(row.get("method", "truth"), str)
+                and isinstance(row.get(group), str | int)
+                and not isinstance(row.get(group), bool)
+                and all(_number_or_none(row.get(k)) for k in ("mean", "std"))
+            )
+            if not ok:
+                raise FormatError(
+                    f"{path}: {where}[{i}] must be an object with '{group}', 'method', 'metric' and numeric "
+                    "'mean' and 'std'"
+                )
     return doc
+
+
+def _number_or_none(value: Any) -> bool:
+    return value is None or (
+        isinstance(value, int | float) and not isinstance(value, bool) and bool(np.isfinite(value))
+    )

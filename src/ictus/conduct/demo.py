@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ictus.io.atomic import atomic_open
+from ictus.io.atomic import atomic_folder, atomic_open
 
 logger = logging.getLogger(__name__)
 
@@ -23,6 +23,7 @@ Progress = Callable[[str, int, int], None]
 
 MODELS = (1, 2, 3, 4, 5)
 MAX_MUSIC_SECONDS = 600.0  # the demo synthesises its piece in memory
+MIN_MUSIC_SECONDS = 5.0  # enough beats to track a tempo and conduct a few bars
 
 
 @dataclass
@@ -89,64 +90,69 @@ def run_demo(
     out = Path(out)
     # validate everything before the output folder is created
     positive_int(n_bars, "n_bars", minimum=3)
-    if positive_float(music_seconds, "music_seconds") > MAX_MUSIC_SECONDS:
-        raise ParameterError(f"music_seconds must be at most {MAX_MUSIC_SECONDS:g} s, got {music_seconds:g}")
+    if not MIN_MUSIC_SECONDS <= positive_float(music_seconds, "music_seconds") <= MAX_MUSIC_SECONDS:
+        raise ParameterError(
+            f"music_seconds must be between {MIN_MUSIC_SECONDS:g} and {MAX_MUSIC_SECONDS:g} s, got {music_seconds:g}"
+        )
     max_seed = 2**32 - 1 - max(MODELS)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= max_seed:
         raise ParameterError(f"seed must be an integer in 0..{max_seed}, got {seed!r}")
     if out.exists() and not out.is_dir():
         raise ParameterError(f"output folder {out} exists and is not a folder; choose another path")
-    out.mkdir(parents=True, exist_ok=True)
-    summary = DemoSummary(out=out)
-    report = progress or (lambda *_: None)
-    gestures_by_model = {}
-    learned = {}
+    # the folder is written as a whole (a temporary folder, swapped in at the end); a failure leaves it as it was
+    with atomic_folder(out, command="ictus demo") as work:
+        summary = DemoSummary(out=out)
+        report = progress or (lambda *_: None)
+        gestures_by_model = {}
+        learned = {}
 
-    steps = len(MODELS)
-    t0 = time.perf_counter()
-    for i, model in enumerate(MODELS):
-        report("simulate + preprocess + learn", i, steps)
-        mdir = out / f"model{model}"
-        mdir.mkdir(exist_ok=True)
-        sim = simulate(model=model, subject=1, n_bars=n_bars, random_state=seed + model)
-        save_recording(sim.recording, mdir / "recording.npz")
-        trajectory_to_csv(
-            mdir / "truth.csv", sim.truth.t, sim.truth.template, ("pos_x", "pos_y", "vel_x", "vel_y")
+        steps = len(MODELS)
+        t0 = time.perf_counter()
+        for i, model in enumerate(MODELS):
+            report("simulate + preprocess + learn", i, steps)
+            mdir = work / f"model{model}"
+            mdir.mkdir(exist_ok=True)
+            sim = simulate(model=model, subject=1, n_bars=n_bars, random_state=seed + model)
+            save_recording(sim.recording, mdir / "recording.npz")
+            trajectory_to_csv(
+                mdir / "truth.csv", sim.truth.t, sim.truth.template, ("pos_x", "pos_y", "vel_x", "vel_y")
+            )
+            gestures = preprocess(sim.recording)
+            save_gestures(gestures, mdir / "gestures.npz")
+            plot_gestures(gestures, mdir / "gestures.png")
+            t_fit = time.perf_counter()
+            est = KeypointGeneraliser(random_state=seed).fit(gestures)
+            fit_s = time.perf_counter() - t_fit
+            est.gesture_.save(mdir / "gesture.json")
+            write_report(est, gestures, mdir / "report")
+            gestures_by_model[model] = gestures
+            learned[model] = est
+            import numpy as np
+
+            t = sim.truth.t
+            est_values = np.concatenate([est.gesture_.position(t), est.gesture_.velocity(t)], axis=1)
+            rmse = float(
+                np.sqrt(np.mean(np.sum((est_values[:, :2] - sim.truth.template[:, :2]) ** 2, axis=1)))
+            )
+            summary.models[model] = {
+                "cycles": gestures.n_cycles,
+                "shape": list(gestures.shape),
+                "n_states": int(est.n_states_),
+                "fit_seconds": round(fit_s, 4),
+                "position_rmse_vs_truth_m": round(rmse, 5),
+            }
+        report("simulate + preprocess + learn", steps, steps)
+        montage({m: learned[m] for m in MODELS}, work / "fig10_montage.png")
+        summary.seconds["models"] = round(time.perf_counter() - t0, 2)
+
+        t1 = time.perf_counter()
+        summary.music = _conduct_demo_music(
+            work, learned, seed=seed, music_seconds=music_seconds, video=video, html=html, progress=progress
         )
-        gestures = preprocess(sim.recording)
-        save_gestures(gestures, mdir / "gestures.npz")
-        plot_gestures(gestures, mdir / "gestures.png")
-        t_fit = time.perf_counter()
-        est = KeypointGeneraliser(random_state=seed).fit(gestures)
-        fit_s = time.perf_counter() - t_fit
-        est.gesture_.save(mdir / "gesture.json")
-        write_report(est, gestures, mdir / "report")
-        gestures_by_model[model] = gestures
-        learned[model] = est
-        import numpy as np
-
-        t = sim.truth.t
-        est_values = np.concatenate([est.gesture_.position(t), est.gesture_.velocity(t)], axis=1)
-        rmse = float(np.sqrt(np.mean(np.sum((est_values[:, :2] - sim.truth.template[:, :2]) ** 2, axis=1))))
-        summary.models[model] = {
-            "cycles": gestures.n_cycles,
-            "shape": list(gestures.shape),
-            "n_states": int(est.n_states_),
-            "fit_seconds": round(fit_s, 4),
-            "position_rmse_vs_truth_m": round(rmse, 5),
-        }
-    report("simulate + preprocess + learn", steps, steps)
-    montage({m: learned[m] for m in MODELS}, out / "fig10_montage.png")
-    summary.seconds["models"] = round(time.perf_counter() - t0, 2)
-
-    t1 = time.perf_counter()
-    summary.music = _conduct_demo_music(
-        out, learned, seed=seed, music_seconds=music_seconds, video=video, html=html, progress=progress
-    )
-    summary.seconds["music"] = round(time.perf_counter() - t1, 2)
-    summary.files = [str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()]
-    with atomic_open(out / "summary.json", "w") as fh:
-        json.dump(summary.to_dict(), fh, indent=1)
+        summary.seconds["music"] = round(time.perf_counter() - t1, 2)
+        summary.files = [str(p.relative_to(work)) for p in work.rglob("*") if p.is_file()]
+        with atomic_open(work / "summary.json", "w") as fh:
+            json.dump(summary.to_dict(), fh, indent=1)
     return summary
 
 

@@ -6,11 +6,11 @@ Each check raises :class:`~ictus.errors.FormatError` naming the file, the line a
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 
 from ictus.errors import FormatError
+from ictus.io.inputs import require_file
 
 _MISSING = {"", "nan", "-nan", "null", "none", "na", "n/a"}
 
@@ -22,9 +22,7 @@ def at(source: str | os.PathLike, line: int | None = None) -> str:
 
 def read_text(path: str | os.PathLike, *, what: str) -> str:
     """The whole text of ``path`` (UTF-8, BOM allowed), refusing missing, empty and binary files."""
-    path = Path(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: no such file")
+    path = require_file(path)
     raw = path.read_bytes()
     if not raw.strip():
         raise FormatError(f"{path}: the file is empty; expected a {what}")

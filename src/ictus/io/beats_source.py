@@ -15,6 +15,7 @@ import numpy as np
 
 from ictus._validate import positive_int
 from ictus.errors import DataError, FormatError, ParameterError
+from ictus.io.inputs import require_file
 
 logger = logging.getLogger(__name__)
 
@@ -44,9 +45,7 @@ def beats_from_file(path: str | os.PathLike, *, meter: int = 4) -> np.ndarray:
     FormatError
         Not a readable beat file (the message names the line).
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: no such beat file")
+    path = require_file(path, "beat file")
     from ictus.music.beatfile import read_beats
 
     beats = read_beats(path, meter=meter)

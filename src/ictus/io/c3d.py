@@ -15,6 +15,7 @@ import numpy as np
 
 from ictus.errors import FormatError
 from ictus.io.atomic import atomic_path
+from ictus.io.inputs import require_file
 from ictus.io.take import Take, canonical_unit, parse_up, unit_scale, up_metadata
 
 logger = logging.getLogger(__name__)
@@ -95,10 +96,8 @@ def read_c3d(path: str | os.PathLike, *, unit: str | None = None) -> Take:
         exactly at a frame boundary (like the shared ``Optotrak.c3d``: 29 of the 1149 frames its header
         announces) is read with a logged warning and ``metadata["truncated"]`` saying so.
     """
-    path = Path(path)
+    path = require_file(path)
     source = str(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: no such file")
     if path.stat().st_size < 512 or not _is_c3d(path):
         raise FormatError(f"{path}: not a C3D file (the header block's second byte must be 0x50)")
     truncated = _check_size(path)

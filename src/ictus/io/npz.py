@@ -16,6 +16,7 @@ import numpy as np
 from ictus.data import Gestures, Recording
 from ictus.errors import DataError, FormatError
 from ictus.io.atomic import atomic_path
+from ictus.io.inputs import require_file
 from ictus.io.jsonfile import json_default
 
 RECORDING_FORMAT = "ictus.recording"
@@ -47,9 +48,7 @@ def read_npz(
 
     Returns ``(format, arrays)``. Never unpickles: object arrays make the file invalid.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: " + ("is a folder; give a file" if path.is_dir() else "no such file"))
+    path = require_file(path)
     if not zipfile.is_zipfile(path):
         raise FormatError(f"{path}: not a readable .npz file (not a zip archive)")
     try:

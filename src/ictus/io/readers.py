@@ -16,6 +16,7 @@ import numpy as np
 
 from ictus.data import Recording
 from ictus.errors import DataError, FormatError, ParameterError
+from ictus.io.inputs import require_file
 from ictus.io.npz import load_recording, read_npz, recording_from_arrays
 from ictus.io.take import Take
 
@@ -38,9 +39,7 @@ def detect_format(path: str | os.PathLike) -> str:
     FormatError
         Missing, empty or unrecognised file.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: " + ("is a folder; give a file" if path.is_dir() else "no such file"))
+    path = require_file(path)
     with open(path, "rb") as fh:
         head = fh.read(512)
     if not head.strip():

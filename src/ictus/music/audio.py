@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ictus.errors import DataError, FormatError, ParameterError
+from ictus.io.inputs import require_file
 
 logger = logging.getLogger(__name__)
 
@@ -76,10 +77,8 @@ def load_audio(
 
     Raises
     ------
-    FileNotFoundError
-        If ``path`` does not exist.
     FormatError
-        If the file is not audio, is truncated or corrupt, or its format is not supported.
+        If ``path`` does not exist or is not a regular file, or the file is not audio, is truncated or corrupt, or its format is not supported.
     DataError
         If the audio is silent (peak below -80 dBFS), shorter than ``min_duration``, or contains NaN/inf.
     ParameterError
@@ -97,10 +96,7 @@ def load_audio(
     path = Path(path)
     if sr is not None and (isinstance(sr, bool) or not isinstance(sr, int | np.integer) or sr <= 0):
         raise ParameterError(f"sr must be a positive integer sampling rate in Hz or None, got {sr!r}")
-    if not path.exists():
-        raise FileNotFoundError(2, "No such file or directory", str(path))
-    if path.is_dir():
-        raise IsADirectoryError(21, "Is a directory", str(path))
+    require_file(path, "audio file")  # also refuses a FIFO, which would block the decoder for ever
     try:
         data, file_sr = sf.read(str(path), dtype="float32", always_2d=True)
     except (sf.LibsndfileError, RuntimeError, TypeError, ValueError) as exc:

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ictus.errors import FormatError
+from ictus.io.inputs import require_file
 from ictus.music.types import Beats
 
 _SPLIT = re.compile(r"[\s,;]+")
@@ -38,10 +39,8 @@ def read_beats(path: str | os.PathLike, *, meter: int = 4) -> Beats:
 
     Raises
     ------
-    FileNotFoundError
-        If the file does not exist.
     FormatError
-        If a line is not numeric, times are not strictly increasing, some lines have a ``beat_in_bar`` and
+        If the file does not exist or is not a regular file, a line is not numeric, times are not strictly increasing, some lines have a ``beat_in_bar`` and
         others not, a ``beat_in_bar`` is not a positive integer, or the file holds no beat.
 
     Examples
@@ -51,7 +50,7 @@ def read_beats(path: str | os.PathLike, *, meter: int = 4) -> Beats:
     >>> beats.times.tolist(), beats.beat_in_bar.tolist()
     ([0.0913, 0.7997, 1.4806, 2.1478], [1, 2, 3, 4])
     """
-    path = Path(path)
+    path = require_file(path, "beat file")
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
