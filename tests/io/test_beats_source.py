@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 
@@ -79,12 +77,11 @@ def test_bad_beat_file(tmp_path):
         resolve_beats(duration=10.0, beats=tmp_path / "none.txt")
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("ictus.music.beats") is None, reason="ictus.music.beats not written yet"
-)
 @pytest.mark.slow
 def test_metronome_audio_track(tmp_path):
     import soundfile as sf
+
+    from ictus.music.metronome import beats_from_audio
 
     sr = 22050
     y = np.zeros(int(12.2 * sr), dtype=np.float32)
@@ -95,7 +92,9 @@ def test_metronome_audio_track(tmp_path):
         y[i : i + click.size] += 0.8 * click
     path = tmp_path / "metronome.wav"
     sf.write(path, y, sr)
-    got = resolve_beats(duration=12.0, beats=path)
+    with pytest.raises(ParameterError, match="needs the beat tracker"):
+        resolve_beats(duration=12.0, beats=path)  # io alone does not track beats
+    got = resolve_beats(duration=12.0, beats=path, beat_detector=beats_from_audio)
     assert got.origin == "audio"
     assert got.times.size >= 13
     # every detected click within 20 ms of a true one

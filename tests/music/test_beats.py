@@ -7,8 +7,9 @@ import pytest
 import soundfile as sf
 
 from ictus.errors import DataError, ParameterError, QualityWarning
-from ictus.music.beats import onset_envelope, track_beats
+from ictus.music.beats import track_beats
 from ictus.music.evaluate import evaluate_beats, octave_ratio
+from ictus.music.features import onset_envelope
 from ictus.music.synth import synthesise_demo, synthesise_glide
 
 
@@ -279,7 +280,7 @@ def test_cli_scores_a_short_clip_on_all_its_beats(shared_data, capsys):
 def test_numpy_front_end_matches_librosa():
     import librosa
 
-    from ictus.music.beats import chroma_filters, mel_filters, spectral_features
+    from ictus.music.features import chroma_filters, mel_filters, spectral_features
 
     np.testing.assert_allclose(mel_filters(), librosa.filters.mel(sr=22050, n_fft=1024, n_mels=64), atol=1e-8)
     np.testing.assert_allclose(chroma_filters(), librosa.filters.chroma(sr=22050, n_fft=1024), atol=1e-7)
@@ -295,7 +296,7 @@ def test_numpy_front_end_matches_librosa():
 
 
 def test_tempo_sections_cut_at_jumps_and_fast_glides_only():
-    from ictus.music.beats import tempo_sections
+    from ictus.music.octave import tempo_sections
 
     times = np.arange(80) * 0.5  # 40 s of 0.5-s windows, a beat every 0.5 s
     steady = np.full(80, 40)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ictus.errors import DataError, ParameterError
-from ictus.music.beats import spectral_features
 from ictus.music.downbeat import assign_bars, downbeat_accuracy, estimate_downbeat_phase
+from ictus.music.features import spectral_features
 from ictus.music.synth import synthesise_demo
 from ictus.music.types import Beats
 

@@ -100,7 +100,14 @@ def register(app: typer.Typer) -> None:
             "first_beat": first_beat,
             "unit": unit,
         }
-        rec = read_recording(recording, meter=meter, **{k: v for k, v in options.items() if v is not None})
+        from ictus.music.metronome import beats_from_audio
+
+        rec = read_recording(
+            recording,
+            meter=meter,
+            beat_detector=beats_from_audio,
+            **{k: v for k, v in options.items() if v is not None},
+        )
         con = console()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", QualityWarning)

@@ -1,13 +1,16 @@
 """Metronome beat times for a motion-capture take: from a beat file, from a tempo, or from a recorded click track.
 
 Motion-capture files do not store the metronome, so ``ictus preprocess take.csv`` needs one of these
-(``--beats FILE`` — a text file or an audio file —, or ``--bpm`` with ``--first-beat``).
+(``--beats FILE`` — a text file or an audio file —, or ``--bpm`` with ``--first-beat``). Clicks in an audio
+file are found by a detector the caller passes (:func:`ictus.music.metronome.beats_from_audio`), so that
+``io`` never imports the music side.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +25,9 @@ logger = logging.getLogger(__name__)
 MAX_BPM = 1000.0
 MIN_BPM = 1.0
 AUDIO_SUFFIXES = (".wav", ".flac", ".ogg", ".mp3", ".aif", ".aiff")
+
+#: ``detector(path, meter)`` → beat times (s) of the clicks in a recorded metronome track.
+BeatDetector = Callable[[Path, int], np.ndarray]
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,12 +53,12 @@ def beats_from_file(path: str | os.PathLike, *, meter: int = 4) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise FormatError(f"{path}: no such beat file")
-    from ictus.music.beatfile import read_beats
+    from ictus.io.beatfile import read_beat_file
 
-    beats = read_beats(path, meter=meter)
-    times = np.asarray(beats.times, dtype=np.float64)
-    if beats.metadata.get("has_beat_in_bar"):
-        downbeats = np.flatnonzero(beats.beat_in_bar == 1)
+    table = read_beat_file(path)
+    times = np.asarray(table.times, dtype=np.float64)
+    if table.beat_in_bar is not None:
+        downbeats = np.flatnonzero(table.beat_in_bar == 1)
         if downbeats.size == 0:
             raise FormatError(f"{path}: no beat is numbered 1 (a downbeat); cannot find the bar lines")
         times = times[downbeats[0] :]
@@ -87,31 +93,6 @@ def beats_from_bpm(bpm: float, *, duration: float, first_beat: float = 0.0) -> n
     return first_beat + np.arange(max(n, 0)) * period
 
 
-def beats_from_audio(path: str | os.PathLike, *, meter: int = 4) -> np.ndarray:
-    """Beat times detected in a recorded metronome track (audio on the take's clock).
-
-    The first detected click is taken as a downbeat (a metronome starts on a bar line). Uses :func:`ictus.music.audio.load_audio` and :func:`ictus.music.beats.track_beats`.
-
-    Raises
-    ------
-    ParameterError
-        If ictus's beat tracker is not available in this installation.
-    FormatError, DataError
-        Unreadable, silent or too short audio.
-    """
-    try:
-        from ictus.music.audio import load_audio
-        from ictus.music.beats import track_beats
-    except ImportError as exc:
-        raise ParameterError(
-            f"{path}: detecting beats in audio needs ictus.music.beats ({exc}); pass a beat text file or --bpm"
-        ) from None
-    audio = load_audio(path)
-    # a metronome starts on a bar line: the first click is beat 1, whatever the tracker thinks of the phase
-    beats = track_beats(y=audio.y, sr=audio.sr, meter=meter)
-    return np.asarray(beats.times, dtype=np.float64)
-
-
 def resolve_beats(
     *,
     duration: float,
@@ -120,6 +101,7 @@ def resolve_beats(
     first_beat: float | None = None,
     meter: int = 4,
     source: str = "take",
+    beat_detector: BeatDetector | None = None,
 ) -> BeatSource:
     """Beat times for a take of ``duration`` seconds from exactly one of ``beats`` (file) or ``bpm``.
 
@@ -138,11 +120,15 @@ def resolve_beats(
         Beats per bar.
     source : str
         The take's file name, for messages.
+    beat_detector : callable(path, meter) -> array, optional
+        Finds the clicks in an audio ``beats`` file (``ictus.music.metronome.beats_from_audio``, which the CLI
+        passes; ``io`` does not import the music side itself).
 
     Raises
     ------
     ParameterError
-        Neither or both of ``beats`` and ``bpm``, ``first_beat`` without ``bpm``, a bad tempo.
+        Neither or both of ``beats`` and ``bpm``, ``first_beat`` without ``bpm``, a bad tempo, an audio
+        ``beats`` file without a ``beat_detector``.
     DataError
         Fewer than 3 whole bars of beats inside the take.
     """
@@ -160,7 +146,12 @@ def resolve_beats(
         times = beats_from_bpm(bpm, duration=duration, first_beat=first_beat or 0.0)
         origin, description = "bpm", f"{float(bpm):g} BPM from {float(first_beat or 0.0):g} s"
     elif Path(beats).suffix.lower() in AUDIO_SUFFIXES:
-        times = beats_from_audio(beats, meter=meter)
+        if beat_detector is None:
+            raise ParameterError(
+                f"{beats} is an audio file: finding its clicks needs the beat tracker; pass "
+                "beat_detector=ictus.music.metronome.beats_from_audio (the ictus CLI does), or a beat text file"
+            )
+        times = np.asarray(beat_detector(Path(beats), meter), dtype=np.float64)
         origin, description = "audio", f"detected in {beats}"
     else:
         times = beats_from_file(beats, meter=meter)

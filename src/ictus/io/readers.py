@@ -11,6 +11,7 @@ import logging
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,6 +19,9 @@ from ictus.data import Recording
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.npz import load_recording, read_npz, recording_from_arrays
 from ictus.io.take import Take
+
+if TYPE_CHECKING:
+    from ictus.io.beats_source import BeatDetector
 
 logger = logging.getLogger(__name__)
 
@@ -163,6 +167,7 @@ def recording_from_take(
     bpm: float | None = None,
     first_beat: float | None = None,
     meter: int = 4,
+    beat_detector: BeatDetector | None = None,
 ) -> Recording:
     """Build a :class:`Recording` from a take: pick the hand and chest markers, attach the metronome beats.
 
@@ -186,6 +191,7 @@ def recording_from_take(
         first_beat=first_beat,
         meter=meter,
         source=take.source,
+        beat_detector=beat_detector,
     )
     hand_xyz = take.markers(selection.hand)
     chest_xyz = take.markers(selection.chest)
@@ -237,6 +243,7 @@ def read_recording(
     first_beat: float | None = None,
     meter: int | None = None,
     unit: str | None = None,
+    beat_detector: BeatDetector | None = None,
 ) -> Recording:
     """Read ``path`` into a :class:`Recording`.
 
@@ -255,6 +262,8 @@ def read_recording(
         Beats per bar; default: an ``.npz`` recording's own meter, else 4.
     unit : str, optional
         Override the file's length unit (``mm``, ``cm``, ``m``).
+    beat_detector : callable(path, meter) -> array, optional
+        Finds the clicks when ``beats`` is an audio file (:func:`ictus.music.metronome.beats_from_audio`).
 
     Returns
     -------
@@ -306,6 +315,7 @@ def read_recording(
             first_beat=first_beat,
             meter=meter,
             source=str(path),
+            beat_detector=beat_detector,
         )
         return Recording(
             hand=recording.hand,
@@ -327,5 +337,6 @@ def read_recording(
         take.sample_rate,
     )
     return recording_from_take(
-        take, hand=hand, chest=chest, beats=beats, bpm=bpm, first_beat=first_beat, meter=meter
-    )
+        take, hand=hand, chest=chest, beats=beats, bpm=bpm, first_beat=first_beat, meter=meter,
+        beat_detector=beat_detector,
+    )  # fmt: skip

@@ -1,21 +1,15 @@
-"""Read and write beat files: one time per line, or ``time beat_in_bar`` as in ``.beats`` files.
-
-``#`` starts a comment (whole line or trailing); blank lines are skipped; columns may be separated by tabs,
-spaces or commas. Writing is atomic and uses ``time<TAB>beat_in_bar`` lines.
-"""
+"""Beat files as :class:`~ictus.music.types.Beats`: read with :func:`ictus.io.beatfile.read_beat_file` and
+numbered in the bar, written as ``time<TAB>beat_in_bar`` lines."""
 
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
 
 import numpy as np
 
-from ictus.errors import FormatError
+from ictus.io.beatfile import read_beat_file, write_beat_file
 from ictus.music.types import Beats
-
-_SPLIT = re.compile(r"[\s,;]+")
 
 
 def read_beats(path: str | os.PathLike, *, meter: int = 4) -> Beats:
@@ -25,7 +19,7 @@ def read_beats(path: str | os.PathLike, *, meter: int = 4) -> Beats:
     ----------
     path : str or path-like
         Text file with one beat per line: ``time`` in seconds, optionally followed by ``beat_in_bar``
-        (1 = downbeat). Extra columns are ignored; ``#`` comments and blank lines are allowed.
+        (1 = downbeat); see :func:`ictus.io.beatfile.read_beat_file`.
     meter : int
         Beats per bar. Used to number the beats when the file has no ``beat_in_bar`` column (the first beat
         is taken as a downbeat); when the file has one, the meter becomes the largest ``beat_in_bar`` found if
@@ -38,11 +32,8 @@ def read_beats(path: str | os.PathLike, *, meter: int = 4) -> Beats:
 
     Raises
     ------
-    FileNotFoundError
-        If the file does not exist.
-    FormatError
-        If a line is not numeric, times are not strictly increasing, some lines have a ``beat_in_bar`` and
-        others not, a ``beat_in_bar`` is not a positive integer, or the file holds no beat.
+    FileNotFoundError, FormatError
+        As :func:`ictus.io.beatfile.read_beat_file`.
 
     Examples
     --------
@@ -51,95 +42,22 @@ def read_beats(path: str | os.PathLike, *, meter: int = 4) -> Beats:
     >>> beats.times.tolist(), beats.beat_in_bar.tolist()
     ([0.0913, 0.7997, 1.4806, 2.1478], [1, 2, 3, 4])
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise FormatError(f"{path} is not a text beat file (not UTF-8); give one time per line") from None
-    times: list[float] = []
-    labels: list[float | None] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].strip()
-        if not line:
-            continue
-        fields = [f for f in _SPLIT.split(line) if f]
-        try:
-            values = [float(f) for f in fields[:2]]
-        except ValueError:
-            raise FormatError(
-                f"{path} line {lineno}: {raw.strip()!r} is not 'time [beat_in_bar]'; "
-                "write one time in seconds per line"
-            ) from None
-        if not np.isfinite(values).all():
-            raise FormatError(f"{path} line {lineno}: {raw.strip()!r} is not finite")
-        times.append(values[0])
-        labels.append(values[1] if len(values) > 1 else None)
-    if not times:
-        raise FormatError(f"{path} holds no beat times; write one time in seconds per line")
-    t = np.asarray(times)
-    if (t < 0).any():
-        i = int(np.argmax(t < 0))
-        raise FormatError(
-            f"{path}: beat {i + 1} has negative time {t[i]:g} s; times are seconds from the start"
-        )
-    steps = np.diff(t)
-    if (steps <= 0).any():
-        i = int(np.argmax(steps <= 0))
-        raise FormatError(
-            f"{path}: beat times must increase; beat {i + 2} ({t[i + 1]:g} s) does not follow beat {i + 1} "
-            f"({t[i]:g} s)"
-        )
-    has = [lab is not None for lab in labels]
-    if any(has) and not all(has):
-        i = has.index(not has[0])
-        raise FormatError(
-            f"{path}: some lines have a beat_in_bar column and others not (beat {i + 1}); use one layout"
-        )
-    if all(has):
-        lab = np.asarray(labels, dtype=float)
-        if (lab != np.round(lab)).any() or (lab < 1).any():
-            i = int(np.argmax((lab != np.round(lab)) | (lab < 1)))
-            raise FormatError(
-                f"{path}: beat_in_bar of beat {i + 1} is {lab[i]:g}; it must be an integer >= 1 (1 = downbeat)"
-            )
-        bib = lab.astype(np.int64)
+    table = read_beat_file(path)
+    if table.beat_in_bar is not None:
+        bib = table.beat_in_bar
         meter = max(int(meter), int(bib.max()))
     else:
-        bib = np.arange(t.size, dtype=np.int64) % int(meter) + 1
+        bib = np.arange(table.times.size, dtype=np.int64) % int(meter) + 1
     return Beats(
-        times=t,
+        times=table.times,
         beat_in_bar=bib,
         meter=meter,
         confidence=1.0,
         source="file",
-        metadata={"path": str(path), "has_beat_in_bar": bool(all(has))},
+        metadata={"path": str(table.path), "has_beat_in_bar": table.beat_in_bar is not None},
     )
 
 
 def write_beats(path: str | os.PathLike, beats: Beats, *, header: str | None = None) -> Path:
-    """Write ``beats`` atomically as ``time<TAB>beat_in_bar`` lines (times in seconds, 6 decimals).
-
-    Parameters
-    ----------
-    path : str or path-like
-        Output file; its folder is created if needed.
-    beats : Beats
-        The beats to write.
-    header : str, optional
-        Written first as ``#`` comment lines.
-
-    Returns
-    -------
-    Path
-        The written file; :func:`read_beats` reads it back to the same times (to 1 µs) and labels.
-    """
-    from ictus.io.atomic import atomic_open
-
-    path = Path(path)
-    with atomic_open(path, "w") as fh:
-        if header:
-            for line in header.splitlines():
-                fh.write(f"# {line}\n")
-        for time, label in zip(beats.times, beats.beat_in_bar, strict=True):
-            fh.write(f"{time:.6f}\t{int(label)}\n")
-    return path
+    """Write ``beats`` atomically as ``time<TAB>beat_in_bar`` lines (:func:`ictus.io.beatfile.write_beat_file`)."""
+    return write_beat_file(path, beats.times, beats.beat_in_bar, header=header)

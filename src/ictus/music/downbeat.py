@@ -13,6 +13,7 @@ import numpy as np
 
 from ictus._validate import positive_int
 from ictus.errors import DataError, ParameterError
+from ictus.music.features import SpectralFeatures, spectral_features
 
 
 def assign_bars(n_beats: int, *, meter: int, phase: int) -> np.ndarray:
@@ -46,7 +47,7 @@ def _zscore(v: np.ndarray) -> np.ndarray:
     return (v - v.mean()) / s if s > 0 else np.zeros_like(v)
 
 
-def downbeat_scores(times: np.ndarray, *, features, meter: int) -> np.ndarray:
+def downbeat_scores(times: np.ndarray, *, features: SpectralFeatures, meter: int) -> np.ndarray:
     """Score of each bar phase: low-band onset and harmonic change at its beats, plus bar-to-bar chord change.
 
     ``score[p] = mean_{i ≡ p} (z(low_i) + z(change_i)) + z_p(bar change)``, where ``low_i`` is the sub-200 Hz
@@ -58,7 +59,7 @@ def downbeat_scores(times: np.ndarray, *, features, meter: int) -> np.ndarray:
     times : array, shape (n_beats,)
         Beat times in seconds.
     features : SpectralFeatures
-        From :func:`ictus.music.beats.spectral_features`.
+        From :func:`ictus.music.features.spectral_features`.
     meter : int
         Beats per bar.
 
@@ -116,7 +117,9 @@ def _bar_change_scores(frames: np.ndarray, chroma: np.ndarray, meter: int) -> np
     return (values - mean) / spread
 
 
-def estimate_downbeat_phase(times: np.ndarray, *, features=None, y=None, sr=None, meter: int = 4) -> int:
+def estimate_downbeat_phase(
+    times: np.ndarray, *, features: SpectralFeatures | None = None, y=None, sr=None, meter: int = 4
+) -> int:
     """Estimate which beat (index mod ``meter``) is the downbeat.
 
     Parameters
@@ -155,8 +158,6 @@ def estimate_downbeat_phase(times: np.ndarray, *, features=None, y=None, sr=None
     if features is None:
         if y is None or sr is None:
             raise ParameterError("estimate_downbeat_phase needs features or audio (y and sr)")
-        from ictus.music.beats import spectral_features
-
         features = spectral_features(np.asarray(y, dtype=np.float32), int(sr))
     return int(np.argmax(downbeat_scores(times, features=features, meter=meter)))
 

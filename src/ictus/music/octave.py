@@ -1,0 +1,287 @@
+"""The tempo octave: which metrical level of the tracked pulse is the beat a conductor beats.
+
+The Viterbi tempo path (:mod:`ictus.music.tempo`) settles most of the level; this module checks it on the
+beats themselves (docs/beats.md, step 4): subdivisions as strong as the beats make the faster level the beat,
+every other beat weak makes the slower level the beat, and a piece whose path jumps is decided section by
+section with a hysteresis, so that a section leaves the whole piece's level only on clear evidence.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ictus.music.dp import dp_beats, period_frames, strength_at
+from ictus.music.tempo import TempoSalience, refine_path
+
+logger = logging.getLogger(__name__)
+
+#: Subdivisions whose onsets are at least this fraction of the beats' own make the faster level the beat.
+DOUBLE_THRESHOLD = 0.9
+#: Every other beat weaker than this fraction of the others makes the slower level the beat.
+HALVE_THRESHOLD = 0.6
+#: Weak beats this many times above the 90th percentile of the onsets between beats (accented metronome:
+#: about 9; real music: 1–4; clean synthesised music: over 20) …
+STANDOUT_THRESHOLD = 5.0
+#: … whose per-band onset spectrum matches the strong beats' this closely (cosine; same click: 0.98, hi-hat
+#: off-beats against kick/snare beats: 0.87) are beats in their own right, not subdivisions.
+TIMBRE_THRESHOLD = 0.95
+#: The octave check needs at least this many beats (a short clip keeps the Viterbi path's level).
+MIN_PARITY_BEATS = 8
+#: Sections between sudden tempo jumps get their own octave check when they hold at least this many beats.
+MIN_SECTION_BEATS = 16
+#: … and leave the whole piece's octave level only when their parity ratio clears the threshold by this much.
+SECTION_MARGIN = 0.1
+
+
+def parity_ratio(onset: np.ndarray, frames: np.ndarray) -> tuple[float, int, float]:
+    """Alternate-beat statistics of a beat sequence.
+
+    Returns ``(ratio, strong, standout)``: weaker / stronger median onset strength of the two parities (NaN
+    if there are too few beats), the stronger parity (0 or 1), and the weaker parity's median strength over
+    the 90th percentile of the onset envelope between beats (large when even the weak beats are isolated,
+    clear events, as in an accented metronome; about 1–3 for subdivisions in real music).
+    """
+    s = strength_at(onset, frames)
+    if s.size < MIN_PARITY_BEATS:
+        return float("nan"), 0, float("nan")
+    a, b = float(np.median(s[0::2])), float(np.median(s[1::2]))
+    strong = 0 if a >= b else 1
+    between = np.ones(onset.size, dtype=bool)
+    for d in range(-2, 3):
+        between[np.clip(frames + d, 0, onset.size - 1)] = False
+    background = float(np.percentile(onset[between], 90)) if between.any() else 0.0
+    standout = min(a, b) / background if background > 0 else float("inf")
+    return (min(a, b) / max(a, b) if max(a, b) > 0 else 1.0), strong, standout
+
+
+def parity_timbre(band_flux: np.ndarray | None, onset: np.ndarray, frames: np.ndarray) -> float:
+    """Cosine similarity of the mean per-band onset spectra of the two beat parities (1 = same sound).
+
+    1.0 when no band flux is available (an onset envelope was given instead of audio).
+    """
+    if band_flux is None or frames.size < 2:
+        return 1.0
+    n = min(onset.size, band_flux.shape[1])
+    lo = np.clip(frames - 1, 0, n - 1)
+    window = np.stack([onset[np.clip(lo + d, 0, n - 1)] for d in range(3)])
+    peak = np.clip(lo + np.argmax(window, axis=0), 0, n - 1)  # the strongest frame within ±1 of each beat
+    a = band_flux[:, peak[0::2]].mean(axis=1)
+    b = band_flux[:, peak[1::2]].mean(axis=1)
+    denom = float(np.linalg.norm(a) * np.linalg.norm(b))
+    return float(a @ b) / denom if denom > 0 else 1.0
+
+
+def bins_per_octave(sal: TempoSalience) -> float:
+    return 1.0 / np.log2(sal.bpm[1] / sal.bpm[0]) if sal.bpm.size > 1 else 36.0
+
+
+def tempo_sections(
+    path: np.ndarray,
+    times: np.ndarray,
+    beat_times: np.ndarray,
+    *,
+    bins_per_octave: float,
+    jump_octaves: float = 0.15,
+    glide_octaves: float = 0.18,
+    min_beats: int = MIN_SECTION_BEATS,
+) -> list[tuple[float, float]]:
+    """Split a piece at the tempo path's sudden jumps into sections of at least ``min_beats`` beats.
+
+    Parameters
+    ----------
+    path : array of int, shape (n_windows,)
+        Viterbi tempo path (indices into a log-tempo grid of ``bins_per_octave``).
+    times : array, shape (n_windows,)
+        Window times in seconds.
+    beat_times : array, shape (n_beats,)
+        Beats tracked along the path (s), to count each section's beats.
+    bins_per_octave : float
+        Resolution of the tempo grid.
+    jump_octaves : float
+        A step of the path by at least this much between two windows (0.5 s apart) is a jump (gradual
+        changes such as the 90↔140 BPM glide move by under 0.03 octave per window).
+    min_beats : int
+        A section with fewer beats is merged into the previous one (or, for the first, into the next).
+
+    Returns
+    -------
+    list of (start_s, end_s)
+        Consecutive sections covering ``[-inf, inf)``; a single section when the path does not jump.
+    """
+    jumps = np.flatnonzero(np.abs(np.diff(path)) >= jump_octaves * bins_per_octave) + 1
+    cuts = [float(times[j]) - 0.25 for j in jumps]  # halfway between the two windows
+    # a fast glide between two tempi (the path often glides through a subito change over a few windows)
+    lag = 8
+    if path.size > lag:
+        steep = np.abs(path[lag:] - path[:-lag]) >= glide_octaves * bins_per_octave
+        runs = np.flatnonzero(np.diff(np.concatenate([[0], steep.astype(int), [0]])))
+        for a, b in zip(runs[0::2], runs[1::2], strict=True):
+            mid = (a + b - 1) // 2 + lag // 2  # centre of the steep stretch
+            cut = float(times[min(mid, times.size - 1)])
+            if not any(abs(cut - c) < 2.0 for c in cuts):  # a jump nearby already cuts there
+                cuts.append(cut)
+        cuts = sorted(cuts)
+    edges = [-np.inf, *cuts, np.inf]
+    merged = [edges[0]]
+    for k in range(1, len(edges) - 1):
+        n_prev = int(np.sum((beat_times >= merged[-1]) & (beat_times < edges[k])))
+        if n_prev >= min_beats:
+            merged.append(edges[k])
+    if len(merged) > 1 and np.sum(beat_times >= merged[-1]) < min_beats:
+        merged.pop()  # the last section is too short: join it to the one before
+    merged.append(np.inf)
+    return list(itertools.pairwise(merged))
+
+
+def octave_choice(
+    onset: np.ndarray,
+    frames: np.ndarray,
+    fast: np.ndarray | None,
+    can_halve: bool,
+    band_flux: np.ndarray | None,
+    *,
+    prefer: str | None = None,
+) -> tuple[str, int, dict[str, float]]:
+    """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity,
+    evidence)``.
+
+    Subdivisions (``fast``: beats tracked at twice the path) as strong as the beats make the faster level the
+    beat; every other beat weak makes the slower level the beat (keeping ``parity``), unless the weak beats
+    are clear events that sound like the strong ones (an accented metronome). With ``prefer`` (the whole
+    piece's choice, for one section of it) the thresholds have a hysteresis of :data:`SECTION_MARGIN`:
+    a section leaves the preferred level only on clear evidence. ``evidence`` holds the measured ratios
+    (``double_ratio``: weaker/stronger parity at twice the tempo; ``parity_ratio``, ``standout``, ``timbre``
+    at the path's tempo; absent when not measured).
+    """
+    h = SECTION_MARGIN if prefer is not None else 0.0
+    evidence: dict[str, float] = {}
+    if fast is not None:
+        ratio, _, _ = parity_ratio(onset, fast)
+        evidence["double_ratio"] = ratio
+        if ratio >= DOUBLE_THRESHOLD - (h if prefer == "doubled" else 0.0):
+            return "doubled", 0, evidence
+    if can_halve:
+        ratio, strong, standout = parity_ratio(onset, frames)
+        timbre = parity_timbre(band_flux, onset, frames)
+        evidence.update(parity_ratio=ratio, standout=standout, timbre=timbre)
+        metronome = standout >= STANDOUT_THRESHOLD and timbre >= TIMBRE_THRESHOLD
+        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome:
+            return "halved", strong, evidence
+    return "path", 0, evidence
+
+
+@dataclass(frozen=True, eq=False)
+class OctaveDecision:
+    """The beat level chosen for a piece, with what it was decided on.
+
+    Parameters
+    ----------
+    frames : array of int, shape (n_beats,)
+        Beat frames at the chosen level.
+    bpm_path : array, shape (n_windows,)
+        Tempo path (BPM) at the chosen level.
+    label : str
+        ``path``, ``doubled``, ``halved``, or one per section joined by ``+`` (``path+halved``) when they differ.
+    sections : list of (start_s, end_s)
+        Sections decided on their own (:func:`tempo_sections`); one section ``(-inf, inf)`` when the path does
+        not jump.
+    choices : list of str
+        The choice of each section.
+    evidence : list of dict
+        The whole piece's measurements first, then each section's (see :func:`octave_choice`).
+    """
+
+    frames: np.ndarray
+    bpm_path: np.ndarray
+    label: str
+    sections: list[tuple[float, float]]
+    choices: list[str]
+    evidence: list[dict[str, float]] = field(default_factory=list)
+
+
+def decide_octave(
+    onset: np.ndarray,
+    sal: TempoSalience,
+    path: np.ndarray,
+    *,
+    band_flux: np.ndarray | None,
+    fps: float,
+    min_bpm: float,
+    max_bpm: float,
+    tightness: float,
+) -> OctaveDecision:
+    """Track beats along the tempo path and choose their octave, section by section where the path jumps.
+
+    Parameters
+    ----------
+    onset : array, shape (n_frames,)
+        Normalised onset envelope.
+    sal : TempoSalience
+        Tempo salience of ``onset``.
+    path : array of int, shape (n_windows,)
+        Viterbi tempo path (indices into ``sal.bpm``).
+    band_flux : array, shape (n_mels, n_frames), optional
+        Per-band flux for the timbre test (``None``: the weak beats are never taken for a metronome's).
+    fps : float
+        Frames per second.
+    min_bpm, max_bpm : float
+        Beat tempo range (BPM): a level outside it is not considered.
+    tightness : float
+        Tempo-consistency weight of the dynamic programme.
+
+    Returns
+    -------
+    OctaveDecision
+    """
+    n = onset.size
+    bpm_path = refine_path(sal, path)
+    frames = dp_beats(onset, period_frames(bpm_path, sal.times, n, fps), tightness=tightness)
+    sections = tempo_sections(path, sal.times, frames / fps, bins_per_octave=bins_per_octave(sal))
+    may_double = bool(np.all(2 * bpm_path <= max_bpm * 1.02))
+    fast = None
+    if may_double or len(sections) > 1:
+        fast_bpm = np.minimum(2 * bpm_path, max_bpm)
+        fast = dp_beats(onset, period_frames(fast_bpm, sal.times, n, fps), tightness=tightness)
+    choice, strong, evidence = octave_choice(
+        onset, frames, fast if may_double else None, bool(np.all(bpm_path / 2 >= min_bpm * 0.98)), band_flux
+    )
+    choices, evidences = [choice], [evidence]
+    if len(sections) > 1:
+        # a subito tempo change can leave one section at the wrong octave (the path takes the nearer octave
+        # of the new tempo): each section between the path's jumps checks its own beats, and keeps the whole
+        # piece's level unless its evidence is clear (hysteresis)
+        factor = np.ones(sal.times.size)
+        choices = []
+        for t0, t1 in sections:
+            f0 = max(0, int(np.floor(t0 * fps))) if np.isfinite(t0) else 0
+            f1 = min(n, int(np.ceil(t1 * fps))) if np.isfinite(t1) else n
+            win = (sal.times >= t0) & (sal.times < t1)
+            sec = frames[(frames >= f0) & (frames < f1)] - f0
+            sec_fast = None
+            if fast is not None and np.all(2 * bpm_path[win] <= max_bpm * 1.02):
+                sec_fast = fast[(fast >= f0) & (fast < f1)] - f0
+            sec_band = band_flux[:, f0:f1] if band_flux is not None else None
+            can_halve = bool(np.all(bpm_path[win] / 2 >= min_bpm * 0.98))
+            sec_choice, _, sec_evidence = octave_choice(
+                onset[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=choice
+            )
+            factor[win] = {"doubled": 2.0, "halved": 0.5}.get(sec_choice, 1.0)
+            choices.append(sec_choice)
+            evidences.append(sec_evidence)
+        logger.debug("octave by section %s: %s", [(round(a, 1), round(b, 1)) for a, b in sections], choices)
+    label = "path"
+    if len(set(choices)) > 1:
+        bpm_path = refine_path(sal, path, scale=factor)  # scaled before smoothing: a clean step at the cut
+        frames = dp_beats(onset, period_frames(bpm_path, sal.times, n, fps), tightness=tightness)
+        label = "+".join(choices)
+    elif choices[0] == "doubled":
+        frames, bpm_path, label = fast, 2 * bpm_path, "doubled"
+    elif choices[0] == "halved":
+        frames, bpm_path, label = frames[strong::2], bpm_path / 2, "halved"
+    return OctaveDecision(
+        frames=frames, bpm_path=bpm_path, label=label, sections=sections, choices=choices, evidence=evidences
+    )
