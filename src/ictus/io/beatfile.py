@@ -46,10 +46,8 @@ def read_beat_file(path: str | os.PathLike) -> BeatTable:
 
     Raises
     ------
-    FileNotFoundError
-        If the file does not exist.
     FormatError
-        If a line is not numeric, times are not strictly increasing, some lines have a ``beat_in_bar`` and
+        If the file does not exist or is not a regular file, a line is not numeric, times are not strictly increasing, some lines have a ``beat_in_bar`` and
         others not, a ``beat_in_bar`` is not a positive integer, or the file holds no beat.
 
     Examples
