@@ -52,13 +52,13 @@ def _fit_times(gestures, repeats: int, seed0: int = 0) -> dict[str, dict[str, fl
     for r in range(repeats):
         est = KeypointGeneraliser(random_state=seed0 + r).fit(gestures)
         for s in STAGES:
-            runs[s].append(est.fit_times_[s])
-            cpu[s].append(est.fit_cpu_times_[s])
+            runs[s].append(est.stage_seconds_[s])
+            cpu[s].append(est.stage_cpu_seconds_[s])
         extra["n_states"].append(est.n_states_)
         extra["hmm_iter"].append(est.hmm_.n_iter)
         extra["dpgmm_iter"].append(est.dpgmm_.n_iter)
         # E-steps run = iterations + 1 (the last one scores the final parameters)
-        extra["hmm_cpu_s_per_iter"].append(est.fit_cpu_times_["hmm"] / (est.hmm_.n_iter + 1))
+        extra["hmm_cpu_s_per_iter"].append(est.stage_cpu_seconds_["hmm"] / (est.hmm_.n_iter + 1))
     out = {
         s: {
             "median_s": float(np.median(v)),

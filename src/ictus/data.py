@@ -225,6 +225,22 @@ class Gestures:
         """Beat instants inside one bar in seconds (paper §4 goal points), shape (meter,)."""
         return np.arange(self.meter) * self.bar_duration / self.meter
 
+    def __len__(self) -> int:
+        """Number of cycles (so scikit-learn's cross-validation can split Gestures over cycles)."""
+        return self.n_cycles
+
+    def __getitem__(self, index: Any) -> Gestures:
+        """The cycles ``index`` (an int array, a slice or a boolean mask over cycles) as Gestures.
+
+        This is what scikit-learn's splitters call (``_safe_indexing``): ``GridSearchCV`` over Gestures
+        trains on some cycles and scores on the others. An int gives a :class:`DataError`: a single cycle is
+        not a set to learn from.
+        """
+        if isinstance(index, int | np.integer):
+            raise DataError("index Gestures with an array or slice of cycles; one cycle is not Gestures")
+        sel = np.arange(self.n_cycles)[index]
+        return self.replace(data=self.data[sel], bars=self.bars[sel])
+
     def replace(self, **changes: Any) -> Gestures:
         """Return a copy with some fields changed (validated again)."""
         fields = {

@@ -23,8 +23,26 @@ class FormatError(IctusError, ValueError):
     """A file is not in the format it claims, is truncated or corrupt, or comes from a newer schema."""
 
 
-class NotFittedError(IctusError, AttributeError):
-    """An estimator was used before :meth:`fit`."""
+def _not_fitted_error() -> type:
+    # scikit-learn's NotFittedError is a base so that `except sklearn.exceptions.NotFittedError` and
+    # `sklearn.utils.validation.check_is_fitted` users catch ictus's too; it is built on first use (PEP 562)
+    # because importing scikit-learn costs ~0.7 s that `ictus --help` and the readers must not pay
+    from sklearn.exceptions import NotFittedError as SkNotFittedError
+
+    class NotFittedError(IctusError, SkNotFittedError):
+        """An estimator was used before :meth:`fit` (also a scikit-learn ``NotFittedError``)."""
+
+    NotFittedError.__module__ = __name__
+    NotFittedError.__qualname__ = "NotFittedError"
+    return NotFittedError
+
+
+def __getattr__(name: str) -> type:
+    if name == "NotFittedError":
+        cls = _not_fitted_error()
+        globals()["NotFittedError"] = cls
+        return cls
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class IctusWarning(UserWarning):

@@ -7,7 +7,7 @@ import pytest
 
 from ictus.baselines import MeanGeneraliser
 from ictus.data import Gestures
-from ictus.errors import DataError
+from ictus.errors import ParameterError
 from ictus.learn.generaliser import as_gestures
 
 
@@ -50,6 +50,9 @@ def test_mean_open_mode():
     np.testing.assert_allclose(est.gesture_.evaluate(g.t), data[0], atol=2e-3)
 
 
-def test_mean_rejects_raw_arrays():
-    with pytest.raises(DataError, match="expects ictus.data.Gestures"):
+def test_mean_takes_arrays_with_their_bar_duration():
+    with pytest.raises(ParameterError, match="bar_duration"):
         MeanGeneraliser().fit(np.zeros((3, 50, 4)))
+    data = np.random.default_rng(0).normal(size=(3, 50, 4))
+    est = MeanGeneraliser().fit(data, bar_duration=2.0)
+    np.testing.assert_allclose(est.mean_, data.mean(axis=0))

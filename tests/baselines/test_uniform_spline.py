@@ -7,7 +7,7 @@ import pytest
 
 from ictus.baselines import UniformSplineGeneraliser, interior_knot_count
 from ictus.data import Gestures
-from ictus.errors import DataError, ParameterError
+from ictus.errors import ParameterError
 from ictus.learn.generaliser import as_gestures
 
 
@@ -64,6 +64,6 @@ def test_bad_knot_counts(bad):
         UniformSplineGeneraliser(n_knots=bad).fit(gestures_of(smooth_cycles()))
 
 
-def test_rejects_raw_arrays():
-    with pytest.raises(DataError, match="Gestures"):
+def test_array_needs_bar_duration():
+    with pytest.raises(ParameterError, match="bar_duration"):
         UniformSplineGeneraliser().fit(smooth_cycles())

@@ -39,15 +39,15 @@ def test_fitted_attributes(fitted, simulated):
     assert est.dtw_keypoints_.shape == (g.n_cycles, k - 1, 4)
     assert isinstance(est.gesture_, GeneralisedGesture) and est.gesture_.method == "keypoint"
     np.testing.assert_allclose(est.gesture_.keypoint_times, est.time_vector_)
-    assert set(est.fit_times_) == {"dpgmm", "hmm", "viterbi", "reference", "dtw", "spline", "total"}
+    assert set(est.stage_seconds_) == {"dpgmm", "hmm", "viterbi", "reference", "dtw", "spline", "total"}
     assert est.reference_index_ == int(np.argmax(est.hmm_.cycle_log_likelihood))
-    assert np.isfinite(est.score(g))
+    assert np.isfinite(est.log_likelihood(g))
 
 
 def test_learned_trajectory_is_close_to_the_truth(fitted, simulated):
     sim, _ = simulated
     truth = sim.truth.template
-    est = fitted.transform(sim.truth.t)
+    est = fitted.predict(sim.truth.t)
     scale = np.sqrt(np.mean(np.sum(truth[:, :2] ** 2, axis=1)))
     rmse = np.sqrt(np.mean(np.sum((est[:, :2] - truth[:, :2]) ** 2, axis=1)))
     assert rmse < 0.12 * scale  # measured: 0.008 m of 0.163 m (5 %)
@@ -164,7 +164,7 @@ def test_bad_parameters(kwargs, match):
 
 def test_not_fitted():
     with pytest.raises(NotFittedError, match="fit"):
-        KeypointGeneraliser().transform([0.0])
+        KeypointGeneraliser().predict([0.0])
 
 
 def test_as_gestures_errors():
@@ -231,9 +231,9 @@ def test_params_progress_and_score():
     est.fit(g, progress=lambda *args: calls.append(args))
     assert calls[-1] == ("learn", 6, 6) and len(calls) == 6
     noisy = g.replace(data=g.data + np.random.default_rng(0).normal(scale=0.05, size=g.shape))
-    assert est.score(g) > est.score(noisy)
+    assert est.log_likelihood(g) > est.log_likelihood(noisy)
     with pytest.raises(DataError, match="channels"):
-        est.score(np.zeros((3, 10, 6)), bar_duration=1.0)
+        est.log_likelihood(np.zeros((3, 10, 6)), bar_duration=1.0)
 
 
 @pytest.mark.parametrize("seed", [1, 2])
@@ -253,7 +253,7 @@ def test_noise_free_simulated_cycles_learn():
     sim = simulate(model=4, subject=1, n_bars=12, random_state=0, **NO_VARIABILITY)
     est = KeypointGeneraliser(random_state=0).fit(preprocess(sim.recording))
     truth = sim.truth.template
-    rmse = np.sqrt(np.mean(np.sum((est.transform(sim.truth.t)[:, :2] - truth[:, :2]) ** 2, axis=1)))
+    rmse = np.sqrt(np.mean(np.sum((est.predict(sim.truth.t)[:, :2] - truth[:, :2]) ** 2, axis=1)))
     assert rmse < 0.003  # m; measured 0.3 mm
 
 
@@ -272,7 +272,7 @@ def test_lasa_shape_with_underflowing_cycles_fits_without_floating_point_errors(
     with np.errstate(divide="raise", over="raise", invalid="raise"):
         est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
     assert redone and all(n < g.n_cycles for n in redone)  # per cycle, not the whole batch
-    assert np.isfinite(est.hmm_.log_likelihood).all() and np.isfinite(est.score(g))
+    assert np.isfinite(est.hmm_.log_likelihood).all() and np.isfinite(est.log_likelihood(g))
 
 
 def test_array_input_takes_its_meter():

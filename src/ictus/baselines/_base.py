@@ -10,26 +10,7 @@ from typing import Any
 import numpy as np
 
 from ictus.data import Gestures
-from ictus.errors import DataError, ParameterError
 from ictus.learn.gesture import GeneralisedGesture
-
-
-def check_gestures(gestures: Any) -> Gestures:
-    """Return ``gestures`` if it is a :class:`~ictus.data.Gestures`, else raise :class:`DataError`."""
-    if not isinstance(gestures, Gestures):
-        raise DataError(
-            f"fit expects ictus.data.Gestures (see ictus.preprocess.preprocess), got {type(gestures).__name__}"
-        )
-    return gestures
-
-
-def check_n_knots(n_knots: Any, name: str = "n_knots") -> int | None:
-    """``None`` or an int >= 1 (number of interior knots)."""
-    if n_knots is None:
-        return None
-    if isinstance(n_knots, bool) or not isinstance(n_knots, int | np.integer) or n_knots < 1:
-        raise ParameterError(f"{name} must be a positive number of interior knots or None, got {n_knots!r}")
-    return int(n_knots)
 
 
 def span(gestures: Gestures, periodic: bool) -> tuple[float, float]:

@@ -7,24 +7,20 @@ uses; ``docs/benchmark.md`` compares it with tslearn's ``dtw_barycenter_averagin
 from __future__ import annotations
 
 import logging
-import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from numbers import Integral, Real
+from typing import Any, ClassVar
 
 import numpy as np
+from sklearn.utils._param_validation import Interval
 
 from ictus._validate import as_float_array
-from ictus.baselines._base import (
-    check_gestures,
-    check_n_knots,
-    dense_knots,
-    span,
-    spline_gesture,
-    uniform_knots,
-)
+from ictus.baselines._base import dense_knots, span, spline_gesture, uniform_knots
+from ictus.data import Gestures
 from ictus.errors import ConvergenceWarning, DataError, ParameterError
+from ictus.learn.base import BaseGeneraliser, Progress
 
 logger = logging.getLogger(__name__)
 
@@ -164,7 +160,7 @@ def dba(
     return DBAResult(average=average, init_index=init_index, costs=np.asarray(costs), converged=converged)
 
 
-class DBAGeneraliser:
+class DBAGeneraliser(BaseGeneraliser):
     """DBA average of the cycles, then a periodic cubic spline with ``n_knots`` equidistant interior knots.
 
     The barycenter (:func:`dba`) removes the temporal variance as the key-point method's DTW does, but aligns to
@@ -190,6 +186,13 @@ class DBAGeneraliser:
     """
 
     method = "dba"
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "n_knots": [Interval(Integral, 1, None, closed="left"), None],
+        "periodic": ["boolean"],
+        "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "tol": [Interval(Real, 0, None, closed="left"), None],
+        "window": [Interval(Integral, 0, None, closed="left"), None],
+    }
 
     def __init__(
         self,
@@ -206,13 +209,9 @@ class DBAGeneraliser:
         self.tol = tol
         self.window = window
 
-    def fit(
-        self, gestures: Any, *, progress: Callable[[str, int, int], None] | None = None
-    ) -> DBAGeneraliser:
+    def _fit(self, gestures: Gestures, progress: Progress) -> None:
         """Average the cycles of ``gestures`` by DBA and fit the spline to the barycenter."""
-        start_clock = time.perf_counter()
-        gestures = check_gestures(gestures)
-        n_knots = check_n_knots(self.n_knots)
+        n_knots = self.n_knots
         periodic = bool(self.periodic)
         self.dba_ = dba(
             gestures.data, max_iter=self.max_iter, tol=self.tol, window=self.window, progress=progress
@@ -232,5 +231,3 @@ class DBAGeneraliser:
                 "dba_init": self.dba_.init_index,
             },
         )
-        self.fit_seconds_ = time.perf_counter() - start_clock
-        return self

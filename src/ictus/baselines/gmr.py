@@ -7,14 +7,17 @@ argued with numbers in ``docs/benchmark.md``.
 
 from __future__ import annotations
 
-import time
-from typing import Any
+from numbers import Integral, Real
+from typing import Any, ClassVar
 
 import numpy as np
+from sklearn.utils._param_validation import Interval
 
 from ictus._validate import as_float_array, check_random_state, seed_int
-from ictus.baselines._base import check_gestures, dense_knots, spline_gesture
+from ictus.baselines._base import dense_knots, spline_gesture
+from ictus.data import Gestures
 from ictus.errors import DataError, ParameterError
+from ictus.learn.base import BaseGeneraliser, Progress
 
 
 def time_features(phase: Any, *, periodic: bool) -> np.ndarray:
@@ -97,7 +100,7 @@ def gmr_condition(weights: Any, means: Any, covariances: Any, inputs: Any, *, n_
     return np.einsum("kn,kno->no", h, cond)
 
 
-class GMRGeneraliser:
+class GMRGeneraliser(BaseGeneraliser):
     """Gaussian Mixture Regression of the 4-D signal on time (paper §3.6, refs [27, 28]).
 
     A full-covariance ``sklearn.mixture.GaussianMixture`` with ``n_components`` components is fitted to the
@@ -129,6 +132,12 @@ class GMRGeneraliser:
     """
 
     method = "gmr"
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "n_components": [Interval(Integral, 1, None, closed="left"), None],
+        "periodic": ["boolean"],
+        "reg_covar": [Interval(Real, 0, None, closed="left")],
+        "random_state": [Interval(Integral, 0, None, closed="left"), np.random.Generator, None],
+    }
 
     def __init__(
         self,
@@ -143,12 +152,10 @@ class GMRGeneraliser:
         self.reg_covar = reg_covar
         self.random_state = random_state
 
-    def fit(self, gestures: Any) -> GMRGeneraliser:
+    def _fit(self, gestures: Gestures, progress: Progress) -> None:
         """Fit the mixture to all samples of ``gestures`` and regress the signal at the bar's sample times."""
         from sklearn.mixture import GaussianMixture
 
-        start = time.perf_counter()
-        gestures = check_gestures(gestures)
         rng = check_random_state(self.random_state)
         n_cycles, n_samples, n_dims = gestures.shape
         k = self.n_components
@@ -212,5 +219,3 @@ class GMRGeneraliser:
                 "time_input": "circular" if periodic else "linear",
             },
         )
-        self.fit_seconds_ = time.perf_counter() - start
-        return self

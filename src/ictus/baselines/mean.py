@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import time
-from typing import Any
+from typing import Any, ClassVar
 
-from ictus.baselines._base import check_gestures, dense_knots, spline_gesture
+from ictus.baselines._base import dense_knots, spline_gesture
+from ictus.data import Gestures
+from ictus.learn.base import BaseGeneraliser, Progress
 
 
-class MeanGeneraliser:
+class MeanGeneraliser(BaseGeneraliser):
     """Generalised gesture = arithmetic mean of the (unwarped) cycles, as a dense cubic spline.
 
     ``mean[n] = (1 / M) sum_m X[m, n]``; the spline has a knot every other sample, so it follows the mean
@@ -37,14 +38,13 @@ class MeanGeneraliser:
     """
 
     method = "mean"
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {"periodic": ["boolean"]}
 
     def __init__(self, *, periodic: bool = True) -> None:
         self.periodic = periodic
 
-    def fit(self, gestures: Any) -> MeanGeneraliser:
-        """Average the cycles of ``gestures`` (``Gestures``, shape (n_cycles, n_samples, n_dims))."""
-        start = time.perf_counter()
-        gestures = check_gestures(gestures)
+    def _fit(self, gestures: Gestures, progress: Progress) -> None:
+        """Average the cycles of ``gestures`` (shape (n_cycles, n_samples, n_dims))."""
         self.mean_ = gestures.data.mean(axis=0)
         self.gesture_ = spline_gesture(
             gestures,
@@ -54,5 +54,3 @@ class MeanGeneraliser:
             method=self.method,
             metadata={"n_cycles": gestures.n_cycles},
         )
-        self.fit_seconds_ = time.perf_counter() - start
-        return self

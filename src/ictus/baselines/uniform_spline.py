@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-import time
-from typing import Any
+from numbers import Integral
+from typing import Any, ClassVar
 
-from ictus.baselines._base import check_gestures, check_n_knots, span, spline_gesture, uniform_knots
+from sklearn.utils._param_validation import Interval
+
+from ictus.baselines._base import span, spline_gesture, uniform_knots
+from ictus.data import Gestures
+from ictus.learn.base import BaseGeneraliser, Progress
 
 DEFAULT_N_KNOTS = 8
 
 
-class UniformSplineGeneraliser:
+class UniformSplineGeneraliser(BaseGeneraliser):
     """Least-squares cubic spline with ``n_knots`` equidistant interior knots over all cycles, no DTW.
 
     Minimises ``sum_m sum_n ||X[m, n] - s(t[n])||^2`` with interior knots at
@@ -37,16 +41,18 @@ class UniformSplineGeneraliser:
     """
 
     method = "uniform_spline"
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "n_knots": [Interval(Integral, 1, None, closed="left")],
+        "periodic": ["boolean"],
+    }
 
     def __init__(self, *, n_knots: int = DEFAULT_N_KNOTS, periodic: bool = True) -> None:
         self.n_knots = n_knots
         self.periodic = periodic
 
-    def fit(self, gestures: Any) -> UniformSplineGeneraliser:
+    def _fit(self, gestures: Gestures, progress: Progress) -> None:
         """Fit the spline to every sample of every cycle of ``gestures`` (shape (n_cycles, n_samples, n_dims))."""
-        start_clock = time.perf_counter()
-        gestures = check_gestures(gestures)
-        n_knots = check_n_knots(self.n_knots) or DEFAULT_N_KNOTS
+        n_knots = int(self.n_knots)
         periodic = bool(self.periodic)
         start, end = span(gestures, periodic)
         self.knot_times_ = uniform_knots(n_knots, start, end)
@@ -58,5 +64,3 @@ class UniformSplineGeneraliser:
             method=self.method,
             metadata={"n_knots": n_knots, "n_cycles": gestures.n_cycles},
         )
-        self.fit_seconds_ = time.perf_counter() - start_clock
-        return self

@@ -98,7 +98,7 @@ def register(app: typer.Typer) -> None:
         gesture.save(out)
         con.print(
             f"[bold]learned[/] {est.n_states_} states ({est.dpgmm_.n_components} DPGMM components) from "
-            f"{gestures.n_cycles} cycles in {est.fit_times_['total'] * 1e3:.0f} ms; wrote {out}"
+            f"{gestures.n_cycles} cycles in {est.fit_seconds_ * 1e3:.0f} ms; wrote {out}"
         )
         if csv is not None:
             t, values = gesture.sample(rate=rate)

@@ -8,14 +8,16 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
-from typing import Any
+from numbers import Integral, Real
+from typing import Any, ClassVar
 
 import numpy as np
+from sklearn.utils._param_validation import Interval, StrOptions
 
-from ictus._validate import as_float_array, check_random_state, positive_float, positive_int, seed_int
-from ictus.data import CHANNELS_2D, CHANNELS_3D, Gestures
-from ictus.errors import DataError, NotFittedError, ParameterError
+from ictus._validate import check_random_state, seed_int
+from ictus.data import Gestures
+from ictus.errors import DataError, ParameterError
+from ictus.learn.base import BaseGeneraliser, Progress, as_gestures
 from ictus.learn.dpgmm import best_gesture, fit_dpgmm, merge_flicker, segments_of
 from ictus.learn.dtw import mean_path_time, warp_to_reference
 from ictus.learn.dtw import retime as retime_cycles
@@ -30,46 +32,12 @@ logger = logging.getLogger(__name__)
 STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
 
 
-def as_gestures(gestures: Any, *, bar_duration: float | None = None, meter: int | None = None) -> Gestures:
-    """Accept :class:`~ictus.data.Gestures` or an array (n_cycles, n_samples, 4 or 6) with ``bar_duration`` (s).
-
-    ``meter`` (beats per bar) labels an array (default 4); for :class:`Gestures` it must match theirs.
-    """
-    if isinstance(gestures, Gestures):
-        if meter is not None and meter != gestures.meter:
-            raise ParameterError(
-                f"meter={meter} differs from the gestures' own meter {gestures.meter}; drop it"
-            )
-        return gestures
-    data = as_float_array(gestures, "gestures", ndim=3)
-    if bar_duration is None:
-        raise ParameterError(
-            "bar_duration (s) is required when fitting a plain array; or pass ictus Gestures"
-        )
-    duration = positive_float(bar_duration, "bar_duration")
-    channels = {4: CHANNELS_2D, 6: CHANNELS_3D}.get(data.shape[2])
-    if channels is None:
-        raise DataError(
-            f"a gestures array needs 4 or 6 channels (positions then velocities), got {data.shape[2]}"
-        )
-    n = data.shape[1]
-    return Gestures(
-        data=data,
-        t=np.arange(n) * duration / n,
-        channels=channels,
-        bars=np.arange(data.shape[0]),
-        bar_duration=duration,
-        meter=4 if meter is None else meter,
-        normalisation="none",
-    )
-
-
 def _equal_segments(n_samples: int, n_states: int) -> tuple[np.ndarray, np.ndarray]:
     edges = np.round(np.linspace(0, n_samples, n_states + 1)).astype(np.int64)
     return edges[:-1], np.diff(edges)
 
 
-class KeypointGeneraliser:
+class KeypointGeneraliser(BaseGeneraliser):
     """Learn a generalised gesture with the paper's key-point method.
 
     Parameters
@@ -135,11 +103,28 @@ class KeypointGeneraliser:
         Values of ``fit_values_`` at the knots (the time vector, retimed with ``retime``).
     gesture_ : GeneralisedGesture
         The result (``method='keypoint'``, or ``'keypoint_retimed'`` with ``retime``).
-    fit_times_ : dict of str to float
+    fit_seconds_ : float
+        Wall-clock seconds of the whole :meth:`fit` (the timing attribute every generaliser has).
+    stage_seconds_ : dict of str to float
         Wall-clock seconds spent in each stage and ``total``.
-    fit_cpu_times_ : dict of str to float
+    stage_cpu_seconds_ : dict of str to float
         The same in CPU seconds of this process (less sensitive to other jobs on a shared machine).
     """
+
+    method = "keypoint"
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "max_components": [Interval(Integral, 1, None, closed="left")],
+        "n_states": [Interval(Integral, 2, None, closed="left"), None],
+        "min_segment": [Interval(Integral, 1, None, closed="left")],
+        "dtw_window": [Interval(Integral, 0, None, closed="left"), None],
+        "dtw_slope": [Interval(Real, 0, None, closed="left"), None],
+        "velocity_source": [StrOptions(set(VELOCITY_SOURCES))],
+        "periodic": ["boolean"],
+        "hmm_iter": [Interval(Integral, 1, None, closed="left")],
+        "hmm_backend": [StrOptions({"numpy", "hmmlearn"})],
+        "retime": ["boolean"],
+        "random_state": [Interval(Integral, 0, None, closed="left"), np.random.Generator, None],
+    }
 
     def __init__(
         self,
@@ -168,97 +153,28 @@ class KeypointGeneraliser:
         self.retime = retime
         self.random_state = random_state
 
-    def get_params(self) -> dict[str, Any]:
-        """Hyper-parameters as a dict (scikit-learn convention)."""
-        return {
-            name: getattr(self, name)
-            for name in (
-                "max_components",
-                "n_states",
-                "min_segment",
-                "dtw_window",
-                "dtw_slope",
-                "velocity_source",
-                "periodic",
-                "hmm_iter",
-                "hmm_backend",
-                "retime",
-                "random_state",
-            )
-        }
-
-    def set_params(self, **params: Any) -> KeypointGeneraliser:
-        """Change hyper-parameters (scikit-learn convention); unknown names raise :class:`ParameterError`."""
-        known = self.get_params()
-        for name, value in params.items():
-            if name not in known:
-                raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(known)}")
-            setattr(self, name, value)
-        return self
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
-        return f"KeypointGeneraliser({args})"
-
     # -- fitting ------------------------------------------------------------------------------------------
-    def fit(
-        self,
-        gestures: Gestures | np.ndarray,
-        *,
-        bar_duration: float | None = None,
-        meter: int | None = None,
-        progress: Callable[[str, int, int], None] | None = None,
-    ) -> KeypointGeneraliser:
-        """Learn the generalised gesture from the cycles.
-
-        Parameters
-        ----------
-        gestures : Gestures or array, shape (n_cycles, n_samples, n_dims)
-            Preprocessed cycles (``ictus.preprocess.preprocess``); an array needs ``bar_duration``.
-        bar_duration : float, optional
-            Seconds per bar, for an array input.
-        meter : int, optional
-            Beats per bar of an array input (default 4), so that the goal points are ``k · period / meter``.
-        progress : callable, optional
-            ``progress(stage, completed, total)`` once per stage.
-
-        Returns
-        -------
-        self
+    def _fit(self, g: Gestures, progress: Progress) -> None:
+        """Fit (after :meth:`BaseGeneraliser.fit` validated the parameters and turned ``X`` into Gestures).
 
         Raises
         ------
         DataError
             Constant signal, or a best gesture with a single segment (give ``n_states``).
         ParameterError
-            Bad hyper-parameters.
+            ``n_states`` too many for the samples per cycle.
         """
         from threadpoolctl import threadpool_limits
 
         # every matrix here is tiny (4x4 covariances, 10x10 transitions): OpenBLAS's thread hand-off costs more
         # than the arithmetic, 8x more for the DPGMM on a busy 2-core machine (docs/method.md)
         with threadpool_limits(limits=1, user_api="blas"):
-            return self._fit(gestures, bar_duration=bar_duration, meter=meter, progress=progress)
+            self._fit_stages(g, progress)
 
-    def _fit(
-        self,
-        gestures: Gestures | np.ndarray,
-        *,
-        bar_duration: float | None,
-        meter: int | None,
-        progress: Callable[[str, int, int], None] | None,
-    ) -> KeypointGeneraliser:
-        g = as_gestures(gestures, bar_duration=bar_duration, meter=meter)
-        if self.velocity_source not in VELOCITY_SOURCES:
-            raise ParameterError(
-                f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
-            )
-        min_segment = positive_int(self.min_segment, "min_segment")
-        hmm_iter = positive_int(self.hmm_iter, "hmm_iter")
-        if self.hmm_backend not in ("numpy", "hmmlearn"):
-            raise ParameterError(f"hmm_backend must be 'numpy' or 'hmmlearn', got {self.hmm_backend!r}")
+    def _fit_stages(self, g: Gestures, progress: Progress) -> None:
+        min_segment = int(self.min_segment)
+        hmm_iter = int(self.hmm_iter)
         if self.n_states is not None:
-            positive_int(self.n_states, "n_states", minimum=2)
             if self.n_states > g.n_samples // 2:
                 raise ParameterError(
                     f"n_states={self.n_states} is too many for {g.n_samples} samples per cycle"
@@ -350,7 +266,7 @@ class KeypointGeneraliser:
 
         # 6. Periodic cubic spline with knots at the time vector, fitted to the warped cycles
         period = g.bar_duration if self.periodic else float(g.t[-1] - g.t[0])
-        params = self.get_params()
+        params = self.get_params(deep=False)
         if not isinstance(params["random_state"], int | None):
             params["random_state"] = None  # a Generator is not JSON
         knots, coefs = fit_periodic_spline(
@@ -407,24 +323,16 @@ class KeypointGeneraliser:
         self.fit_values_ = fit_values
         self.dtw_keypoints_ = dtw_kp
         self.gesture_ = gesture
-        self.fit_times_ = times
-        self.fit_cpu_times_ = cpu
+        self.stage_seconds_ = times
+        self.stage_cpu_seconds_ = cpu
         logger.info("learned %d states from %d cycles in %.3f s", n_states, n_cycles, times["total"])
-        return self
 
     # -- after fitting ------------------------------------------------------------------------------------
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "gesture_"):
-            raise NotFittedError("this KeypointGeneraliser is not fitted yet; call fit(gestures) first")
+    def log_likelihood(self, gestures: Gestures | np.ndarray, *, bar_duration: float | None = None) -> float:
+        """Mean HMM log-likelihood per sample of ``gestures`` under the trained model (higher is better).
 
-    def transform(self, t: Any) -> np.ndarray:
-        """The generalised trajectory (position, then velocity) at times ``t`` (s), shape ``t.shape + (n_dims,)``."""
-        self._check_fitted()
-        g = self.gesture_
-        return np.concatenate([g.position(t), g.velocity(t)], axis=-1)
-
-    def score(self, gestures: Gestures | np.ndarray, *, bar_duration: float | None = None) -> float:
-        """Mean HMM log-likelihood per sample of ``gestures`` under the trained model (higher is better)."""
+        (Before issue 14 this was ``score``; ``score`` is now the trajectory error of :class:`BaseGeneraliser`.)
+        """
         self._check_fitted()
         from ictus.learn.hmm import emission_log_prob, forward_backward
 
