@@ -108,7 +108,7 @@ def register(app: typer.Typer) -> None:
                 paths = write_report(est, gestures, tmp_report)
         con.print(
             f"[bold]learned[/] {est.n_states_} states ({est.dpgmm_.n_components} DPGMM components) from "
-            f"{gestures.n_cycles} cycles in {est.fit_times_['total'] * 1e3:.0f} ms; wrote {esc(out)}"
+            f"{gestures.n_cycles} cycles in {est.fit_seconds_ * 1e3:.0f} ms; wrote {esc(out)}"
         )
         if csv is not None:
             con.print(f"  wrote {esc(csv)} ({t.size} samples at {rate:g} Hz)")
