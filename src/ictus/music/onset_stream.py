@@ -65,7 +65,7 @@ class OnsetStream:
     """
 
     def __init__(self, *, sr: int, hop: int | None = None) -> None:
-        from ictus.music.beats import mel_filters
+        from ictus.music.features import mel_filters
 
         sr = positive_int(sr, "sr")
         if not 8000 <= sr <= 192000:
