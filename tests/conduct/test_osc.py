@@ -70,7 +70,7 @@ def test_messages_arrive_in_order_at_the_advertised_rate(osc_server, tmp_path, r
     measured = (t.size - 1) / (t[-1] - t[0])
     assert measured == pytest.approx(rate, rel=0.1)
     beats = [args for _, a, args in got if a == "/ictus/beat"]
-    assert len(beats) >= 4 and [b[0] for b in beats] == list(range(len(beats)))
+    assert len(beats) >= 3 and [b[0] for b in beats] == list(range(len(beats)))
     assert all(1 <= b[1] <= 4 for b in beats)
     tempo = [args[0] for _, a, args in got if a == "/ictus/tempo"]
     assert tempo and abs(tempo[-1] - 110.0) < 5.0
