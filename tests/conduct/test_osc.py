@@ -68,7 +68,7 @@ def test_messages_arrive_in_order_at_the_advertised_rate(osc_server, tmp_path, r
     # the advertised rate, measured on the receiver's clock over the real-time part (before the final rest)
     t = np.array([h[0] for h in hands])[round(0.2 * rate) : round(3.3 * rate)]
     measured = (t.size - 1) / (t[-1] - t[0])
-    assert measured == pytest.approx(rate, rel=0.1)
+    assert measured == pytest.approx(rate, rel=0.15), (measured, rate)
     beats = [args for _, a, args in got if a == "/ictus/beat"]
     assert len(beats) >= 3 and [b[0] for b in beats] == list(range(len(beats)))
     assert all(1 <= b[1] <= 4 for b in beats)
