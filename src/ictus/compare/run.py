@@ -6,6 +6,7 @@ with :mod:`ictus.metrics`; :func:`aggregate` turns the runs into ``mean ± std``
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import platform
@@ -32,6 +33,8 @@ TEMPLATE_METRICS = tuple(m for m in metrics.METRICS if m != "fit_seconds")
 BETTER = {m: -1 for m in metrics.METRICS} | {"extrema_amplitude_ratio": 0}
 
 Progress = Callable[[str, int, int], None] | None
+#: maps ``fn`` over keyword-argument dicts, yielding the results in order (serial ``map`` by default)
+Executor = Callable[[Callable[..., Any], list[dict[str, Any]]], Iterable[Any]]
 
 
 @dataclass(frozen=True)
@@ -243,6 +246,7 @@ def run_benchmark(
     realism: dict[str, Any] | None = None,
     threads: int | None = 1,
     progress: Progress = None,
+    executor: Executor | None = None,
 ) -> BenchmarkResult:
     """Run every method on simulated takes with known templates (issue 4 §3).
 
@@ -268,83 +272,143 @@ def run_benchmark(
         BLAS/OpenMP threads while fitting (:func:`thread_limit`; default 1, ``None`` = library default).
     progress : callable, optional
         ``progress("benchmark", done, total)`` after each take.
+    executor : callable, optional
+        ``executor(fn, cells)`` → the results of ``fn(**cell)`` for each cell, in order (an iterator is fine);
+        ``None`` runs the cells here, one after the other. ``ictus benchmark --workers N`` passes a Dask map
+        (:func:`ictus.batch.engine.dask_executor`); the results do not depend on it (only ``fit_seconds``).
 
     Returns
     -------
     BenchmarkResult
     """
-    from ictus.preprocess import preprocess
-    from ictus.simulate import simulate
-
     models = _check_list(models, "models", range(1, 6))
     subjects = _check_list(subjects, "subjects", range(1, 1000))
     if isinstance(seeds, bool) or not isinstance(seeds, int | np.integer) or seeds < 1:
         raise ParameterError(f"seeds must be a positive number of takes, got {seeds!r}")
     methods = check_methods(methods)
-    total = len(models) * len(subjects) * seeds
+    cells = [
+        {"model": model, "subject": subject, "seed": seed}
+        for model in models
+        for subject in subjects
+        for seed in range(seeds)
+    ]
+    run = functools.partial(run_cell, n_bars=n_bars, methods=methods, realism=realism, threads=threads)
+    results = map(lambda cell: run(**cell), cells) if executor is None else executor(run, cells)
     records: list[dict[str, Any]] = []
     reference: list[dict[str, Any]] = []
     examples: dict[int, Example] = {}
-    done = 0
-    for model in models:
-        for subject in subjects:
-            for seed in range(seeds):
-                sim = simulate(
-                    model=model, subject=subject, n_bars=n_bars, random_state=seed, **(realism or {})
-                )
-                gestures = preprocess(sim.recording)
-                truth = sim.truth
-                n_sp = gestures.n_spatial
-                truth_pos = np.asarray(truth.template)[:, :n_sp]
-                phase = np.asarray(truth.t) / truth.bar_duration
-                with thread_limit(threads):
-                    fitted, seconds = fit_all(gestures, methods=methods, random_state=seed)
-                key = {"model": model, "subject": subject, "seed": seed}
-                dt = truth.bar_duration / truth_pos.shape[0]
-                for metric, value in (
-                    ("jerk_ms", metrics.jerk_ms(truth_pos, dt=dt)),
-                    ("jerk_peak", metrics.jerk_peak(truth_pos, dt=dt)),
-                ):
-                    reference.append({**key, "metric": metric, "value": value})
-                for method, gesture in fitted.items():
-                    est = gesture.position(phase * gesture.period)
-                    scores = score_trajectory(
-                        est, truth_pos, period=truth.bar_duration, goal_times=np.asarray(truth.goal_times)
-                    )
-                    scores["fit_seconds"] = seconds[method]
-                    for metric in metrics.METRICS:
-                        records.append(
-                            {**key, "method": method, "metric": metric, "value": float(scores[metric])}
-                        )
-                if model not in examples:
-                    examples[model] = Example(
-                        model=model,
-                        subject=subject,
-                        seed=seed,
-                        truth_t=np.asarray(truth.t),
-                        truth=truth_pos,
-                        goal_times=np.asarray(truth.goal_times),
-                        period=float(truth.bar_duration),
-                        gestures=fitted,
-                    )
-                done += 1
-                logger.debug("model %d subject %d seed %d done", model, subject, seed)
-                if progress is not None:
-                    progress("benchmark", done, total)
-    config = {
+    for done, cell in enumerate(results, 1):  # in the order of ``cells``, whatever ran them
+        records.extend(cell.records)
+        reference.extend(cell.reference)
+        examples.setdefault(cell.example.model, cell.example)
+        logger.debug(
+            "model %d subject %d seed %d done", cell.example.model, cell.example.subject, cell.example.seed
+        )
+        if progress is not None:
+            progress("benchmark", done, len(cells))
+    config = benchmark_config(
+        models=models,
+        subjects=subjects,
+        seeds=seeds,
+        n_bars=n_bars,
+        methods=methods,
+        realism=realism,
+        threads=threads,
+    )
+    return BenchmarkResult(records=records, reference=reference, config=config, examples=examples)
+
+
+def benchmark_config(
+    *,
+    models: Sequence[int],
+    subjects: Sequence[int],
+    seeds: int,
+    n_bars: int,
+    methods: Sequence[str],
+    realism: dict[str, Any] | None,
+    threads: int | None,
+) -> dict[str, Any]:
+    """The ``config`` block of the report (what was run), for :func:`run_benchmark` and batch runs alike."""
+    return {
         "kind": "simulated",
-        "models": models,
-        "subjects": subjects,
+        "models": list(models),
+        "subjects": list(subjects),
         "seeds": int(seeds),
         "n_bars": int(n_bars),
         "realism": dict(realism or {}),
         "threads": threads,
-        "methods": methods,
+        "methods": list(methods),
         "metrics": list(metrics.METRICS),
         "channels": "position",
         "evaluation": "gesture.position at the truth's sample times (recording rate) vs truth.template",
     }
-    return BenchmarkResult(records=records, reference=reference, config=config, examples=examples)
+
+
+@dataclass(frozen=True)
+class CellResult:
+    """What one benchmark cell produced: its score records, the truth's own scores and the fitted example."""
+
+    records: list[dict[str, Any]]
+    reference: list[dict[str, Any]]
+    example: Example
+
+
+def run_cell(
+    *,
+    model: int,
+    subject: int,
+    seed: int,
+    n_bars: int = 40,
+    methods: Sequence[str] = METHODS,
+    realism: dict[str, Any] | None = None,
+    threads: int | None = 1,
+) -> CellResult:
+    """One cell of the benchmark, a pure function of its arguments: simulate → preprocess → fit → score.
+
+    Every method in ``methods`` (already checked by :func:`check_methods`) is scored on the take of ``model``,
+    ``subject`` and ``seed``; only the ``fit_seconds`` records depend on the machine. Cells are independent, so
+    :func:`run_benchmark` may run them anywhere (``executor``) and still produce the same report.
+    """
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    sim = simulate(model=model, subject=subject, n_bars=n_bars, random_state=seed, **(realism or {}))
+    gestures = preprocess(sim.recording)
+    truth = sim.truth
+    n_sp = gestures.n_spatial
+    truth_pos = np.asarray(truth.template)[:, :n_sp]
+    phase = np.asarray(truth.t) / truth.bar_duration
+    with thread_limit(threads):
+        fitted, seconds = fit_all(gestures, methods=methods, random_state=seed)
+    key = {"model": model, "subject": subject, "seed": seed}
+    dt = truth.bar_duration / truth_pos.shape[0]
+    reference = [
+        {**key, "metric": metric, "value": value}
+        for metric, value in (
+            ("jerk_ms", metrics.jerk_ms(truth_pos, dt=dt)),
+            ("jerk_peak", metrics.jerk_peak(truth_pos, dt=dt)),
+        )
+    ]
+    records = []
+    for method, gesture in fitted.items():
+        est = gesture.position(phase * gesture.period)
+        scores = score_trajectory(
+            est, truth_pos, period=truth.bar_duration, goal_times=np.asarray(truth.goal_times)
+        )
+        scores["fit_seconds"] = seconds[method]
+        for metric in metrics.METRICS:
+            records.append({**key, "method": method, "metric": metric, "value": float(scores[metric])})
+    example = Example(
+        model=model,
+        subject=subject,
+        seed=seed,
+        truth_t=np.asarray(truth.t),
+        truth=truth_pos,
+        goal_times=np.asarray(truth.goal_times),
+        period=float(truth.bar_duration),
+        gestures=fitted,
+    )
+    return CellResult(records=records, reference=reference, example=example)
 
 
 def aggregate(records: Iterable[dict[str, Any]], *, group: str = "model") -> list[dict[str, Any]]:
