@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import typer
+
+from ictus.cli.batch import print_session, scheduler_option, workers_option
 
 
 def _ints(text: str, name: str) -> list[int]:
@@ -83,6 +88,19 @@ def _print_table(doc: dict, group: str) -> None:
         out.print(per)
 
 
+@contextlib.contextmanager
+def _executor(workers: int | None, scheduler: str | None) -> Iterator[Any]:
+    """``None`` (serial) without --workers/--scheduler, else the cells go to Dask as ``ictus batch`` runs them."""
+    if workers is None and scheduler is None:
+        yield None
+        return
+    from ictus.batch.engine import dask_executor, open_session
+
+    with open_session(workers=workers, scheduler=scheduler) as session:
+        print_session(session)
+        yield dask_executor(session)
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``benchmark`` command to ``app``."""
 
@@ -117,6 +135,8 @@ def register(app: typer.Typer) -> None:
         from_json: Path | None = typer.Option(
             None, "--from-json", help="Re-render the table/markdown of a saved JSON instead of running."
         ),
+        workers: int | None = workers_option(),
+        scheduler: str | None = scheduler_option(),
     ) -> None:
         """Compare the key-point method with the baselines on simulated takes with a known template (or LASA)."""
         import json
@@ -134,6 +154,10 @@ def register(app: typer.Typer) -> None:
         check_output_file(markdown, "--markdown", (".md",))
         check_output_folder(report, "--report")
         method_list = _names(methods) or []
+        if (workers is not None or scheduler is not None) and (real or from_json is not None):
+            raise ParameterError(
+                "--workers and --scheduler run the simulated benchmark's cells; not with --real or --from-json"
+            )
         result = None
         if from_json is not None:
             if report is not None:
@@ -157,16 +181,18 @@ def register(app: typer.Typer) -> None:
                 else:
                     from ictus.compare.run import run_benchmark, to_json
 
-                    result = run_benchmark(
-                        models=_ints(models, "models"),
-                        subjects=_ints(subjects, "subjects"),
-                        seeds=seeds,
-                        n_bars=bars,
-                        methods=method_list,
-                        realism=None if warp is None else {"warp": warp},
-                        threads=threads or None,
-                        progress=cb,
-                    )
+                    with _executor(workers, scheduler) as executor:
+                        result = run_benchmark(
+                            models=_ints(models, "models"),
+                            subjects=_ints(subjects, "subjects"),
+                            seeds=seeds,
+                            n_bars=bars,
+                            methods=method_list,
+                            realism=None if warp is None else {"warp": warp},
+                            threads=threads or None,
+                            progress=cb,
+                            executor=executor,
+                        )
                     doc = to_json(result)
                     group = "model"
         _print_table(doc, group)

@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "plot",
     "learn",
     "benchmark",
+    "batch",
     "beats",
     "conduct",
     "info",
