@@ -5,7 +5,18 @@ import pytest
 
 from ictus.cli.main import COMMAND_MODULES, main
 
-HEAVY = ("scipy", "numpy", "librosa", "matplotlib", "sklearn", "hmmlearn", "soundfile")
+HEAVY = (
+    "scipy",
+    "numpy",
+    "librosa",
+    "matplotlib",
+    "sklearn",
+    "hmmlearn",
+    "soundfile",
+    "dask",
+    "distributed",
+    "pyarrow",
+)
 
 
 def test_help_lists_every_command(capsys):
@@ -17,6 +28,7 @@ def test_help_lists_every_command(capsys):
         "plot",
         "learn",
         "benchmark",
+        "batch",
         "beats",
         "conduct",
         "info",
@@ -24,7 +36,7 @@ def test_help_lists_every_command(capsys):
         "demo",
     ):
         assert name in out
-    assert len(COMMAND_MODULES) == 10
+    assert len(COMMAND_MODULES) == 11
 
 
 def test_help_imports_no_heavy_library():
