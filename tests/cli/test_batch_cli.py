@@ -49,7 +49,8 @@ def test_bad_arguments_exit_2_and_write_nothing(folder, capsys):
         == 2
     )
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no Dask scheduler answered" in err, start
+    errors = [line for line in err.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "no Dask scheduler answered" in errors[0], start
     assert not (folder / "out").exists()
 
 
