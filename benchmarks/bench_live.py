@@ -1,0 +1,246 @@
+"""Live conducting, measured: online beat accuracy, lock, goal-point timing, compute cost, latency, jerk, memory.
+
+Every case runs the causal chain of ``ictus live --replay`` (blocks of 512 samples through
+:class:`ictus.conduct.live.LiveConductor`), for both phase trackers (``score`` and ``pll``), on
+- the annotated real clips of ``../shared/data`` (GTZAN ``country.00000``; the 2.8 s madmom sample),
+- synthesised music with exact beats (``ictus.music.synth``), split into a *tune* part (the cases the constants
+  were chosen on) and a *check* part (other seeds, tempi, meters and sudden changes, never tuned on);
+then the cost: a 10-minute piece at 44.1 kHz replayed (×real time, per-block time against the 11.6 ms block
+period, traced peak memory), and 30 s at real-time pace with OSC to a local listener (latency, tick rate).
+
+``python -m benchmarks.bench_live`` writes ``benchmarks/results/bench_live.json`` and ``bench_live.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import threading
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).resolve().parent / "results"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def _gesture():
+    from bench_video import learned_gesture
+
+    return learned_gesture()
+
+
+def _subito(a: float, b: float, *, seed: int = 0, meter: int = 4, duration: float = 40.0):
+    from ictus.music.synth import synthesise_demo
+
+    return synthesise_demo(duration=duration, sr=22050, meter=meter, tempo=((0, a), (0.5, a), (0.5001, b), (1, b)),
+                           tempo_span=duration, random_state=seed)  # fmt: skip
+
+
+def _steady(bpm: float, *, seed: int = 0, meter: int = 4, duration: float = 30.0):
+    from ictus.music.synth import synthesise_demo
+
+    return synthesise_demo(duration=duration, sr=22050, meter=meter, tempo=((0, bpm), (1, bpm)), random_state=seed)
+
+
+def cases() -> list[dict]:
+    """(name, part, audio, sr, reference beats, meter)."""
+    from ictus.io.shared import shared_data_dir
+    from ictus.music.audio import load_audio
+    from ictus.music.beatfile import read_beats
+    from ictus.music.synth import synthesise_demo, synthesise_glide
+
+    out = []
+    data = shared_data_dir()
+    a = load_audio(data / "beats_gtzan_country" / "country.00000.wav")
+    ref = read_beats(next((data / "beats_gtzan_country").glob("*.beats"))).times
+    out.append({"name": "GTZAN country.00000 (real, 30 s)", "part": "real", "y": a.y, "sr": a.sr, "ref": ref, "meter": 4})
+    m = load_audio(data / "beats_madmom_sample" / "sample.wav")
+    out.append({"name": "madmom sample (real, 2.8 s)", "part": "real", "y": m.y, "sr": m.sr,
+                "ref": read_beats(data / "beats_madmom_sample" / "sample.beats").times, "meter": 4})  # fmt: skip
+    synth = [
+        ("tune", "demo 40 s 96→124→84 BPM", synthesise_demo(duration=40, sr=22050, random_state=0), 4),
+        ("tune", "glide 90↔140 BPM 60 s", synthesise_glide(duration=60, sr=22050), 4),
+        ("tune", "subito 80→120", _subito(80, 120), 4),
+        ("tune", "subito 120→75", _subito(120, 75), 4),
+        ("check", "demo 60 s, seed 3", synthesise_demo(duration=60, sr=22050, random_state=3), 4),
+        ("check", "demo 40 s 3/4, seed 1", synthesise_demo(duration=40, sr=22050, meter=3, random_state=1), 3),
+        ("check", "steady 70 BPM", _steady(70, seed=2), 4),
+        ("check", "steady 140 BPM", _steady(140, seed=4), 4),
+        ("check", "subito 100→70", _subito(100, 70, seed=5), 4),
+        ("check", "subito 60→100", _subito(60, 100, seed=6), 4),
+        ("check", "subito 130→90", _subito(130, 90, seed=7), 4),
+    ]
+    for part, name, music, meter in synth:
+        out.append({"name": name, "part": part, "y": music.y, "sr": music.sr, "ref": music.beats.times, "meter": meter})
+    return out
+
+
+def _gesture_for(meter: int, g4):
+    """The learned 4/4 model-1 gesture, or the simulator's 3/4 pattern learned the same way."""
+    if meter == 4:
+        return g4
+    from ictus.learn.generaliser import KeypointGeneraliser
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    return KeypointGeneraliser().fit(preprocess(simulate(model=f"{meter}/4-1", n_bars=20).recording)).gesture_
+
+
+def run_case(case: dict, gesture, method: str) -> dict:
+    from ictus.conduct.live import LiveConductor
+    from ictus.conduct.live_report import cost_scores, live_scores
+
+    c = LiveConductor(_gesture_for(case["meter"], gesture), sr=case["sr"], rate=100.0, method=method)
+    y = case["y"]
+    t0 = time.perf_counter()
+    for i in range(0, y.size, 512):
+        c.process(y[i : i + 512])
+    c.finish()
+    wall = time.perf_counter() - t0
+    r = live_scores(case["ref"], c.beat_times(), c.goal_times())
+    r.update(cost_scores(c.stats.block_s, c.stats.latency_s, c.stats.jerk_peak))
+    r["x_real_time"] = y.size / case["sr"] / wall
+    return r
+
+
+def accuracy(methods=("score", "pll")) -> list[dict]:
+    g = _gesture()
+    rows = []
+    for case in cases():
+        for method in methods:
+            r = run_case(case, g, method)
+            rows.append({"case": case["name"], "part": case["part"], "method": method, **r})
+            print(f"{method:5s} {case['name']:34s} F {r['f_measure']:.3f} CMLt {r['cmlt']:.3f} lock {r['lock_beats']} "
+                  f"goal {r['goal_error_ms_median']} ms, jerk {r['jerk_peak']:.0f}", flush=True)  # fmt: skip
+    return rows
+
+
+def cost(minutes: float = 10.0) -> dict:
+    """A long piece at 44.1 kHz replayed: speed, per-block time against the block period, traced peak memory."""
+    from ictus.conduct.live import LiveConductor
+    from ictus.music.synth import synthesise_demo
+
+    g = _gesture()
+    music = synthesise_demo(duration=60.0 * minutes, sr=44100, random_state=0)
+    y, sr = music.y, music.sr
+    c = LiveConductor(g, sr=sr, rate=100.0)
+    t0 = time.perf_counter()
+    for i in range(0, y.size, 512):
+        c.process(y[i : i + 512])
+    wall = time.perf_counter() - t0
+    b = np.asarray(c.stats.block_s) * 1000
+    period_ms = 512 / sr * 1000
+    # memory: a second run of the first 2 minutes under tracemalloc, peak sampled after each minute
+    tracemalloc.start()
+    c2 = LiveConductor(g, sr=sr, rate=100.0)
+    peaks = []
+    for i in range(0, min(y.size, 120 * sr), 512):
+        c2.process(y[i : i + 512])
+        if (i // 512) % round(60 * sr / 512) == 0 and i:
+            peaks.append(tracemalloc.get_traced_memory()[1] / 2**20)
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    return {
+        "piece_s": y.size / sr, "sample_rate": sr, "block": 512, "block_period_ms": period_ms,
+        "x_real_time": y.size / sr / wall, "block_ms_median": float(np.median(b)), "block_ms_p99": float(np.percentile(b, 99)),
+        "block_ms_max": float(b.max()), "blocks_over_2ms": float(np.mean(b > 2.0)),
+        "blocks_over_period": float(np.mean(b > period_ms)), "peak_traced_mib_2min": peak, "peak_by_minute_mib": peaks,
+        "tracker_state_entries": len(c.tracker.state.beats),
+    }  # fmt: skip
+
+
+def realtime(seconds: float = 30.0) -> dict:
+    """Real-time pace with OSC to a local listener: latency from a block's arrival to its first hand message."""
+    import soundfile as sf
+    from pythonosc.dispatcher import Dispatcher
+    from pythonosc.osc_server import ThreadingOSCUDPServer
+
+    from ictus.conduct.live import LiveConductor
+    from ictus.conduct.live_run import FileSource, LiveSession
+    from ictus.conduct.osc import OscSink
+    from ictus.music.synth import synthesise_demo
+
+    got = []
+    disp = Dispatcher()
+    disp.map("/ictus/hand", lambda *a: got.append(time.perf_counter()))
+    server = ThreadingOSCUDPServer(("127.0.0.1", 0), disp)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    music = synthesise_demo(duration=seconds, sr=44100, random_state=0)
+    path = RESULTS / ".bench_live_rt.wav"
+    sf.write(path, music.y, music.sr)
+    try:
+        c = LiveConductor(_gesture(), sr=music.sr, rate=100.0, sinks=[OscSink("127.0.0.1", server.server_address[1])])
+        s = LiveSession(c, FileSource(path), speed=1.0)
+        try:
+            s.run()
+        finally:
+            s.stop()
+    finally:
+        os.unlink(path)
+        server.shutdown()
+        server.server_close()
+    lat = np.asarray(c.stats.latency_s) * 1000
+    t = np.asarray(got)
+    rate = (t.size - 1) / (t[-1] - t[0]) if t.size > 1 else float("nan")
+    return {"seconds": seconds, "wall_s": s.wall_s, "latency_ms_median": float(np.median(lat)),
+            "latency_ms_p99": float(np.percentile(lat, 99)), "latency_ms_max": float(lat.max()),
+            "hand_messages_received": int(t.size), "hand_rate_hz_received": rate}  # fmt: skip
+
+
+def _markdown(res: dict) -> str:
+    lines = ["# bench_live", "", f"Machine: {res['machine']}", "",
+             "| part | case | tracker | F | CMLt | AMLt | lock (beats) | goal error median / p95 [ms] | octave error | peak jerk [m/s³] | ×real time |",
+             "|---|---|---|---:|---:|---:|---:|---:|---|---:|---:|"]  # fmt: skip
+
+    def f(v, fmt="{:.3f}"):
+        return "–" if v is None else fmt.format(v)
+
+    for r in res["accuracy"]:
+        lock = "never" if r["lock_beats"] is None else str(r["lock_beats"])
+        lines.append(f"| {r['part']} | {r['case']} | {r['method']} | {f(r['f_measure'])} | {f(r['cmlt'])} | {f(r['amlt'])} | "
+                     f"{lock} | {f(r['goal_error_ms_median'], '{:.1f}')} / {f(r['goal_error_ms_p95'], '{:.0f}')} | "
+                     f"{'yes' if r['octave_error'] else 'no'} | {r['jerk_peak']:.0f} | {r['x_real_time']:.0f} |")  # fmt: skip
+    c = res.get("cost")
+    if c:
+        lines += ["", f"Cost, {c['piece_s'] / 60:.0f}-minute piece at {c['sample_rate']} Hz in blocks of {c['block']}: "
+                  f"{c['x_real_time']:.0f}× real time; per block median {c['block_ms_median']:.2f} ms, p99 "
+                  f"{c['block_ms_p99']:.2f} ms, max {c['block_ms_max']:.1f} ms ({100 * c['blocks_over_2ms']:.2f} % over 2 ms, "
+                  f"{100 * c['blocks_over_period']:.3f} % over the {c['block_period_ms']:.1f} ms block period); traced peak "
+                  f"{c['peak_traced_mib_2min']:.1f} MiB over 2 minutes (by minute: "
+                  f"{', '.join(f'{p:.1f}' for p in c['peak_by_minute_mib'])} MiB)."]  # fmt: skip
+    r = res.get("realtime")
+    if r:
+        lines += ["", f"Real-time pace, {r['seconds']:.0f} s with OSC to a local listener: latency median "
+                  f"{r['latency_ms_median']:.2f} ms, p99 {r['latency_ms_p99']:.2f} ms, max {r['latency_ms_max']:.1f} ms; "
+                  f"{r['hand_messages_received']} hand messages at {r['hand_rate_hz_received']:.1f} Hz received."]  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="accuracy only (no 10-minute piece, no real-time run)")
+    parser.add_argument("--minutes", type=float, default=10.0)
+    args = parser.parse_args(argv)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    res: dict = {"benchmark": "bench_live", "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
+                 f"{platform.python_version()}, load average {load:.1f} at the start (shared with other jobs)"}  # fmt: skip
+    res["accuracy"] = accuracy()
+    if not args.quick:
+        res["cost"] = cost(args.minutes)
+        print("cost", res["cost"], flush=True)
+        res["realtime"] = realtime()
+        print("realtime", res["realtime"], flush=True)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "bench_live.json").write_text(json.dumps(res, indent=1, default=float) + "\n")
+    (RESULTS / "bench_live.md").write_text(_markdown(res))
+    return res
+
+
+if __name__ == "__main__":
+    main()
