@@ -45,7 +45,9 @@ def _subito(a: float, b: float, *, seed: int = 0, meter: int = 4, duration: floa
 def _steady(bpm: float, *, seed: int = 0, meter: int = 4, duration: float = 30.0):
     from ictus.music.synth import synthesise_demo
 
-    return synthesise_demo(duration=duration, sr=22050, meter=meter, tempo=((0, bpm), (1, bpm)), random_state=seed)
+    return synthesise_demo(
+        duration=duration, sr=22050, meter=meter, tempo=((0, bpm), (1, bpm)), random_state=seed
+    )
 
 
 def cases() -> list[dict]:
@@ -59,7 +61,16 @@ def cases() -> list[dict]:
     data = shared_data_dir()
     a = load_audio(data / "beats_gtzan_country" / "country.00000.wav")
     ref = read_beats(next((data / "beats_gtzan_country").glob("*.beats"))).times
-    out.append({"name": "GTZAN country.00000 (real, 30 s)", "part": "real", "y": a.y, "sr": a.sr, "ref": ref, "meter": 4})
+    out.append(
+        {
+            "name": "GTZAN country.00000 (real, 30 s)",
+            "part": "real",
+            "y": a.y,
+            "sr": a.sr,
+            "ref": ref,
+            "meter": 4,
+        }
+    )
     m = load_audio(data / "beats_madmom_sample" / "sample.wav")
     out.append({"name": "madmom sample (real, 2.8 s)", "part": "real", "y": m.y, "sr": m.sr,
                 "ref": read_beats(data / "beats_madmom_sample" / "sample.beats").times, "meter": 4})  # fmt: skip
@@ -69,7 +80,12 @@ def cases() -> list[dict]:
         ("tune", "subito 80→120", _subito(80, 120), 4),
         ("tune", "subito 120→75", _subito(120, 75), 4),
         ("check", "demo 60 s, seed 3", synthesise_demo(duration=60, sr=22050, random_state=3), 4),
-        ("check", "demo 40 s 3/4, seed 1", synthesise_demo(duration=40, sr=22050, meter=3, random_state=1), 3),
+        (
+            "check",
+            "demo 40 s 3/4, seed 1",
+            synthesise_demo(duration=40, sr=22050, meter=3, random_state=1),
+            3,
+        ),
         ("check", "steady 70 BPM", _steady(70, seed=2), 4),
         ("check", "steady 140 BPM", _steady(140, seed=4), 4),
         ("check", "subito 100→70", _subito(100, 70, seed=5), 4),
@@ -77,7 +93,16 @@ def cases() -> list[dict]:
         ("check", "subito 130→90", _subito(130, 90, seed=7), 4),
     ]
     for part, name, music, meter in synth:
-        out.append({"name": name, "part": part, "y": music.y, "sr": music.sr, "ref": music.beats.times, "meter": meter})
+        out.append(
+            {
+                "name": name,
+                "part": part,
+                "y": music.y,
+                "sr": music.sr,
+                "ref": music.beats.times,
+                "meter": meter,
+            }
+        )
     return out
 
 
@@ -175,7 +200,9 @@ def realtime(seconds: float = 30.0) -> dict:
     path = RESULTS / ".bench_live_rt.wav"
     sf.write(path, music.y, music.sr)
     try:
-        c = LiveConductor(_gesture(), sr=music.sr, rate=100.0, sinks=[OscSink("127.0.0.1", server.server_address[1])])
+        c = LiveConductor(
+            _gesture(), sr=music.sr, rate=100.0, sinks=[OscSink("127.0.0.1", server.server_address[1])]
+        )
         s = LiveSession(c, FileSource(path), speed=1.0)
         try:
             s.run()
@@ -224,7 +251,9 @@ def _markdown(res: dict) -> str:
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="accuracy only (no 10-minute piece, no real-time run)")
+    parser.add_argument(
+        "--quick", action="store_true", help="accuracy only (no 10-minute piece, no real-time run)"
+    )
     parser.add_argument("--minutes", type=float, default=10.0)
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
