@@ -51,6 +51,16 @@ SILENCE_DB = 35.0
 SAL_POWER = 0.5
 #: Weight of the autocorrelation at twice the period (a beat is also felt in pairs) in the salience.
 ACF2_WEIGHT = 0.5
+#: The metrical check looks at the low band of this many beats …
+METRIC_BEATS = 8
+#: … if it has at least this much (median flux at beats or midpoints; clicks without bass have ~0) …
+METRIC_MIN_LOW = 1.0
+#: … and halves the tempo when one parity's median is below this fraction of the other's (double-time
+#: tracking of bass-on-every-beat music: ~0.02; the right level: 0.3–1; "boom-chick" country at the
+#: right level: 0.05–0.4, protected by MIN_HALVED_BPM) …
+METRIC_HALVE_RATIO = 0.1
+#: … unless the halved tempo would be slower than this (BPM).
+MIN_HALVED_BPM = 55.0
 #: Bar phase is decided once after this many beats (then kept, so the hand never skips a bar later).
 BAR_DECISION_BEATS = 12
 #: … from the beats after the first few (which come before the tracker has locked).
@@ -174,7 +184,8 @@ class LiveBeatTracker:
         self._predicted = False  # refined prediction done for the current beat
         self._last_beat = float("nan")
         self._beat_low: list[tuple[float, float]] = []
-        self._feature_due: list[int] = []  # beat frames whose features are still to be read
+        self._feature_due: list[tuple[int, int]] = []  # (beat, midpoint) frames whose features are still due
+        self._metric: list[tuple[float, float]] = []  # low band at each beat and at the midpoint before it
         self._bar_phase: int | None = None
         self._onset_norm = 1e-9
         self._pll_pending: float | None = None
@@ -299,6 +310,47 @@ class LiveBeatTracker:
         self._period += PLL_PERIOD_GAIN * err
         return beat_frame + PLL_PHASE_GAIN * err + self._period
 
+    def _window_max(self, hist: _History, now: int, frame: int) -> float:
+        """Largest value of ``hist`` over frames ``frame - 2 … frame + 2`` (0 if they are no longer kept)."""
+        k = now - frame
+        lo, hi = -k - 3, -k + 2  # frame f is at index -(now - f) - 1
+        if k < 2 or -lo > hist.n:
+            return 0.0
+        return float(hist.view[lo : hi or None].max())
+
+    def _metrical_check(self) -> None:
+        """Where the bass (low band) says so, move to the beat level and phase a conductor beats.
+
+        Over the last :data:`METRIC_BEATS` beats: if the low band's onsets fall between the beats rather than
+        on them, the tracker is on the off-beats (shift half a beat); if one parity of beats has them and the
+        other has none, it is on the subdivisions (halve the tempo, keeping the parity with the bass), unless
+        that would go below :data:`MIN_HALVED_BPM`. Music without a low band (clicks) is left alone.
+        """
+        m = np.asarray(self._metric[-METRIC_BEATS:])
+        if m.shape[0] < METRIC_BEATS or len(self._metric) % 4:
+            return
+        on, mid = float(np.median(m[:, 0])), float(np.median(m[:, 1]))
+        if max(on, mid) < METRIC_MIN_LOW:
+            return
+        p = self._period
+        if mid > 2.0 * on:
+            self._next += p / 2  # the bass sits between the beats: half a beat later
+            self._predicted = True
+            self._metric.clear()
+            logger.debug("metrical check: off-beat (on %.2f, mid %.2f); shifted half a beat", on, mid)
+            return
+        a, b = float(np.median(m[0::2, 0])), float(np.median(m[1::2, 0]))
+        bpm = 60.0 * self.fps / p
+        if min(a, b) < METRIC_HALVE_RATIO * max(a, b) and bpm / 2 >= MIN_HALVED_BPM:
+            self._level /= 2
+            self._period = 2 * p
+            # m[-1] is the newest beat's; keep the parity that has the bass
+            newest_strong = (a >= b) == ((m.shape[0] - 1) % 2 == 0)
+            self._next = self._last_beat + (2 * p if newest_strong else p)
+            self._predicted = True
+            self._metric.clear()
+            logger.debug("metrical check: subdivisions (%.2f vs %.2f); halved to %.1f BPM", a, b, bpm / 2)
+
     # -- bars -----------------------------------------------------------------------------------------
     def _label(self, index: int) -> int:
         """beat_in_bar of beat ``index``: counted from the first beat until the bar phase is decided."""
@@ -373,7 +425,7 @@ class LiveBeatTracker:
                 ev = BeatEvent(index, time, self._label(index), 60.0 * self.fps / p)
                 self.state.beats.append(ev)
                 new.append(ev)
-                self._feature_due.append(round(beat_frame))
+                self._feature_due.append((round(beat_frame), round(beat_frame - p / 2)))
                 self._last_beat = beat_frame
                 if self.method == "pll":
                     self._next = beat_frame + p  # corrected when the onsets around the beat have arrived
@@ -381,12 +433,14 @@ class LiveBeatTracker:
                 else:
                     self._next = beat_frame + p
                     self._predicted = False
-            if self._feature_due and now >= self._feature_due[0] + 3:
-                # the low band and the flux around a beat, once its onset is in (frames beat-2 … beat+3)
-                k = now - self._feature_due.pop(0)
-                lo, hi = -k - 3, -k + 3  # frame f is at index -(now - f) - 1
-                self._beat_low.append((float(self._low.view[lo : hi or None].max()),
-                                       float(self._db.view[lo : hi or None].max())))  # fmt: skip
+            if self._feature_due and now >= self._feature_due[0][0] + 3:
+                # the low band and the level around a beat, once its onset is in (frames beat-2 … beat+3), and
+                # the low band around the midpoint before it
+                beat_f, mid_f = self._feature_due.pop(0)
+                low_beat, level = self._window_max(self._low, now, beat_f), self._window_max(self._db, now, beat_f)
+                self._beat_low.append((low_beat, level))
+                self._metric.append((low_beat, self._window_max(self._low, now, mid_f)))
+                self._metrical_check()
             if self.method == "pll" and self._pll_pending is not None:
                 bf = self._pll_pending
                 if now >= bf + p / 4:
