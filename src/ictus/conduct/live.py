@@ -342,7 +342,7 @@ class LiveConductor:
         self.stats = LiveStats()
         self._aimed: tuple[int, float] | None = None
         self._last_bpm = float("nan")
-        self._recent = np.full((3, gesture.n_spatial), np.nan)  # last positions, for the running jerk
+        self._recent: list[np.ndarray] = []  # the last three positions, for the running jerk
 
     @property
     def time(self) -> float:
@@ -420,12 +420,13 @@ class LiveConductor:
 
     def _track_jerk(self, pos: np.ndarray) -> None:
         """Running peak of the third difference of the streamed positions (m/s³), in bounded memory."""
-        r = np.concatenate([self._recent, pos])
-        r = r[np.isfinite(r[:, 0])]
-        if r.shape[0] >= 4:
-            j = np.linalg.norm(np.diff(r, 3, axis=0), axis=1) * self.rate**3
-            self.stats.jerk_peak = max(self.stats.jerk_peak, float(j.max()))
-        self._recent = np.concatenate([self._recent, pos])[-3:]
+        recent = self._recent
+        for row in pos:
+            if len(recent) == 3:
+                d = row - 3 * recent[2] + 3 * recent[1] - recent[0]
+                self.stats.jerk_peak = max(self.stats.jerk_peak, float(np.sqrt(d @ d)) * self.rate**3)
+                recent.pop(0)
+            recent.append(row)
 
     def finish(self, *, settle_s: float = 4.0) -> None:
         """End of input: finish the bar and come to rest (ticks go on until the hand stands still)."""

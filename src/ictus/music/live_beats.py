@@ -26,7 +26,7 @@ METHODS = ("score", "pll")
 #: Onset history kept for tempo and phase (s): bounded memory whatever the length of the piece.
 HISTORY_S = 8.0
 #: Recent-weighted tempo window: weights fall as exp(-age / TEMPO_DECAY_S) over the history.
-TEMPO_DECAY_S = 2.5
+TEMPO_DECAY_S = 2.0
 #: Tempo re-estimated every this many seconds.
 TEMPO_EVERY_S = 0.25
 #: First tempo estimate (and first beats) after this much audio (s).

@@ -143,15 +143,12 @@ def soft_clip(x, *, width: float = SOFT_CLIP_WIDTH, nu: int = 0) -> np.ndarray:
     """
     x = np.asarray(x, dtype=np.float64)
     w = float(width)
-    lo_arc = (x > -w) & (x < w)
-    hi_arc = (x > 1 - w) & (x < 1 + w)
+    y = np.clip(x, -w, 1.0 + w)
     if nu == 0:
-        out = np.clip(x, 0.0, 1.0)
-        out = np.where(lo_arc, (x + w) ** 2 / (4 * w), out)
-        return np.where(hi_arc, 1.0 - (1 + w - x) ** 2 / (4 * w), out)
-    out = ((x >= w) & (x <= 1 - w)).astype(np.float64)
-    out = np.where(lo_arc, (x + w) / (2 * w), out)
-    return np.where(hi_arc, (1 + w - x) / (2 * w), out)
+        lo, hi = (y + w) ** 2 / (4 * w), 1.0 - (1.0 + w - y) ** 2 / (4 * w)
+        return np.where(y < w, lo, np.where(y > 1.0 - w, hi, y))
+    lo, hi = (y + w) / (2 * w), (1.0 + w - y) / (2 * w)
+    return np.where(y < w, lo, np.where(y > 1.0 - w, hi, 1.0))
 
 
 def loudness_envelope(

@@ -94,7 +94,8 @@ class OnsetStream:
         if n <= 0:
             self._buf = buf
             return OnsetFrames(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
-        frames = np.lib.stride_tricks.sliding_window_view(buf, self.n_fft)[:: self.hop][:n]
+        step = buf.strides[0]
+        frames = np.lib.stride_tricks.as_strided(buf, shape=(n, self.n_fft), strides=(self.hop * step, step))
         self._buf = buf[n * self.hop :]
         spec = np.fft.rfft(frames * self.window, axis=1)
         pw = (spec.real**2 + spec.imag**2).astype(np.float32)
@@ -105,8 +106,8 @@ class OnsetStream:
             d = np.maximum(db[i], self._db_max - TOP_DB)
             flux = np.zeros_like(d) if self._prev_db is None else np.maximum(d - self._prev_db, 0.0)
             self._prev_db = d
-            onset[i] = flux.mean()
-            low[i] = flux[self.low_bands].mean() if self.low_bands.size else 0.0
+            onset[i] = flux.sum() / flux.size
+            low[i] = flux[self.low_bands].sum() / self.low_bands.size if self.low_bands.size else 0.0
         power = np.einsum("ij,ij->i", frames, frames, dtype=np.float64) / self.n_fft
         # frame k's window ends at sample (k + 1) * hop + n_fft - hop; its centre is n_fft / 2 earlier
         k = self._n_frames + np.arange(n)
