@@ -51,7 +51,7 @@ def test_capture_from_a_null_sink_monitor_then_the_device_vanishes(null_sink):
     from ictus.conduct.live_run import DeviceSource, LiveSession
 
     sr = 44100
-    y, _ = clicks(100.0, 6.0, sr=sr)
+    y, _ = clicks(100.0, 5.0, sr=sr)
     source = DeviceSource("pulse", block=512, sample_rate=sr)
     conductor = LiveConductor(make_gesture(), sr=source.sr, rate=100.0)
     session = LiveSession(conductor, source, speed=None, max_s=12.0)  # bounded if the stream survives

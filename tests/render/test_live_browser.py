@@ -18,7 +18,7 @@ from test_player_browser import CHROMIUM, CHROMIUM_ARGS
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
-def _clicks(path, seconds=9.0, bpm=120.0, sr=22050):
+def _clicks(path, seconds=7.0, bpm=120.0, sr=22050):
     times = np.arange(0.5, seconds - 0.2, 60.0 / bpm)
     y = np.zeros(round(seconds * sr), dtype=np.float32)
     k = np.arange(400)
@@ -74,7 +74,7 @@ def test_live_page_shows_the_hand_moving_and_beats_changing(tmp_path):
         started.set()
         page.wait_for_function("ictusLive.beats() >= 2", timeout=15_000)
         samples = []
-        t_end = time.monotonic() + 3.0
+        t_end = time.monotonic() + 2.5
         while time.monotonic() < t_end:
             samples.append(
                 page.evaluate(
