@@ -119,3 +119,30 @@ def test_corrupt_mid_stream_is_one_line_exit_2_and_keeps_what_was_conducted(file
     doc = json.loads((out / "live_report.json").read_text())
     assert doc["ended"].startswith("stopped: audio ended at") and doc["audio_s"] > 3.0 and doc["n_beats"] > 3
     assert (out / "trajectory.csv").stat().st_size > 1000
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("sig", "code", "ended"), [("SIGTERM", 143, "stopped by a signal"), ("SIGINT", 130, "interrupted")]
+)
+def test_signal_stops_cleanly_and_keeps_everything(files, tmp_path, sig, code, ended):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    argv = [sys.executable, "-m", "ictus.cli.main", "live", str(files["song"]), "-g", str(files["gesture"]),
+            "--speed", "1", "--no-osc", "--mute", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    line = proc.stdout.readline()  # "conducting … live": the loop has started
+    assert "conducting" in line
+    time.sleep(3.0)
+    proc.send_signal(getattr(signal, sig))
+    _, err = proc.communicate(timeout=max(5.0, deadline - time.monotonic()))
+    assert proc.returncode == code, err
+    doc = json.loads((out / "live_report.json").read_text())
+    assert doc["ended"].startswith(ended) and 1.5 < doc["audio_s"] < 11.0
+    assert (out / "trajectory.csv").stat().st_size > 100 and (out / "beats.txt").exists()
+    assert "Traceback" not in err

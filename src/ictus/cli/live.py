@@ -157,11 +157,11 @@ def register(app: typer.Typer) -> None:
         except KeyboardInterrupt:
             session.ended = "interrupted (Ctrl+C)"
             failure = KeyboardInterrupt()
-        except SystemExit as exc:
-            session.ended = f"stopped by signal (exit {exc.code})"
-            failure = exc
         except Exception as exc:
             session.ended = f"stopped: {exc}"
+            failure = exc
+        except BaseException as exc:  # SIGTERM (the CLI raises it in the main thread) or SystemExit
+            session.ended = "stopped by a signal"
             failure = exc
         finally:
             session.stop()

@@ -26,7 +26,7 @@ METHODS = ("score", "pll")
 #: Onset history kept for tempo and phase (s): bounded memory whatever the length of the piece.
 HISTORY_S = 8.0
 #: Recent-weighted tempo window: weights fall as exp(-age / TEMPO_DECAY_S) over the history.
-TEMPO_DECAY_S = 2.0
+TEMPO_DECAY_S = 2.5
 #: Tempo re-estimated every this many seconds.
 TEMPO_EVERY_S = 0.25
 #: First tempo estimate (and first beats) after this much audio (s).
@@ -437,7 +437,10 @@ class LiveBeatTracker:
                 # the low band and the level around a beat, once its onset is in (frames beat-2 … beat+3), and
                 # the low band around the midpoint before it
                 beat_f, mid_f = self._feature_due.pop(0)
-                low_beat, level = self._window_max(self._low, now, beat_f), self._window_max(self._db, now, beat_f)
+                low_beat, level = (
+                    self._window_max(self._low, now, beat_f),
+                    self._window_max(self._db, now, beat_f),
+                )
                 self._beat_low.append((low_beat, level))
                 self._metric.append((low_beat, self._window_max(self._low, now, mid_f)))
                 self._metrical_check()
