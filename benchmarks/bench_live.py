@@ -155,11 +155,15 @@ def cost(minutes: float = 10.0) -> dict:
     music = synthesise_demo(duration=60.0 * minutes, sr=44100, random_state=0)
     y, sr = music.y, music.sr
     c = LiveConductor(g, sr=sr, rate=100.0)
-    t0 = time.perf_counter()
+    cpu_ms = []
+    t0, c0 = time.perf_counter(), time.process_time()
     for i in range(0, y.size, 512):
+        k0 = time.process_time()
         c.process(y[i : i + 512])
-    wall = time.perf_counter() - t0
+        cpu_ms.append((time.process_time() - k0) * 1000)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     b = np.asarray(c.stats.block_s) * 1000
+    cb = np.asarray(cpu_ms)
     period_ms = 512 / sr * 1000
     # memory: a second run of the first 2 minutes under tracemalloc, peak sampled after each minute
     tracemalloc.start()
@@ -167,13 +171,15 @@ def cost(minutes: float = 10.0) -> dict:
     peaks = []
     for i in range(0, min(y.size, 120 * sr), 512):
         c2.process(y[i : i + 512])
-        if (i // 512) % round(60 * sr / 512) == 0 and i:
+        if (i // 512) % round(30 * sr / 512) == 0 and i:  # every 30 s of audio
             peaks.append(tracemalloc.get_traced_memory()[1] / 2**20)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     return {
         "piece_s": y.size / sr, "sample_rate": sr, "block": 512, "block_period_ms": period_ms,
-        "x_real_time": y.size / sr / wall, "block_ms_median": float(np.median(b)), "block_ms_p99": float(np.percentile(b, 99)),
+        "x_real_time": y.size / sr / wall, "x_real_time_cpu": y.size / sr / cpu,
+        "cpu_block_ms_median": float(np.median(cb)), "cpu_block_ms_p99": float(np.percentile(cb, 99)),
+        "cpu_blocks_over_2ms": float(np.mean(cb > 2.0)), "block_ms_median": float(np.median(b)), "block_ms_p99": float(np.percentile(b, 99)),
         "block_ms_max": float(b.max()), "blocks_over_2ms": float(np.mean(b > 2.0)),
         "blocks_over_period": float(np.mean(b > period_ms)), "peak_traced_mib_2min": peak, "peak_by_minute_mib": peaks,
         "tracker_state_entries": len(c.tracker.state.beats),
@@ -214,16 +220,17 @@ def realtime(seconds: float = 30.0) -> dict:
         server.server_close()
     lat = np.asarray(c.stats.latency_s) * 1000
     t = np.asarray(got)
+    t = t[t < t[0] + seconds - 1.0] if t.size else t  # the real-time part (not the final rest, sent at once)
     rate = (t.size - 1) / (t[-1] - t[0]) if t.size > 1 else float("nan")
     return {"seconds": seconds, "wall_s": s.wall_s, "latency_ms_median": float(np.median(lat)),
             "latency_ms_p99": float(np.percentile(lat, 99)), "latency_ms_max": float(lat.max()),
-            "hand_messages_received": int(t.size), "hand_rate_hz_received": rate}  # fmt: skip
+            "hand_messages_received": len(got), "hand_rate_hz_received": float(rate)}  # fmt: skip
 
 
 def _markdown(res: dict) -> str:
     lines = ["# bench_live", "", f"Machine: {res['machine']}", "",
-             "| part | case | tracker | F | CMLt | AMLt | lock (beats) | goal error median / p95 [ms] | octave error | peak jerk [m/s³] | ×real time |",
-             "|---|---|---|---:|---:|---:|---:|---:|---|---:|---:|"]  # fmt: skip
+             "| part | case | tracker | F | CMLt | AMLt | lock (beats) | goal error median / p95 [ms] | octave error | peak jerk [m/s³] |",
+             "|---|---|---|---:|---:|---:|---:|---:|---|---:|"]  # fmt: skip
 
     def f(v, fmt="{:.3f}"):
         return "–" if v is None else fmt.format(v)
@@ -232,14 +239,16 @@ def _markdown(res: dict) -> str:
         lock = "never" if r["lock_beats"] is None else str(r["lock_beats"])
         lines.append(f"| {r['part']} | {r['case']} | {r['method']} | {f(r['f_measure'])} | {f(r['cmlt'])} | {f(r['amlt'])} | "
                      f"{lock} | {f(r['goal_error_ms_median'], '{:.1f}')} / {f(r['goal_error_ms_p95'], '{:.0f}')} | "
-                     f"{'yes' if r['octave_error'] else 'no'} | {r['jerk_peak']:.0f} | {r['x_real_time']:.0f} |")  # fmt: skip
+                     f"{'yes' if r['octave_error'] else 'no'} | {r['jerk_peak']:.0f} |")  # fmt: skip
     c = res.get("cost")
     if c:
         lines += ["", f"Cost, {c['piece_s'] / 60:.0f}-minute piece at {c['sample_rate']} Hz in blocks of {c['block']}: "
-                  f"{c['x_real_time']:.0f}× real time; per block median {c['block_ms_median']:.2f} ms, p99 "
+                  f"{c['x_real_time']:.0f}× real time by the wall clock ({c['x_real_time_cpu']:.0f}× by this process's CPU "
+                  f"time; CPU per block median {c['cpu_block_ms_median']:.2f} ms, p99 {c['cpu_block_ms_p99']:.2f} ms, "
+                  f"{100 * c['cpu_blocks_over_2ms']:.2f} % over 2 ms); wall per block median {c['block_ms_median']:.2f} ms, p99 "
                   f"{c['block_ms_p99']:.2f} ms, max {c['block_ms_max']:.1f} ms ({100 * c['blocks_over_2ms']:.2f} % over 2 ms, "
                   f"{100 * c['blocks_over_period']:.3f} % over the {c['block_period_ms']:.1f} ms block period); traced peak "
-                  f"{c['peak_traced_mib_2min']:.1f} MiB over 2 minutes (by minute: "
+                  f"{c['peak_traced_mib_2min']:.1f} MiB over 2 minutes (every 30 s: "
                   f"{', '.join(f'{p:.1f}' for p in c['peak_by_minute_mib'])} MiB)."]  # fmt: skip
     r = res.get("realtime")
     if r:
@@ -255,11 +264,17 @@ def main(argv: list[str] | None = None) -> dict:
         "--quick", action="store_true", help="accuracy only (no 10-minute piece, no real-time run)"
     )
     parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument(
+        "--cost-only", action="store_true", help="re-measure cost and latency, keep the accuracy rows"
+    )
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     res: dict = {"benchmark": "bench_live", "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
                  f"{platform.python_version()}, load average {load:.1f} at the start (shared with other jobs)"}  # fmt: skip
-    res["accuracy"] = accuracy()
+    if args.cost_only:
+        res["accuracy"] = json.loads((RESULTS / "bench_live.json").read_text())["accuracy"]
+    else:
+        res["accuracy"] = accuracy()
     if not args.quick:
         res["cost"] = cost(args.minutes)
         print("cost", res["cost"], flush=True)
