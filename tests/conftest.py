@@ -16,3 +16,26 @@ def shared_data() -> Path:
     from ictus.io.shared import shared_data_dir
 
     return shared_data_dir()
+
+
+@pytest.fixture
+def beat_circle():
+    """Factory of small conducting-like targets: a circle of ``radius`` m, one turn per bar of 4 beats at
+    ``bpm`` (or ``turns`` per bar), ``seconds`` long at ``rate`` Hz, as a Trajectory (for the robot tests)."""
+    import numpy as np
+
+    from ictus.music.types import Beats, Trajectory
+
+    def make(*, seconds: float = 2.0, bpm: float = 100.0, radius: float = 0.1, rate: float = 100.0, turns=1):
+        t = np.arange(round(seconds * rate) + 1) / rate
+        w = 2 * np.pi * turns * bpm / 60.0 / 4  # ``turns`` per bar [rad/s]
+        pos = radius * np.column_stack([np.cos(w * t), np.sin(w * t)])
+        vel = radius * w * np.column_stack([-np.sin(w * t), np.cos(w * t)])
+        bt = np.arange(0.0, seconds + 1e-9, 60.0 / bpm)
+        beats = Beats(times=bt, beat_in_bar=(np.arange(bt.size) % 4) + 1, meter=4, source="file")
+        return Trajectory(
+            t=t, position=pos, velocity=vel, channels=("pos_x", "pos_y", "vel_x", "vel_y"), beats=beats,
+            rate=rate, metadata={"centre": [0.0, 0.0]},
+        )  # fmt: skip
+
+    return make

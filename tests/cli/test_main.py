@@ -5,7 +5,7 @@ import pytest
 
 from ictus.cli.main import COMMAND_MODULES, main
 
-HEAVY = ("scipy", "numpy", "librosa", "matplotlib", "sklearn", "hmmlearn", "soundfile")
+HEAVY = ("scipy", "numpy", "librosa", "matplotlib", "sklearn", "hmmlearn", "soundfile", "pybullet", "rosbags")
 
 
 def test_help_lists_every_command(capsys):
@@ -22,9 +22,10 @@ def test_help_lists_every_command(capsys):
         "info",
         "serve",
         "demo",
+        "robot",
     ):
         assert name in out
-    assert len(COMMAND_MODULES) == 10
+    assert len(COMMAND_MODULES) == 11
 
 
 def test_help_imports_no_heavy_library():

@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "info",
     "serve",
     "demo",
+    "robot",
 )
 
 app = typer.Typer(

@@ -69,3 +69,38 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[
         kwargs.setdefault("newline", "")
     with atomic_path(path) as tmp, open(tmp, mode, **kwargs) as fh:
         yield fh
+
+
+@contextlib.contextmanager
+def atomic_folder(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield an empty temporary folder beside ``path``; on success its entries replace ``path``'s.
+
+    A missing ``path`` is created by renaming the whole temporary folder; an existing one gets each entry
+    replaced (sub-folders as a whole), other files in it are left alone. On error nothing changes.
+    """
+    import shutil
+
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise ParameterError(f"output {target} exists and is not a folder; choose another output folder")
+    parent = target.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
+    try:
+        yield tmp
+        for item in tmp.iterdir():  # mkdtemp/mkstemp create 0700/0600; outputs are meant to be shared
+            if item.is_file():
+                item.chmod(0o666 & ~_umask())
+        tmp.chmod(0o777 & ~_umask())
+        if not target.exists():
+            os.replace(tmp, target)
+        else:
+            for item in sorted(tmp.iterdir()):
+                dest = target / item.name
+                if item.is_dir() and dest.is_dir():
+                    shutil.rmtree(dest)
+                os.replace(item, dest)
+            tmp.rmdir()
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)

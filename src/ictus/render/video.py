@@ -371,37 +371,60 @@ def render_video(
             trajectory, duration=duration, fps=fps, size=size, outline=outline, goal_points=goal_points,
             trail=trail, flash=flash, title=title,
         )  # fmt: skip
-        n_frames, width, height = frames.n_frames, frames.width, frames.height
-        cmd = [
-            ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error",
-            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", f"{fps:g}", "-i", "pipe:0",
-        ]  # fmt: skip
-        if audio_file is not None:
-            cmd += ["-i", str(audio_file), "-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-b:a", "160k"]
-        cmd += ["-c:v", "libx264", "-preset", preset, "-crf", str(int(crf)), "-pix_fmt", "yuv420p"]
-        cmd += ["-movflags", "+faststart", "-t", f"{n_frames / fps:.6f}"]
-        with atomic_path(path, suffix=".mp4") as tmp, tempfile.TemporaryFile() as err:
-            proc = subprocess.Popen([*cmd, str(tmp)], stdin=subprocess.PIPE, stderr=err)
-            stdin = proc.stdin
-            try:
-                for k in range(n_frames):
-                    stdin.write(frames.frame(k).data)
-                    if progress is not None and (k % 30 == 0 or k == n_frames - 1):
-                        progress("rendering video", k + 1, n_frames)
-                stdin.close()
-            except BrokenPipeError:
-                pass
-            code = proc.wait()
-            if code != 0:
-                err.seek(0)
-                msg = err.read().decode("utf-8", "replace").strip().splitlines()
-                raise FormatError(
-                    f"ffmpeg failed writing {path} (exit {code}): {msg[-1] if msg else 'no message'}"
-                )
-        seconds = time.perf_counter() - t0
+        info = encode_frames(
+            path, frames.frame, n_frames=frames.n_frames, size=(frames.width, frames.height), fps=fps,
+            audio_file=audio_file, crf=crf, preset=preset, progress=progress, started=t0,
+        )  # fmt: skip
     finally:
         if tmpdir is not None:
             tmpdir.cleanup()
+    return info
+
+
+def encode_frames(
+    path: str | os.PathLike,
+    frame: Callable[[int], np.ndarray],
+    *,
+    n_frames: int,
+    size: tuple[int, int],
+    fps: float,
+    audio_file: Path | None = None,
+    crf: int = 23,
+    preset: str = "veryfast",
+    progress: Progress = None,
+    started: float | None = None,
+) -> VideoInfo:
+    """Pipe ``frame(k)`` (uint8 RGB, shape (height, width, 3), even sizes) for k < n_frames to ffmpeg: an
+    H.264 MP4 at ``path`` (atomically), with ``audio_file``'s first audio stream as AAC if given."""
+    t0 = time.perf_counter() if started is None else started
+    width, height = size
+    cmd = [
+        ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error",
+        "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", f"{fps:g}", "-i", "pipe:0",
+    ]  # fmt: skip
+    if audio_file is not None:
+        cmd += ["-i", str(audio_file), "-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-b:a", "160k"]
+    cmd += ["-c:v", "libx264", "-preset", preset, "-crf", str(int(crf)), "-pix_fmt", "yuv420p"]
+    cmd += ["-movflags", "+faststart", "-t", f"{n_frames / fps:.6f}"]
+    with atomic_path(path, suffix=".mp4") as tmp, tempfile.TemporaryFile() as err:
+        proc = subprocess.Popen([*cmd, str(tmp)], stdin=subprocess.PIPE, stderr=err)
+        stdin = proc.stdin
+        try:
+            for k in range(n_frames):
+                stdin.write(frame(k).data)
+                if progress is not None and (k % 30 == 0 or k == n_frames - 1):
+                    progress("rendering video", k + 1, n_frames)
+            stdin.close()
+        except BrokenPipeError:
+            pass
+        code = proc.wait()
+        if code != 0:
+            err.seek(0)
+            msg = err.read().decode("utf-8", "replace").strip().splitlines()
+            raise FormatError(
+                f"ffmpeg failed writing {path} (exit {code}): {msg[-1] if msg else 'no message'}"
+            )
+    seconds = time.perf_counter() - t0
     info = VideoInfo(Path(path), n_frames, fps, n_frames / fps, seconds, width, height)
     logger.info(
         "wrote %s: %d frames in %.1f s (%.0f frames/s)", path, n_frames, seconds, info.frames_per_second

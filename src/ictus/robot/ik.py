@@ -1,0 +1,169 @@
+"""Inverse kinematics over a whole target path: closed-loop damped least squares with a null-space posture task.
+
+At every control tick ``q̇ = J⁺ (x̂̇ + K (x̂ − x(q))) + (I − J⁺J) k₀ (q_rest − q)`` with the damped pseudo-inverse
+``J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹``, then ``q ← clip(q + q̇ dt)`` inside the joint position limits less a margin. The
+joint velocity targets are therefore the Jacobian image of the hand's velocity targets (paper Eq. 1 asks for
+position *and* velocity), and the posture task keeps the redundant joints near the resting posture.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from ictus.errors import DataError
+from ictus.robot.arm import Arm
+
+logger = logging.getLogger(__name__)
+
+#: Defaults: task gain K [1/s], posture gain k₀ [1/s], damping λ [m], position-limit margin [fraction of range]
+TASK_GAIN = 100.0
+POSTURE_GAIN = 2.0
+DAMPING = 0.01
+POSITION_MARGIN = 0.05
+#: An IK residual larger than this (m) means the target is out of the arm's reach.
+REACH_TOLERANCE = 0.002
+
+
+@dataclass(frozen=True, eq=False)
+class JointPlan:
+    """Joint targets for every control tick.
+
+    Parameters
+    ----------
+    t : array, shape (n,)
+        Tick times (s).
+    q, qd, qdd : arrays, shape (n, n_joints)
+        Joint position (rad), velocity (rad/s) and acceleration (rad/s², numerical) targets.
+    hand : array, shape (n, 3)
+        Forward kinematics of ``q`` (m).
+    residual : array, shape (n,)
+        Distance between ``hand`` and the Cartesian target (m).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    hand: np.ndarray
+    residual: np.ndarray
+
+
+def _dls(jac: np.ndarray, damping: float, weight: np.ndarray | None = None) -> np.ndarray:
+    """Damped weighted pseudo-inverse W Jᵀ (J W Jᵀ + λ² I)⁻¹, shape (n_joints, 3); W = diag(weight) or I.
+
+    With ``weight`` = the squared velocity limits, the solution minimises Σ (q̇ᵢ / q̇ᵢ,max)²: each joint moves in
+    proportion to what it can do.
+    """
+    jw = jac if weight is None else jac * weight
+    jjt = jw @ jac.T
+    jjt[np.diag_indices_from(jjt)] += damping * damping
+    return np.linalg.solve(jjt, jw).T
+
+
+def solve_pose(arm: Arm, target: np.ndarray, *, q_start: np.ndarray | None = None, iterations: int = 300,
+               damping: float = DAMPING, margin: float = POSITION_MARGIN) -> np.ndarray:  # fmt: skip
+    """Joint angles putting the hand on ``target`` (m), from ``q_start`` (default: rest), by iterated DLS."""
+    rest = np.asarray(arm.spec.rest, dtype=np.float64)
+    lo, hi = _bounds(arm, margin)
+    q = (rest if q_start is None else np.asarray(q_start, dtype=np.float64)).copy()
+    eye = np.eye(arm.n)
+    for _ in range(iterations):
+        e = target - arm.hand_position(q)
+        jac = arm.jacobian(q)
+        pinv = _dls(jac, damping)
+        step = pinv @ e + (eye - pinv @ jac) @ (0.1 * (rest - q))
+        q = np.clip(q + step, lo, hi)
+        if np.linalg.norm(e) < 1e-6:
+            break
+    return q
+
+
+def _bounds(arm: Arm, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    lim = arm.limits
+    pad = margin * (lim.upper - lim.lower)
+    return lim.lower + pad, lim.upper - pad
+
+
+def plan_path(
+    arm: Arm,
+    t: np.ndarray,
+    position: np.ndarray,
+    velocity: np.ndarray,
+    *,
+    task_gain: float = TASK_GAIN,
+    posture_gain: float = POSTURE_GAIN,
+    damping: float = DAMPING,
+    margin: float = POSITION_MARGIN,
+) -> JointPlan:
+    """Joint position and velocity targets that put the hand on ``position`` (n, 3) with ``velocity`` (n, 3).
+
+    Parameters
+    ----------
+    arm : Arm
+    t : array, shape (n,)
+        Uniform tick times (s).
+    position, velocity : arrays, shape (n, 3)
+        Hand targets in the base frame (m, m/s).
+    task_gain, posture_gain : float
+        K and k₀ (1/s).
+    damping : float
+        λ of the damped least squares (m).
+    margin : float
+        Fraction of each joint's range kept free at both ends.
+
+    Returns
+    -------
+    JointPlan
+
+    Raises
+    ------
+    DataError
+        The first target cannot be reached.
+    """
+    n = t.size
+    dt = float(t[1] - t[0])
+    rest = np.asarray(arm.spec.rest, dtype=np.float64)
+    lo, hi = _bounds(arm, margin)
+    q = solve_pose(arm, position[0], damping=damping, margin=margin)
+    nj = arm.n
+    eye = np.eye(nj)
+    weight = (arm.limits.velocity / arm.limits.velocity.max()) ** 2
+    qs, qds = np.empty((n, nj)), np.empty((n, nj))
+    hand, residual = np.empty((n, 3)), np.empty(n)
+    fk, jacobian = arm.hand_position, arm.jacobian
+    for k in range(n):
+        x = fk(q)
+        jac = jacobian(q)
+        e = position[k] - x
+        pinv = _dls(jac, damping, weight)
+        qd = pinv @ (velocity[k] + task_gain * e) + (eye - pinv @ jac) @ (posture_gain * (rest - q))
+        qs[k], qds[k], hand[k] = q, qd, x
+        residual[k] = np.sqrt(e @ e)
+        q = np.minimum(np.maximum(q + qd * dt, lo), hi)
+    qdd = np.gradient(qds, dt, axis=0)
+    logger.info("planned %d ticks: residual max %.3g mm", n, residual.max() * 1e3)
+    return JointPlan(t=t, q=qs, qd=qds, qdd=qdd, hand=hand, residual=residual)
+
+
+def check_reach(arm: Arm, position: np.ndarray, t: np.ndarray) -> None:
+    """Refuse targets beyond the arm's stretched length from its shoulder, naming the first one (DataError)."""
+    shoulder, reach = arm.hand_reach()
+    dist = np.linalg.norm(position - shoulder, axis=1)
+    bad = np.flatnonzero(dist > 0.95 * reach)
+    if bad.size:
+        k = int(bad[0])
+        p = ", ".join(f"{v:.3f}" for v in position[k])
+        raise DataError(
+            f"placement out of reach of {arm.spec.name}: at {t[k]:.2f} s the hand target ({p}) m is "
+            f"{dist[k]:.3f} m from the shoulder, beyond 95 % of its {reach:.3f} m reach; move --centre closer "
+            "or lower --scale"
+        )
+    if position[:, 2].min() < 0.05:
+        k = int(np.argmin(position[:, 2]))
+        raise DataError(
+            f"placement out of reach of {arm.spec.name}: at {t[k]:.2f} s the hand target is "
+            f"{position[k, 2]:.3f} m above the floor (< 0.05 m); raise --centre or lower --scale"
+        )
