@@ -92,13 +92,13 @@ def register(app: typer.Typer) -> None:
             refuse_overwrite_inputs(out / name, [src, *([audio] if audio else [])])
         trajectory = load_targets(perf)
 
-        with progress_bar() as cb:
+        inputs = [src, *([audio] if audio else [])]
+        with progress_bar() as cb, atomic_folder(out, command="ictus robot", inputs=inputs) as tmp:
             result = run_robot(
                 trajectory, spec.name, placement=placement, rate=rate, controller=controller, kappa_p=kp,
                 kappa_v=kv, on_limit=on_limit, speed_margin=speed_margin, progress=cb,
             )  # fmt: skip
-            with atomic_folder(out) as tmp:
-                info = write_robot_outputs(tmp, result, audio=audio, video=not no_video, fps=fps, progress=cb)
+            info = write_robot_outputs(tmp, result, audio=audio, video=not no_video, fps=fps, progress=cb)
         r = result.report
         con.print(f"[bold]{spec.title}[/] ({r['engine']}, {r['controller']} PD κp={r['kappa_p']:g}/s², "
                   f"κv={r['kappa_v']:g}/s, {r['rate']:g} Hz): {result.limited.note}")  # fmt: skip
