@@ -5,7 +5,20 @@ import pytest
 
 from ictus.cli.main import COMMAND_MODULES, main
 
-HEAVY = ("scipy", "numpy", "librosa", "matplotlib", "sklearn", "hmmlearn", "soundfile", "pybullet", "rosbags")
+HEAVY = (
+    "scipy",
+    "numpy",
+    "librosa",
+    "matplotlib",
+    "sklearn",
+    "hmmlearn",
+    "soundfile",
+    "dask",
+    "distributed",
+    "pyarrow",
+    "pybullet",
+    "rosbags",
+)
 
 
 def test_help_lists_every_command(capsys):
@@ -17,6 +30,7 @@ def test_help_lists_every_command(capsys):
         "plot",
         "learn",
         "benchmark",
+        "batch",
         "beats",
         "conduct",
         "info",
@@ -25,7 +39,7 @@ def test_help_lists_every_command(capsys):
         "robot",
     ):
         assert name in out
-    assert len(COMMAND_MODULES) == 11
+    assert len(COMMAND_MODULES) == 12
 
 
 def test_help_imports_no_heavy_library():

@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "plot",
     "learn",
     "benchmark",
+    "batch",
     "beats",
     "conduct",
     "info",
