@@ -125,27 +125,59 @@ def plan_path(
     """
     n = t.size
     dt = float(t[1] - t[0])
-    rest = np.asarray(arm.spec.rest, dtype=np.float64)
-    lo, hi = _bounds(arm, margin)
-    q = solve_pose(arm, position[0], damping=damping, margin=margin)
+    stepper = ClikStepper(arm, position[0], task_gain=task_gain, posture_gain=posture_gain, damping=damping,
+                          margin=margin)  # fmt: skip
     nj = arm.n
-    eye = np.eye(nj)
-    weight = (arm.limits.velocity / arm.limits.velocity.max()) ** 2
     qs, qds = np.empty((n, nj)), np.empty((n, nj))
     hand, residual = np.empty((n, 3)), np.empty(n)
-    fk, jacobian = arm.hand_position, arm.jacobian
     for k in range(n):
-        x = fk(q)
-        jac = jacobian(q)
-        e = position[k] - x
-        pinv = _dls(jac, damping, weight)
-        qd = pinv @ (velocity[k] + task_gain * e) + (eye - pinv @ jac) @ (posture_gain * (rest - q))
-        qs[k], qds[k], hand[k] = q, qd, x
-        residual[k] = np.sqrt(e @ e)
-        q = np.minimum(np.maximum(q + qd * dt, lo), hi)
+        qs[k], qds[k], hand[k], residual[k] = stepper.step(position[k], velocity[k], dt)
     qdd = np.gradient(qds, dt, axis=0)
     logger.info("planned %d ticks: residual max %.3g mm", n, residual.max() * 1e3)
     return JointPlan(t=t, q=qs, qd=qds, qdd=qdd, hand=hand, residual=residual)
+
+
+class ClikStepper:
+    """One control tick of the closed-loop IK at a time (what :func:`plan_path` runs over a whole piece, and what a
+    live stream runs tick by tick).
+
+    Parameters
+    ----------
+    arm : Arm
+    start : array, shape (3,)
+        The first hand target (m); the arm starts on its IK solution from the resting posture.
+    task_gain, posture_gain, damping, margin :
+        As in :func:`plan_path`.
+    """
+
+    def __init__(self, arm: Arm, start: np.ndarray, *, task_gain: float = TASK_GAIN,
+                 posture_gain: float = POSTURE_GAIN, damping: float = DAMPING,
+                 margin: float = POSITION_MARGIN) -> None:  # fmt: skip
+        self.arm = arm
+        self.rest = np.asarray(arm.spec.rest, dtype=np.float64)
+        self.lo, self.hi = _bounds(arm, margin)
+        self.q = solve_pose(arm, np.asarray(start, dtype=np.float64), damping=damping, margin=margin)
+        self.eye = np.eye(arm.n)
+        self.weight = (arm.limits.velocity / arm.limits.velocity.max()) ** 2
+        self.task_gain, self.posture_gain, self.damping = (
+            float(task_gain),
+            float(posture_gain),
+            float(damping),
+        )
+
+    def step(self, position: np.ndarray, velocity: np.ndarray, dt: float):
+        """Targets for this tick: joint angles q (rad), velocities q̇ (rad/s), the hand at q (m) and its distance
+        to ``position`` (m); then the state advances by ``dt`` s."""
+        q = self.q
+        x = self.arm.hand_position(q)
+        jac = self.arm.jacobian(q)
+        e = position - x
+        pinv = _dls(jac, self.damping, self.weight)
+        qd = pinv @ (velocity + self.task_gain * e) + (self.eye - pinv @ jac) @ (
+            self.posture_gain * (self.rest - q)
+        )
+        self.q = np.minimum(np.maximum(q + qd * dt, self.lo), self.hi)
+        return q, qd, x, float(np.sqrt(e @ e))
 
 
 def check_reach(arm: Arm, position: np.ndarray, t: np.ndarray) -> None:
