@@ -148,22 +148,23 @@ class ClikStepper:
         The first hand target (m); the arm starts on its IK solution from the resting posture.
     task_gain, posture_gain, damping, margin :
         As in :func:`plan_path`.
+    speed_limit : array, shape (n_joints,), optional
+        Clip the joint velocity targets to ±speed_limit (rad/s): for streams, which cannot plan ahead.
     """
 
     def __init__(self, arm: Arm, start: np.ndarray, *, task_gain: float = TASK_GAIN,
                  posture_gain: float = POSTURE_GAIN, damping: float = DAMPING,
-                 margin: float = POSITION_MARGIN) -> None:  # fmt: skip
+                 margin: float = POSITION_MARGIN, speed_limit: np.ndarray | None = None) -> None:  # fmt: skip
         self.arm = arm
         self.rest = np.asarray(arm.spec.rest, dtype=np.float64)
         self.lo, self.hi = _bounds(arm, margin)
         self.q = solve_pose(arm, np.asarray(start, dtype=np.float64), damping=damping, margin=margin)
         self.eye = np.eye(arm.n)
         self.weight = (arm.limits.velocity / arm.limits.velocity.max()) ** 2
-        self.task_gain, self.posture_gain, self.damping = (
-            float(task_gain),
-            float(posture_gain),
-            float(damping),
-        )
+        self.task_gain, self.posture_gain = float(task_gain), float(posture_gain)
+        self.damping = float(damping)
+        self.speed_limit = None if speed_limit is None else np.asarray(speed_limit, dtype=np.float64)
+        self.clipped = 0  # ticks whose joint velocities were clipped to ``speed_limit``
 
     def step(self, position: np.ndarray, velocity: np.ndarray, dt: float):
         """Targets for this tick: joint angles q (rad), velocities q̇ (rad/s), the hand at q (m) and its distance
@@ -173,9 +174,11 @@ class ClikStepper:
         jac = self.arm.jacobian(q)
         e = position - x
         pinv = _dls(jac, self.damping, self.weight)
-        qd = pinv @ (velocity + self.task_gain * e) + (self.eye - pinv @ jac) @ (
-            self.posture_gain * (self.rest - q)
-        )
+        posture = self.posture_gain * (self.rest - q)
+        qd = pinv @ (velocity + self.task_gain * e) + (self.eye - pinv @ jac) @ posture
+        if self.speed_limit is not None and np.any(np.abs(qd) > self.speed_limit):
+            qd = np.clip(qd, -self.speed_limit, self.speed_limit)
+            self.clipped += 1
         self.q = np.minimum(np.maximum(q + qd * dt, self.lo), self.hi)
         return q, qd, x, float(np.sqrt(e @ e))
 

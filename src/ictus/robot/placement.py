@@ -67,6 +67,16 @@ class Placement:
         """The same plane and centre with another amplitude."""
         return Placement(centre=self.centre, scale=float(scale), plane=self.plane)
 
+    def map(self, position: np.ndarray, velocity: np.ndarray, origin: np.ndarray | None = None):
+        """Gesture coordinates (..., k) m and m/s → base-frame targets (..., 3), about ``origin`` (default 0)."""
+        pos, vel = np.asarray(position, dtype=np.float64), np.asarray(velocity, dtype=np.float64)
+        k = pos.shape[-1]
+        if k not in (2, 3):
+            raise DataError(f"targets must have 2 or 3 position axes, got {k}")
+        rot = PLANES[self.plane][:k]
+        o = np.zeros(k) if origin is None else np.asarray(origin, dtype=np.float64)
+        return np.asarray(self.centre) + self.scale * (pos - o) @ rot, self.scale * vel @ rot
+
     def apply(self, trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
         """Hand targets in the base frame: positions (n, 3) m and velocities (n, 3) m/s."""
         pos, vel = trajectory.position, trajectory.velocity
@@ -76,7 +86,4 @@ class Placement:
         origin = np.asarray(trajectory.metadata.get("centre", pos.mean(axis=0)), dtype=np.float64)
         if origin.shape != (k,) or not np.all(np.isfinite(origin)):
             origin = pos.mean(axis=0)
-        rot = PLANES[self.plane][:k]  # (k, 3)
-        x = np.asarray(self.centre) + self.scale * (pos - origin) @ rot
-        v = self.scale * vel @ rot
-        return x, v
+        return self.map(pos, vel, origin)
