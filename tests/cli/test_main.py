@@ -33,13 +33,14 @@ def test_help_lists_every_command(capsys):
         "batch",
         "beats",
         "conduct",
+        "live",
         "info",
         "serve",
         "demo",
         "robot",
     ):
         assert name in out
-    assert len(COMMAND_MODULES) == 12
+    assert len(COMMAND_MODULES) == 13
 
 
 def test_help_imports_no_heavy_library():
