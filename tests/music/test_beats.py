@@ -115,7 +115,7 @@ def test_gtzan_country_no_octave_error(gtzan):
 
 def test_first_downbeat_overrides_the_phase(gtzan):
     audio, _, beats = gtzan
-    moved = track_beats(y=audio.y, sr=audio.sr, first_downbeat=float(beats.times[5]))
+    moved = track_beats(y=audio.y, sr=audio.sr, meter="4/4", first_downbeat=float(beats.times[5]))
     np.testing.assert_array_equal(moved.times, beats.times)
     assert moved.beat_in_bar[5] == 1 and moved.metadata["bar_phase_source"] == "given"
     assert moved.beat_in_bar[:4].tolist() == [4, 1, 2, 3]
@@ -149,7 +149,7 @@ def test_noise_has_low_confidence():
         ({"y": np.ones(22050 * 3)}, ParameterError, "sr"),
         ({"onset_envelope": np.ones(500), "min_bpm": 100, "max_bpm": 120}, ParameterError, "at least 1.5"),
         ({"onset_envelope": np.ones(500)}, DataError, "flat"),
-        ({"onset_envelope": np.ones(500), "meter": 0}, ParameterError, "meter must be >= 1"),
+        ({"onset_envelope": np.ones(500), "meter": 0}, ParameterError, "0/4 is not supported"),
         ({"onset_envelope": np.ones(500), "first_downbeat": -1.0}, ParameterError, "first_downbeat must be"),
     ],
 )

@@ -16,7 +16,9 @@ from typing import Any
 import numpy as np
 
 from ictus.errors import DataError, ParameterError, QualityWarning
-from ictus.music.downbeat import assign_bars, estimate_downbeat_phase
+from ictus.meter import TimeSignature, parse_meter
+from ictus.music.barlines import BarLines, MeterSection, estimate_bars
+from ictus.music.downbeat import assign_bars
 from ictus.music.dp import strength_at
 from ictus.music.features import FPS, spectral_features
 from ictus.music.octave import decide_octave
@@ -83,7 +85,7 @@ def track_beats(
     y: np.ndarray | None = None,
     sr: int | None = None,
     onset_envelope: np.ndarray | None = None,
-    meter: int = 4,
+    meter: int | str | TimeSignature | None = None,
     first_downbeat: float | None = None,
     min_bpm: float = 40.0,
     max_bpm: float = 200.0,
@@ -103,8 +105,9 @@ def track_beats(
         Sampling rate of ``y`` in Hz.
     onset_envelope : array, shape (n_frames,), optional
         Precomputed onset strength at 22050/512 frames/s (see :func:`onset_envelope`).
-    meter : int
-        Beats per bar (2, 3 or 4 …), for ``beat_in_bar``.
+    meter : str, int, TimeSignature or None
+        The time signature (``"3/4"``, ``"6/8"``, an int N = N/4) if known; ``None`` (default) estimates it
+        from the audio, section by section (:func:`ictus.music.barlines.estimate_bars`).
     first_downbeat : float, optional
         Time (s) of a downbeat; the beat nearest to it and every ``meter``-th beat from it become beat 1.
         Otherwise the bar phase is estimated (:func:`ictus.music.downbeat.estimate_downbeat_phase`).
@@ -151,9 +154,9 @@ def track_beats(
     >>> bool(abs(beats.n_beats - glide.beats.n_beats) <= 1)
     True
     """
-    from ictus._validate import positive_float, positive_int
+    from ictus._validate import positive_float
 
-    meter = positive_int(meter, "meter")
+    given = parse_meter(meter) if meter is not None else None
     min_bpm = positive_float(min_bpm, "min_bpm")
     max_bpm = positive_float(max_bpm, "max_bpm")
     if max_bpm < 1.5 * min_bpm:
@@ -219,17 +222,27 @@ def track_beats(
             stacklevel=2,
         )
 
-    if first_downbeat is not None:
-        phase = int(np.argmin(np.abs(times - float(first_downbeat)))) % meter
-        phase_source = "given"
-    elif y is not None and 1 < meter <= times.size:
-        if features is None:
-            features = spectral_features(y, sr)
-        phase = estimate_downbeat_phase(times, features=features, meter=meter)
-        phase_source = "estimated"
+    if y is not None and features is None:
+        features = spectral_features(y, sr)
+    if features is not None and times.size >= 2:
+        bars = estimate_bars(times, features=features, meter=given)
     else:
-        phase, phase_source = 0, "default"
-    beat_in_bar = assign_bars(times.size, meter=meter, phase=phase)
+        ts = given or TimeSignature(4, 4)
+        bars = BarLines(
+            assign_bars(times.size, meter=ts.beats, phase=0), [MeterSection(0, 0.0, ts, 0.0, 0.0)]
+        )
+    beat_in_bar, sections = bars.beat_in_bar, bars.sections
+    phase_source = "estimated" if features is not None and times.size >= 2 else "default"
+    if first_downbeat is not None:
+        # the beat nearest the given time is a downbeat; its section's bars are counted from it
+        i0 = int(np.argmin(np.abs(times - float(first_downbeat))))
+        sec = max((s for s in sections if s.start <= i0), key=lambda s: s.start)
+        end = next((s.start for s in sections if s.start > sec.start), times.size)
+        m = sec.time_signature.beats
+        beat_in_bar = beat_in_bar.copy()
+        beat_in_bar[sec.start : end] = assign_bars(end - sec.start, meter=m, phase=(i0 - sec.start) % m)
+        phase_source = "given"
+    main = bars.main
     if progress:
         progress("tracking beats", 4, 4)
     logger.debug(
@@ -242,14 +255,20 @@ def track_beats(
     return Beats(
         times=times,
         beat_in_bar=beat_in_bar,
-        meter=meter,
+        meter=max(sec.time_signature.beats for sec in sections),
         tempo_times=sal.times,
         tempo_bpm=bpm_path,
         confidence=confidence,
         source="tracked",
         metadata={
             "octave": octave,
-            "bar_phase": phase,
+            "octave_evidence": decision.evidence,
+            "octave_sections": [[float(a), float(b)] for a, b in decision.sections],
+            "time_signature": main.time_signature.label,
+            "meter_source": "given" if given is not None else "estimated",
+            "meter_confidence": bars.confidence if given is None else 1.0,
+            "meter_sections": [(sec.start_s, sec.time_signature.label) for sec in sections],
+            "meter_section_confidence": [sec.confidence for sec in sections],
             "bar_phase_source": phase_source,
             "snapped_fraction": snapped_fraction,
             "median_bpm": float(np.median(bpm_path)),

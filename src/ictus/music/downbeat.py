@@ -47,6 +47,37 @@ def _zscore(v: np.ndarray) -> np.ndarray:
     return (v - v.mean()) / s if s > 0 else np.zeros_like(v)
 
 
+def beat_frames(times: np.ndarray, features: SpectralFeatures) -> np.ndarray:
+    """Feature frame of each beat time, clipped to the features, shape (n_beats,)."""
+    return np.clip(np.round(np.asarray(times) * features.fps).astype(np.int64), 0, features.n_frames - 1)
+
+
+def beat_accents(times: np.ndarray, features: SpectralFeatures) -> np.ndarray:
+    """What makes a beat a downbeat, per beat, each z-scored over the piece, shape (n_beats, 3).
+
+    Columns: sub-200 Hz flux at the beat (kick, bass), chroma change from the previous beat interval to this
+    one (1 − cosine of the beat-synchronous mean chroma), and the onset strength at the beat.
+    """
+    times = np.asarray(times, dtype=float)
+    frames = beat_frames(times, features)
+    low = _zscore(_beat_values(features.low_onset, frames))
+    # beat-synchronous chroma: mean over each beat interval; change = 1 - cosine with the previous interval
+    chroma = features.chroma
+    bounds = np.concatenate([frames, [chroma.shape[1]]])
+    sync = np.stack(
+        [
+            chroma[:, a:b].mean(axis=1) if b > a else chroma[:, min(a, chroma.shape[1] - 1)]
+            for a, b in itertools.pairwise(bounds)
+        ],
+        axis=1,
+    )
+    norm = np.linalg.norm(sync, axis=0) + 1e-9
+    cos = np.sum(sync[:, 1:] * sync[:, :-1], axis=0) / (norm[1:] * norm[:-1])
+    change = _zscore(np.concatenate([[0.0], 1.0 - cos]))
+    onset = _zscore(_beat_values(features.onset, frames, radius=1))
+    return np.column_stack([low, change, onset])
+
+
 def downbeat_scores(times: np.ndarray, *, features: SpectralFeatures, meter: int) -> np.ndarray:
     """Score of each bar phase: low-band onset and harmonic change at its beats, plus bar-to-bar chord change.
 
@@ -70,21 +101,10 @@ def downbeat_scores(times: np.ndarray, *, features: SpectralFeatures, meter: int
     """
     meter = positive_int(meter, "meter")
     times = np.asarray(times, dtype=float)
-    frames = np.clip(np.round(times * features.fps).astype(np.int64), 0, features.onset.size - 1)
-    low = _zscore(_beat_values(features.low_onset, frames))
-    # beat-synchronous chroma: mean over each beat interval; change = 1 - cosine with the previous interval
+    frames = beat_frames(times, features)
+    acc = beat_accents(times, features)
+    low, change = acc[:, 0], acc[:, 1]
     chroma = features.chroma
-    bounds = np.concatenate([frames, [chroma.shape[1]]])
-    sync = np.stack(
-        [
-            chroma[:, a:b].mean(axis=1) if b > a else chroma[:, min(a, chroma.shape[1] - 1)]
-            for a, b in itertools.pairwise(bounds)
-        ],
-        axis=1,
-    )
-    norm = np.linalg.norm(sync, axis=0) + 1e-9
-    cos = np.sum(sync[:, 1:] * sync[:, :-1], axis=0) / (norm[1:] * norm[:-1])
-    change = _zscore(np.concatenate([[0.0], 1.0 - cos]))
     total = low + change
     idx = np.arange(times.size)
     beat_score = np.array(

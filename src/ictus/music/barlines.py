@@ -1,0 +1,241 @@
+"""Meter and bar lines from the audio: beats per bar (2, 3, 4; 6/8 as compound duple) section by section,
+with a confidence, and the downbeat of every bar.
+
+A hidden Markov model walks the beats through the positions of a bar (state = meter m, position k); every
+beat's accents (low-band flux, harmonic change, onset strength: :func:`ictus.music.downbeat.beat_accents`)
+are scored against a template of what position k of an m-beat bar sounds like, and the meter may change only
+at a bar line, at a cost. Viterbi gives the sections; each section's bar phase is then re-checked with the
+bar-to-bar chord change (:func:`ictus.music.downbeat.downbeat_scores`), and its subdivision (beats of two or
+three) tells 2/4 from 6/8.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ictus.meter import TimeSignature, meter_for_beats
+from ictus.music.downbeat import assign_bars, beat_accents, downbeat_scores
+from ictus.music.features import SpectralFeatures
+
+logger = logging.getLogger(__name__)
+
+#: Mean accents (low-band flux, chroma change, onset strength; z-scores) at each position of a bar, per meter.
+#: Fitted on the *tune* part of the development set's annotated beats (``python -m benchmarks.bench_beats
+#: --fit-meter``, see docs/beats.md); position 1 is the downbeat.
+TEMPLATES: dict[int, tuple[tuple[float, float, float], ...]] = {
+    2: ((0.82, 0.24, 0.03), (-0.84, -0.25, -0.03)),
+    3: ((0.90, 0.34, 0.35), (-0.50, -0.32, -0.31), (-0.45, -0.03, -0.06)),
+    4: ((1.15, 0.30, 0.31), (-0.93, 0.11, -0.33), (-0.25, -0.32, -0.04), (-0.03, -0.13, 0.05)),
+}
+#: Cost (nats) of a meter change at a bar line: a piece changes meter rarely, and a section needs several
+#: bars of evidence to beat this.
+SWITCH_COST = 12.0
+#: Log-prior of each meter (4/4 and 3/4 are the commonest in the music conductors meet).
+METER_PRIOR = {2: -0.3, 3: 0.0, 4: 0.0}
+#: A section whose subdivision score (:func:`subdivision_score`) is above this is in threes: 2 beats per bar
+#: in threes is 6/8 (tune part: 2/4 and 4/4 pieces ≤ 0.21, 6/8 pieces ≥ 0.48 but for two).
+COMPOUND_THRESHOLD = 0.3
+#: Delay of the onset envelope behind the sound (s), as in the beat tracker.
+ONSET_DELAY_S = 0.040
+#: Sections shorter than this many beats are merged into their neighbour.
+MIN_SECTION_BEATS = 8
+
+
+@dataclass(frozen=True)
+class MeterSection:
+    """A stretch of the piece in one meter.
+
+    Parameters
+    ----------
+    start : int
+        Index of its first beat.
+    start_s : float
+        Its time (s); the first section starts at 0.
+    time_signature : TimeSignature
+    confidence : float
+        In [0, 1]: how much better this meter explains the section's beats than the next best one.
+    subdivision_score : float
+        Evidence for beats in threes (> :data:`COMPOUND_THRESHOLD`) rather than twos.
+    """
+
+    start: int
+    start_s: float
+    time_signature: TimeSignature
+    confidence: float
+    subdivision_score: float
+
+
+@dataclass(frozen=True, eq=False)
+class BarLines:
+    """Bar positions of every beat and the meter sections.
+
+    Parameters
+    ----------
+    beat_in_bar : array of int, shape (n_beats,)
+        1 at downbeats, up to the section's beats per bar.
+    sections : list of MeterSection
+    """
+
+    beat_in_bar: np.ndarray
+    sections: list[MeterSection] = field(default_factory=list)
+
+    @property
+    def main(self) -> MeterSection:
+        """The section with the most beats."""
+        ends = [s.start for s in self.sections[1:]] + [self.beat_in_bar.size]
+        return max(zip(self.sections, ends, strict=True), key=lambda se: se[1] - se[0].start)[0]
+
+    @property
+    def confidence(self) -> float:
+        """The lowest section confidence."""
+        return min(s.confidence for s in self.sections)
+
+
+def _emissions(acc: np.ndarray) -> tuple[list[tuple[int, int]], np.ndarray]:
+    states = [(m, k) for m in sorted(TEMPLATES) for k in range(m)]
+    mu = np.array([TEMPLATES[m][k] for m, k in states])  # (n_states, 3)
+    ll = -0.5 * ((acc[:, None, :] - mu[None, :, :]) ** 2).sum(axis=2)  # (n_beats, n_states)
+    return states, ll
+
+
+def _viterbi(
+    ll: np.ndarray, states: list[tuple[int, int]], switch_cost: float, allowed: set[int]
+) -> np.ndarray:
+    n, s = ll.shape
+    idx = {st: i for i, st in enumerate(states)}
+    log_t = np.full((s, s), -np.inf)
+    for (m, k), i in idx.items():
+        if m not in allowed:
+            continue
+        if k + 1 < m:
+            log_t[i, idx[(m, k + 1)]] = 0.0
+        else:  # a bar line: the same meter again, or another at a cost
+            for m2 in allowed:
+                log_t[i, idx[(m2, 0)]] = 0.0 if m2 == m else -switch_cost
+    prior = np.array([METER_PRIOR.get(m, 0.0) if m in allowed else -np.inf for m, _ in states])
+    score = ll[0] + prior
+    back = np.zeros((n, s), dtype=np.int64)
+    for i in range(1, n):
+        cand = score[:, None] + log_t
+        back[i] = np.argmax(cand, axis=0)
+        score = cand[back[i], np.arange(s)] + ll[i]
+    path = np.empty(n, dtype=np.int64)
+    path[-1] = int(np.argmax(score))
+    for i in range(n - 1, 0, -1):
+        path[i - 1] = back[i, path[i]]
+    return path
+
+
+def _best_single(ll: np.ndarray, states: list[tuple[int, int]], m: int) -> float:
+    """Best log-likelihood of beats ``ll`` all in meter ``m`` (any phase)."""
+    cols = [i for i, (mm, _) in enumerate(states) if mm == m]
+    n = ll.shape[0]
+    best = -np.inf
+    for p in range(m):
+        k = (np.arange(n) + p) % m
+        best = max(best, float(ll[np.arange(n), np.array(cols)[k]].sum()))
+    return best + METER_PRIOR.get(m, 0.0)
+
+
+def subdivision_score(times: np.ndarray, features: SpectralFeatures) -> float:
+    """Evidence that the beats divide in three rather than two (z-units; > 0: threes).
+
+    The onset envelope of every beat interval is resampled to 12 points and averaged (a beat-synchronous
+    profile); the score is its mean at 1/3 and 2/3 of the beat minus its mean at 1/4, 1/2 and 3/4, over the
+    profile's spread. 0 when there are fewer than 4 beats.
+    """
+    times = np.asarray(times, dtype=float)
+    if times.size < 4:
+        return 0.0
+    # the onset envelope reports a rise ~40 ms after it (ictus.music.beats.ONSET_LATENCY_S)
+    grid = times[:-1, None] + np.diff(times)[:, None] * (np.arange(12) / 12.0)[None, :] + ONSET_DELAY_S
+    frame_t = np.arange(features.n_frames) / features.fps
+    profile = np.interp(grid, frame_t, features.onset).mean(axis=0)
+    spread = float(profile[1:].std()) or 1.0
+    return float((0.5 * (profile[4] + profile[8]) - (profile[3] + profile[6] + profile[9]) / 3.0) / spread)
+
+
+def estimate_bars(
+    times: np.ndarray,
+    *,
+    features: SpectralFeatures,
+    meter: TimeSignature | None = None,
+    switch_cost: float = SWITCH_COST,
+) -> BarLines:
+    """Meter sections and ``beat_in_bar`` of tracked beats.
+
+    Parameters
+    ----------
+    times : array, shape (n_beats,)
+        Beat times in seconds.
+    features : SpectralFeatures
+        The piece's features (:func:`ictus.music.features.spectral_features`).
+    meter : TimeSignature, optional
+        A given meter: one section, only its bar phase is estimated (confidence 1).
+    switch_cost : float
+        Cost of a meter change (nats); ``inf`` keeps one meter for the whole piece.
+
+    Returns
+    -------
+    BarLines
+    """
+    times = np.asarray(times, dtype=float)
+    n = times.size
+    if meter is not None or n < 4:
+        ts = meter if meter is not None else TimeSignature(4, 4)
+        m = ts.beats
+        phase = int(np.argmax(downbeat_scores(times, features=features, meter=m))) if 1 < m <= n else 0
+        section = MeterSection(
+            0, 0.0, ts, 1.0 if meter is not None else 0.0, subdivision_score(times, features)
+        )
+        return BarLines(assign_bars(n, meter=m, phase=phase), [section])
+    acc = beat_accents(times, features)
+    states, ll = _emissions(acc)
+    path = _viterbi(ll, states, switch_cost, set(TEMPLATES))
+    meters = np.array([states[i][0] for i in path])
+    # sections: runs of one meter, short ones merged into the previous
+    starts = [0] + [i for i in range(1, n) if meters[i] != meters[i - 1]]
+    merged: list[int] = []
+    for s in starts:
+        if merged and s - merged[-1] < MIN_SECTION_BEATS:
+            continue
+        merged.append(s)
+    if len(merged) > 1 and n - merged[-1] < MIN_SECTION_BEATS:
+        merged.pop()
+    bounds = [*merged, n]
+    bib = np.empty(n, dtype=np.int64)
+    sections = []
+    for a, b in itertools.pairwise(bounds):
+        seg_ll = ll[a:b]
+        scores = {m: _best_single(seg_ll, states, m) for m in TEMPLATES}
+        ranked = sorted(scores, key=scores.get, reverse=True)
+        m = ranked[0]
+        margin = scores[ranked[0]] - scores[ranked[1]]
+        seg_times = times[a:b]
+        phase = int(np.argmax(downbeat_scores(seg_times, features=features, meter=m))) if b - a >= m else 0
+        bib[a:b] = assign_bars(b - a, meter=m, phase=phase)
+        sub_score = subdivision_score(seg_times, features)
+        ts = meter_for_beats(m, compound=(m == 2 and sub_score > COMPOUND_THRESHOLD))
+        conf = float(1.0 - np.exp(-max(margin, 0.0) / 6.0))
+        sections.append(MeterSection(a, 0.0 if a == 0 else float(times[a]), ts, conf, sub_score))
+    logger.debug(
+        "meter sections: %s",
+        [(s.start_s, s.time_signature.label, round(s.confidence, 2)) for s in sections],
+    )
+    return BarLines(bib, sections)
+
+
+def fit_templates(examples: list[tuple[np.ndarray, np.ndarray, int]]) -> dict[int, np.ndarray]:
+    """Mean accents per bar position from annotated beats: ``examples`` of (accents (n, 3), beat_in_bar (n,), m).
+
+    Returns ``{m: array (m, 3)}``, what :data:`TEMPLATES` holds (rounded).
+    """
+    out = {}
+    for m in sorted({e[2] for e in examples}):
+        rows = [np.concatenate([a[b == k + 1] for a, b, mm in examples if mm == m]) for k in range(m)]
+        out[m] = np.array([r.mean(axis=0) if r.size else np.zeros(3) for r in rows])
+    return out
