@@ -61,9 +61,11 @@ def test_keys_and_meters():
         "4/4-5": 5,
         "3/4-1": 6,
         "2/4-1": 7,
+        "6/8-1": 8,
     }
     assert models_for_meter(4) == sorted(MODELS) == [1, 2, 3, 4, 5]
-    assert models_for_meter(3) == [6] and models_for_meter(2) == [7] and models_for_meter(5) == []
+    assert models_for_meter(3) == [6] and models_for_meter(2) == [7, 8] and models_for_meter(5) == []
+    assert get_model("6/8-1").meter == 2 and get_model(8).label == "6/8"
     assert get_model("4/4-3") is MODELS[3] and get_model(1, meter=4) is MODELS[1]
     with pytest.raises(ParameterError, match=r"model 1 \(4/4-1\) is a 4/4 pattern but meter=3 was asked"):
         get_model(1, meter=3)
@@ -78,7 +80,7 @@ def test_models_are_clearly_different():
                 assert rms > 0.05, (a, b, rms)
 
 
-@pytest.mark.parametrize("bad", [0, 8, 2.5, "1", "5/4-1", True])
+@pytest.mark.parametrize("bad", [0, 9, 2.5, "1", "5/4-1", True])
 def test_unknown_model_is_a_parameter_error(bad):
     with pytest.raises(ParameterError, match="model must be one of"):
         get_model(bad)

@@ -132,7 +132,7 @@ def test_chest_frame_is_not_the_lab_frame():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"model": 8}, "model must be one of"),
+        ({"model": 9}, "model must be one of"),
         ({"model": "3/4-2"}, "model must be one of"),
         (
             {"model": 6, "meter": 4},

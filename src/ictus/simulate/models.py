@@ -1,7 +1,8 @@
 """The conducting models: smooth periodic curves in the coronal plane through one beat point per beat.
 
 Five 4/4 patterns (:data:`MODELS`, numbers 1–5, keys ``"4/4-1"`` … ``"4/4-5"``), a 3/4 pattern (number 6,
-``"3/4-1"``) and a 2/4 pattern (number 7, ``"2/4-1"``); :data:`ALL_MODELS` holds them all.
+``"3/4-1"``), a 2/4 pattern (number 7, ``"2/4-1"``) and a 6/8 pattern beaten in two (number 8, ``"6/8-1"``);
+:data:`ALL_MODELS` holds them all.
 A model maps the *template phase* ``phi`` (one bar = 1) to a hand position relative to the pattern centre,
 in metres; its beat points (the pattern's extremities) sit at ``phi = k / meter``.
 """
@@ -56,7 +57,9 @@ class ConductingModel:
     smoothness : float
         Width of the harmonic taper, harmonics of the bar.
     meter : int
-        Beats per bar (4, 3 or 2).
+        Beats per bar (4, 3 or 2; 2 for 6/8).
+    time_signature : str
+        ``"6/8"`` for the compound pattern; default ``"<meter>/4"``.
     """
 
     number: int
@@ -68,6 +71,7 @@ class ConductingModel:
     depth: float = 0.02
     smoothness: float = 6.0
     meter: int = 4
+    time_signature: str = ""
 
     def __post_init__(self) -> None:
         if len(self.beat_axes) != self.meter:
@@ -76,11 +80,17 @@ class ConductingModel:
             )
 
     @property
+    def label(self) -> str:
+        """The time signature: ``time_signature`` or ``"<meter>/4"``."""
+        return self.time_signature or f"{self.meter}/4"
+
+    @property
     def key(self) -> str:
-        """``"<meter>/4-<k>"``: the k-th model of its meter (``"4/4-1"`` = model 1, ``"3/4-1"`` = model 6)."""
-        same = sorted(n for n, m in ALL_MODELS.items() if m.meter == self.meter)
+        """``"<time signature>-<k>"``: the k-th model of its time signature (``"4/4-1"`` = model 1,
+        ``"3/4-1"`` = model 6, ``"6/8-1"`` = model 8)."""
+        same = sorted(n for n, m in ALL_MODELS.items() if m.label == self.label)
         k = same.index(self.number) + 1 if self.number in same else 1
-        return f"{self.meter}/4-{k}"
+        return f"{self.label}-{k}"
 
     @cached_property
     def _spline(self) -> CubicHermiteSpline:
@@ -265,6 +275,25 @@ OTHER_METER_MODELS: dict[int, ConductingModel] = {
         smoothness=3.0,
         meter=2,
     ),
+    8: ConductingModel(
+        number=8,
+        name="6/8 in two",
+        description="compound duple (6/8 beaten in 2): down to beat 1, a loop out to the right that marks the "
+        "two eighths after it, up to beat 2 and a smaller loop back down",
+        knots=(
+            (0 / 6, 0.00, -0.20),
+            (1 / 6, 0.12, -0.10),
+            (2 / 6, 0.16, 0.02),
+            (3 / 6, 0.03, 0.17),
+            (4 / 6, -0.07, 0.09),
+            (5 / 6, -0.05, -0.04),
+        ),
+        beat_axes="yy",
+        bounce=0.45,
+        smoothness=3.5,
+        meter=2,
+        time_signature="6/8",
+    ),
 }
 
 #: Every model by number: the 4/4 :data:`MODELS` and :data:`OTHER_METER_MODELS`.
@@ -272,7 +301,7 @@ ALL_MODELS: dict[int, ConductingModel] = {**MODELS, **OTHER_METER_MODELS}
 
 
 def model_keys() -> dict[str, int]:
-    """``{"4/4-1": 1, …, "4/4-5": 5, "3/4-1": 6, "2/4-1": 7}``."""
+    """``{"4/4-1": 1, …, "4/4-5": 5, "3/4-1": 6, "2/4-1": 7, "6/8-1": 8}``."""
     return {m.key: n for n, m in ALL_MODELS.items()}
 
 

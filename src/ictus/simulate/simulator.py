@@ -197,7 +197,8 @@ def simulate(
     ----------
     model : int or str, optional
         Conducting model: 1–5 are the 4/4 patterns (:data:`~ictus.simulate.models.MODELS`), 6 the 3/4 and
-        7 the 2/4 pattern; or a key ``"4/4-1"`` … ``"4/4-5"``, ``"3/4-1"``, ``"2/4-1"``. Default: model 1, or
+        7 the 2/4 pattern, 8 the 6/8 pattern (in two); or a key ``"4/4-1"`` … ``"4/4-5"``, ``"3/4-1"``,
+        ``"2/4-1"``, ``"6/8-1"``. Default: model 1, or
         the first model of ``meter`` when that is given.
     subject : int
         Seeds the subject's style (size, aspect, tilt, personal shape and timing, position in front of the
