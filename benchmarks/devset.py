@@ -13,8 +13,9 @@ Pieces (all seeded; nothing random without a seed):
 - **concatenations** with meter and tempo changes (4/4 → 3/4, 3/4 → 2/4, 6/8 → 4/4, 2/4 → 6/8, …): the second
   piece's beats are shifted by the first's length.
 
-Split: every version of a piece goes with its piece. The piece names are sorted by their SHA-256 and
-alternately assigned tune, check, tune, … (``split_of``), once; the tracker's constants are tuned on *tune*.
+Split: every version of a piece goes with its piece. Within each stratum (the real clips, the
+concatenations, each style × meter) the piece names are sorted by their SHA-256 and alternately assigned
+tune, check, tune, … (``split_of``), once; the tracker's constants are tuned on *tune* only.
 Audio is cached as 16-bit WAV under ``benchmarks/_scratch/devset/`` (git-ignored), keyed by a hash of the
 generation parameters, so a second run reads instead of regenerating.
 """
@@ -91,10 +92,20 @@ class Piece:
         return self.y.size / self.sr
 
 
+def _group(base: str) -> str:
+    """Stratum of a piece: ``real``, ``concat``, or its style and meter (``synth:piano-34``)."""
+    kind, _, rest = base.partition(":")
+    return kind if kind != "synth" else "synth:" + "-".join(rest.split("-")[:2])
+
+
 def split_of(bases: list[str]) -> dict[str, str]:
-    """Tune/check assignment: bases sorted by SHA-256 of their name, alternately tune and check."""
-    order = sorted(bases, key=lambda b: hashlib.sha256(b.encode()).hexdigest())
-    return {b: ("tune" if i % 2 == 0 else "check") for i, b in enumerate(order)}
+    """Tune/check assignment, stratified: within each stratum (:func:`_group`: real clips, concatenations,
+    each style × meter) the pieces are sorted by the SHA-256 of their name and assigned tune, check, tune, …"""
+    out = {}
+    for group in sorted({_group(b) for b in bases}):
+        order = sorted((b for b in bases if _group(b) == group), key=lambda b: hashlib.sha256(b.encode()).hexdigest())
+        out.update({b: ("tune" if i % 2 == 0 else "check") for i, b in enumerate(order)})
+    return out
 
 
 def _synth_specs() -> list[dict[str, Any]]:

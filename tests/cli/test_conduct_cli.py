@@ -142,8 +142,8 @@ def test_refuses_to_overwrite_its_beat_file(song, gesture_file: Path, tmp_path: 
 @pytest.mark.parametrize(
     ("extra", "match"),
     [
-        (["--meter", "3/4"], "gesture beats 4 per bar but meter is 3"),
-        (["--meter", "four"], "--meter must look like 4/4"),
+        (["--meter", "3/4"], "beats 4 per bar but meter is 3"),
+        (["--meter", "four"], "meter must look like"),
         (["--timing", "cubic"], "--timing must be linear or smooth"),
         (["--rate", "0"], "--rate must be a positive"),
     ],

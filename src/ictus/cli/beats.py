@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import typer
@@ -9,18 +10,42 @@ import typer
 BEAT_SUFFIXES = (".beats", ".txt", ".tsv", ".csv")
 
 
-def parse_meter(text: str) -> int:
-    """``"4"`` or ``"4/4"`` → 4 (beats per bar); raises :class:`~ictus.errors.ParameterError` otherwise."""
-    from ictus.errors import ParameterError
+def parse_meter(text: str | None):
+    """``"3/4"``, ``"6/8"``, ``"4"`` (= 4/4) → :class:`ictus.meter.TimeSignature`; ``None`` or ``"auto"`` → ``None``."""
+    if text is None or str(text).strip().lower() == "auto":
+        return None
+    from ictus.meter import parse_meter as parse
 
-    head = str(text).strip().split("/", 1)[0]
-    try:
-        meter = int(head)
-    except ValueError:
-        raise ParameterError(f"--meter must be beats per bar such as 4 or 3/4, got {text!r}") from None
-    if not 1 <= meter <= 16:
-        raise ParameterError(f"--meter must be between 1 and 16 beats per bar, got {text!r}")
-    return meter
+    return parse(text)
+
+
+def describe_octave(beats) -> str:
+    """The tempo-octave decision and the evidence it rests on, in one line."""
+    meta = beats.metadata
+    parts = []
+    for i, ev in enumerate(meta.get("octave_evidence", [])):
+        where = (
+            "piece"
+            if i == 0
+            else "section {}–{} s".format(
+                *(("start" if not math.isfinite(x) else f"{x:.1f}") for x in meta["octave_sections"][i - 1])
+            )
+        )
+        items = ", ".join(f"{k.replace('_', ' ')} {v:.2f}" for k, v in ev.items() if math.isfinite(v))
+        parts.append(f"{where}: {items or 'too few beats to check'}")
+    rule = "doubled if double ratio >= 0.90, halved if parity ratio < 0.60 (unless a metronome)"
+    return f"octave decision: {meta.get('octave')} ({'; '.join(parts)}; rule: {rule})"
+
+
+def describe_meter(beats) -> str:
+    """The meter sections with their confidences, in one line."""
+    meta = beats.metadata
+    secs = meta.get("meter_sections") or [(0.0, f"{beats.meter}/4")]
+    confs = meta.get("meter_section_confidence") or [beats.confidence] * len(secs)
+    where = ", ".join(
+        f"{label} from {t0:.1f} s (confidence {c:.2f})" for (t0, label), c in zip(secs, confs, strict=True)
+    )
+    return f"meter ({meta.get('meter_source', 'given')}): {where}"
 
 
 def register(app: typer.Typer) -> None:
@@ -32,7 +57,12 @@ def register(app: typer.Typer) -> None:
         reference: Path | None = typer.Option(
             None, "--reference", "-r", help="Reference beat file (one time per line, or 'time beat_in_bar')."
         ),
-        meter: str = typer.Option("4", "--meter", "-m", help="Beats per bar: 2, 3, 4 (or 2/4, 3/4, 4/4)."),
+        meter: str | None = typer.Option(
+            None,
+            "--meter",
+            "-m",
+            help="Time signature: 2/4, 3/4, 4/4, 6/8 (an int N is N/4); default: detected.",
+        ),
         first_downbeat: float | None = typer.Option(
             None, "--first-downbeat", help="Time (s) of a downbeat; overrides the estimated bar phase."
         ),
@@ -54,7 +84,8 @@ def register(app: typer.Typer) -> None:
         from ictus.music.beats import track_beats
         from ictus.music.evaluate import evaluate_beats
 
-        n_meter = parse_meter(meter)
+        given = parse_meter(meter)
+        n_meter = given.beats if given is not None else 4
         if out is not None:  # naming an input as the output is the more important mistake to report
             refuse_overwrite_inputs(out, [song, *([reference] if reference else [])])
         check_output_file(out, "--out", BEAT_SUFFIXES)
@@ -71,7 +102,7 @@ def register(app: typer.Typer) -> None:
             beats = track_beats(
                 y=audio.y,
                 sr=audio.sr,
-                meter=n_meter,
+                meter=given,
                 first_downbeat=first_downbeat,
                 min_bpm=min_bpm,
                 max_bpm=max_bpm,
@@ -85,7 +116,12 @@ def register(app: typer.Typer) -> None:
                 min_beat_time = 0.0
             scores = evaluate_beats(ref.times, beats.times, min_beat_time=min_beat_time)
         if out is not None:
-            write_beats(out, beats, header=f"beats of {song.name} tracked by ictus ({n_meter} per bar)")
+            secs = "; ".join(f"{label} from {t0:.3f} s" for t0, label in beats.metadata["meter_sections"])
+            write_beats(
+                out,
+                beats,
+                header=f"beats of {song.name} tracked by ictus; meter {secs}\ncolumns: time_s beat_in_bar",
+            )
 
         from rich.table import Table
 
@@ -94,10 +130,12 @@ def register(app: typer.Typer) -> None:
         con.print(
             f"[bold]{song.name}[/]: {audio.duration:.1f} s, {beats.n_beats} beats, "
             f"tempo {np.median(bpm):.1f} BPM (range {bpm.min():.1f}–{bpm.max():.1f}), "
-            f"{n_meter} per bar, confidence {beats.confidence:.2f}"
+            f"meter {beats.metadata['time_signature']}, confidence {beats.confidence:.2f}"
         )
+        con.print(describe_meter(beats))
+        con.print(describe_octave(beats))
         con.print(
-            f"octave decision: {beats.metadata.get('octave')}; bar phase {beats.metadata.get('bar_phase_source')}; "
+            f"bar phase {beats.metadata.get('bar_phase_source')}; "
             f"{100 * beats.metadata.get('snapped_fraction', 0.0):.0f}% of beats snapped to an onset"
         )
         table = Table(title="beats" if limit == 0 or beats.n_beats <= limit else f"first {limit} beats")

@@ -13,16 +13,13 @@ MAX_FPS = 240.0  # video frames per second
 PLAYER_FILES = ("index.html",)  # the rest of the player folder is listed by write_player itself
 
 
-def parse_meter(text: str | None) -> int | None:
-    """``"4/4"`` or ``"4"`` → 4; ``None`` stays ``None`` (use the gesture's meter)."""
-    from ictus.errors import ParameterError
-
+def parse_meter(text: str | None):
+    """``"4/4"``, ``"6/8"`` or ``"4"`` → :class:`ictus.meter.TimeSignature`; ``None`` stays ``None``."""
     if text is None:
         return None
-    top = text.strip().split("/", 1)[0]
-    if not top.isdigit() or int(top) < 1 or ("/" in text and not text.split("/", 1)[1].strip().isdigit()):
-        raise ParameterError(f"--meter must look like 4/4, 3/4 or 2/4, got {text!r}")
-    return int(top)
+    from ictus.meter import parse_meter as parse
+
+    return parse(text)
 
 
 def register(app: typer.Typer) -> None:
@@ -31,13 +28,21 @@ def register(app: typer.Typer) -> None:
     @app.command("conduct")
     def conduct_cmd(
         song: Path = typer.Argument(..., help="The music: WAV, FLAC, OGG or MP3."),
-        gesture: Path = typer.Option(..., "--gesture", "-g", help="Learned gesture JSON (ictus learn)."),
+        gesture: list[Path] | None = typer.Option(
+            None,
+            "--gesture",
+            "-g",
+            help="Learned gesture JSON (ictus learn); once per meter, or a folder of them. Default: the "
+            "built-in gesture of each detected meter (2/4, 3/4, 4/4, 6/8).",
+        ),
         out: Path = typer.Option(
             ..., "--out", "-o", help="Output folder (created; files in it are replaced)."
         ),
         beats: Path | None = typer.Option(None, "--beats", help="Beat file to use instead of tracking."),
         meter: str | None = typer.Option(
-            None, "--meter", help="Time signature, e.g. 4/4 (default: the gesture's)."
+            None,
+            "--meter",
+            help="Time signature: 2/4, 3/4, 4/4, 6/8 (default: a single gesture's, else detected per section).",
         ),
         first_downbeat: float | None = typer.Option(None, "--first-downbeat", help="Time (s) of a downbeat."),
         timing: str = typer.Option("linear", "--timing", help="Time mapping: linear (paper) or smooth (C¹)."),
@@ -74,9 +79,17 @@ def register(app: typer.Typer) -> None:
         from ictus.cli._checks import check_output_folder
 
         check_output_folder(out, "--out")
-        g = load_gesture(gesture)
-        m = parse_meter(meter)
-        m = g.meter if m is None else m
+        gestures = list(gesture or [])
+        if len(gestures) == 1 and not gestures[0].is_dir():
+            chosen = gestures[0]
+            load_gesture(chosen)  # readable before anything is written
+        elif gestures:
+            from ictus.conduct.meters import gestures_by_meter
+
+            chosen = gestures_by_meter(gestures)
+        else:
+            chosen = None
+        m = parse_meter(meter) if meter is not None else None
         if out.exists() and not out.is_dir():
             raise ParameterError(f"--out {out} exists and is not a folder; choose another output folder")
         names = [TRAJECTORY_CSV, BEATS_TXT, TARGETS_JSON, FIGURE_PNG]
@@ -84,14 +97,14 @@ def register(app: typer.Typer) -> None:
             names.append(VIDEO_MP4)
         if html:
             names += [*PLAYER_FILES, "audio" + song.suffix.lower()]
-        inputs = [song, gesture, *([beats] if beats is not None else [])]
+        inputs = [song, *gestures, *([beats] if beats is not None else [])]
         for name in names:
             refuse_overwrite_inputs(out / name, inputs)
 
         con = console()
         with progress_bar() as cb:
             perf = conduct(
-                song, gesture, beats=beats, meter=m, first_downbeat=first_downbeat, timing=timing, rate=rate,
+                song, chosen, beats=beats, meter=m, first_downbeat=first_downbeat, timing=timing, rate=rate,
                 loudness=not no_loudness, progress=cb,
             )  # fmt: skip
             # -- write into a temporary folder beside --out, then move the files in at the end --------------
@@ -120,7 +133,9 @@ def register(app: typer.Typer) -> None:
         tempo = f"{bpm.min():.0f}–{bpm.max():.0f} BPM (median {np.median(bpm):.0f})" if bpm.size else "n/a"
         err = perf.goal_error[np.isfinite(perf.goal_error)]
         con.print(f"[bold]{song.name}[/]: {perf.duration:.1f} s, {b.n_beats} beats ({b.source}, confidence "
-                  f"{b.confidence:.2f}), meter {b.meter}, tempo {tempo}")  # fmt: skip
+                  f"{b.confidence:.2f}), meter {perf.meter_label}, tempo {tempo}")  # fmt: skip
+        for p in perf.patterns:
+            con.print(f"pattern from {p['start_s']:.1f} s: {p['time_signature']} ({p['model']})")
         con.print(
             f"goal points: at every one of {err.size} beats the trajectory is within "
             f"{(err.max() if err.size else float('nan')) * 1000:.3g} mm of the gesture's goal point "

@@ -15,10 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from ictus._validate import positive_float, positive_int
-from ictus.conduct.adapt import TIMINGS, adapt, goal_errors, pattern_centre
+from ictus._validate import positive_float
+from ictus.conduct.adapt import TIMINGS, goal_errors, pattern_centre
 from ictus.errors import DataError, ParameterError
 from ictus.learn.gesture import GeneralisedGesture
+from ictus.meter import TimeSignature, parse_meter
 from ictus.music.types import Beats, Trajectory
 
 logger = logging.getLogger(__name__)
@@ -55,6 +56,8 @@ class Performance:
         ``"linear"`` or ``"smooth"``.
     model : str
         Name for players and reports (``"model 1"`` … from the gesture's metadata, else its method).
+    gestures : dict
+        Every gesture by time signature that the piece's meter sections used (``gesture`` is the first's).
     """
 
     audio: Any
@@ -66,6 +69,7 @@ class Performance:
     timing: str
     model: str
     metadata: dict[str, Any] = field(default_factory=dict)
+    gestures: dict[str, GeneralisedGesture] = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -77,6 +81,34 @@ class Performance:
         t = np.arange(n_samples) * self.gesture.period / n_samples
         c = pattern_centre(self.gesture)
         return c + float(np.median(self.trajectory.gain)) * (self.gesture.position(t) - c)
+
+    @property
+    def patterns(self) -> list[dict[str, Any]]:
+        """The patterns conducted: ``[{"start_s", "time_signature", "model"}, …]`` (one per meter section)."""
+        from ictus.conduct.builtin import gesture_time_signature
+
+        return list(self.metadata.get("patterns", [])) or [
+            {"start_s": 0.0, "time_signature": gesture_time_signature(self.gesture), "model": self.model}
+        ]
+
+    @property
+    def meter_label(self) -> str:
+        """``"3/4"``, or the sections' meters joined by arrows (``"4/4 → 3/4"``)."""
+        return " → ".join(p["time_signature"] for p in self.patterns)
+
+    def first_section(self) -> tuple[GeneralisedGesture, Trajectory]:
+        """The first pattern's gesture and the trajectory restricted to its beats (for Fig. 13)."""
+        if len(self.patterns) < 2:
+            return self.gesture, self.trajectory
+        from dataclasses import replace
+
+        g = self.gestures[self.patterns[0]["time_signature"]]
+        stop = int(np.searchsorted(self.beats.times, self.patterns[1]["start_s"] - 1e-9))
+        sub = Beats(
+            times=self.beats.times[:stop], beat_in_bar=(self.beats.beat_in_bar[:stop] - 1) % g.meter + 1,
+            meter=g.meter, source=self.beats.source,
+        )  # fmt: skip
+        return g, replace(self.trajectory, beats=sub)
 
     def goal_points(self) -> np.ndarray:
         """Goal-point positions at the median gain, shape (meter, n_spatial)."""
@@ -113,6 +145,8 @@ def relabel_bars(beats: Beats, first_downbeat: float) -> Beats:
 def _model_name(gesture: GeneralisedGesture, source: Any = None) -> str:
     """``model <n>`` from the gesture's metadata, else the gesture file's stem, else its method."""
     meta = gesture.metadata
+    if "builtin" in meta:
+        return f"built-in {meta['builtin']}"
     if "model" in meta:
         return f"model {meta['model']}"
     if isinstance(source, str | os.PathLike):
@@ -120,31 +154,41 @@ def _model_name(gesture: GeneralisedGesture, source: Any = None) -> str:
     return str(gesture.method)
 
 
+def _single_gesture(gesture: Any) -> bool:
+    """One gesture (object or JSON file), not a folder, list or mapping of them."""
+    if isinstance(gesture, GeneralisedGesture):
+        return True
+    return isinstance(gesture, str | os.PathLike) and not Path(gesture).is_dir()
+
+
 def conduct(
     audio_path: str | os.PathLike,
-    gesture: GeneralisedGesture | str | os.PathLike,
+    gesture: Any = None,
     *,
     beats: Beats | str | os.PathLike | None = None,
-    meter: int = 4,
+    meter: str | int | TimeSignature | None = None,
     first_downbeat: float | None = None,
     timing: str = "linear",
     rate: float = 100.0,
     loudness: bool = True,
     progress: Progress = None,
 ) -> Performance:
-    """Beat time to a piece of music with a learned gesture.
+    """Beat time to a piece of music with a learned gesture, or with the built-in gesture of each meter.
 
     Parameters
     ----------
     audio_path : path-like
         The music (WAV, FLAC, OGG, MP3), at least 1 s long and not silent.
-    gesture : GeneralisedGesture or path-like
-        The learned bar (or its JSON); its ``meter`` must equal ``meter``.
+    gesture : GeneralisedGesture, path, folder, list or {time signature: gesture}, optional
+        One gesture (its meter is then the music's, as before); or several, one per meter, or a folder of
+        gesture JSON files; ``None`` uses the built-in gestures (:mod:`ictus.conduct.builtin`). With several or
+        none, the meter is estimated section by section and each section is conducted with its meter's
+        gesture, switching at the bar line (:mod:`ictus.conduct.meters`).
     beats : Beats, path-like or None
         Beats to use as they are (a :class:`Beats` or a beat file: one time per line, optionally
         ``time beat_in_bar``); ``None`` tracks them with :func:`ictus.music.beats.track_beats`.
-    meter : int
-        Beats per bar.
+    meter : str, int or TimeSignature, optional
+        ``"3/4"``, ``"6/8"`` … (an int N is N/4); default the single gesture's meter, else estimated.
     first_downbeat : float, optional
         Time (s) of a downbeat; overrides the estimated (or file's) bar phase.
     timing : {"linear", "smooth"}
@@ -166,29 +210,38 @@ def conduct(
     DataError
         Silent or too short audio, fewer than 2 beats, beats far past the end of the audio.
     ParameterError
-        Bad ``timing``, ``rate``, ``meter`` (or one that differs from the gesture's), ``first_downbeat``.
+        Bad ``timing``, ``rate``, ``meter`` (or one that differs from the single gesture's), ``first_downbeat``.
 
     Examples
     --------
-    >>> perf = conduct("song.wav", "gesture.json")  # doctest: +SKIP
-    >>> float(perf.goal_error.max()) < 1e-3  # doctest: +SKIP
-    True
+    >>> perf = conduct("waltz.wav")  # doctest: +SKIP
+    >>> perf.meter_label, perf.beats.beat_in_bar[:4].tolist()  # doctest: +SKIP
+    ('3/4', [1, 2, 3, 1])
     """
+    from ictus.conduct.builtin import gesture_time_signature
+    from ictus.conduct.meters import conduct_sections, gestures_by_meter
     from ictus.music.audio import load_audio
 
     if timing not in TIMINGS:
         raise ParameterError(f"timing must be one of {TIMINGS}, got {timing!r}")
     rate = positive_float(rate, "rate")
-    meter = positive_int(meter, "meter")
+    given = parse_meter(meter) if meter is not None else None
     if first_downbeat is not None and (not np.isfinite(first_downbeat) or first_downbeat < 0):
         raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
     source = gesture
-    gesture = load_gesture(gesture)
-    if gesture.meter != meter:
-        raise ParameterError(
-            f"the gesture beats {gesture.meter} per bar but meter is {meter}; pass meter={gesture.meter} "
-            f"or learn a gesture in {meter}/4"
-        )
+    if _single_gesture(gesture):
+        one = load_gesture(gesture)
+        label = gesture_time_signature(one)
+        if given is None:
+            given = parse_meter(label)
+        if given.label != label and not (given.beats == one.meter and "time_signature" not in one.metadata):
+            raise ParameterError(
+                f"the gesture ({label}) beats {one.meter} per bar but meter is {given.label}; pass "
+                f"meter={label!r} or learn a gesture in {given.label}"
+            )
+        gestures = {given.label: one}
+    else:
+        gestures = gestures_by_meter(gesture)
     steps = 4
     if progress:
         progress("conducting", 0, steps)
@@ -204,19 +257,29 @@ def conduct(
         from ictus.music.beats import track_beats
 
         beats_used = track_beats(
-            y=audio.y, sr=audio.sr, meter=meter, first_downbeat=first_downbeat, progress=progress
+            y=audio.y, sr=audio.sr, meter=given, first_downbeat=first_downbeat, progress=progress
         )
     else:
+        n_meter = given.beats if given is not None else 4
         if isinstance(beats, Beats):
             beats_used = beats
         else:
             from ictus.music.beatfile import read_beats
 
-            beats_used = read_beats(beats, meter=meter)
-        if beats_used.meter != meter:
+            beats_used = read_beats(beats, meter=n_meter)
+        if given is not None and beats_used.meter != given.beats:
             raise ParameterError(
-                f"the beats have meter {beats_used.meter} but meter is {meter}; fix the beat file's beat_in_bar"
+                f"the beats have meter {beats_used.meter} but meter is {given.label}; fix the beat file's "
+                "beat_in_bar"
             )
+        if "time_signature" not in beats_used.metadata:
+            label = given.label if given is not None else f"{beats_used.meter}/4"
+            beats_used = Beats(
+                times=beats_used.times, beat_in_bar=beats_used.beat_in_bar, meter=beats_used.meter,
+                tempo_times=beats_used.tempo_times, tempo_bpm=beats_used.tempo_bpm,
+                confidence=beats_used.confidence, source=beats_used.source,
+                metadata={**beats_used.metadata, "time_signature": label},
+            )  # fmt: skip
         if first_downbeat is not None:
             beats_used = relabel_bars(beats_used, first_downbeat)
         if beats_used.times[-1] > audio.duration + _BEAT_SLACK_S:
@@ -238,27 +301,62 @@ def conduct(
         def gain(t: np.ndarray) -> np.ndarray:
             return loud.gain(t, min_gain=MIN_GAIN, max_gain=MAX_GAIN)
 
-    trajectory = adapt(
-        gesture, beats_used, rate=rate, timing=timing, gain=gain, gain_limits=(MIN_GAIN, MAX_GAIN),
+    if len(gestures) == 1 and given is not None:
+        beats_used = _with_sections(beats_used, given.label)
+    trajectory, sections = conduct_sections(
+        gestures, beats_used, rate=rate, timing=timing, gain=gain, gain_limits=(MIN_GAIN, MAX_GAIN),
         t_end=audio.duration,
     )  # fmt: skip
     if progress:
         progress("conducting", 3, steps)
-    errors = goal_errors(trajectory, gesture)
+    used = {sec.time_signature: gestures[sec.time_signature] for sec in sections}
+    first = used[sections[0].time_signature]
+    errors = np.concatenate([_section_errors(trajectory, used[sec.time_signature], sec) for sec in sections])
     if progress:
         progress("conducting", 4, steps)
     logger.info(
-        "conducted %s: %d beats, %s timing, max goal error %.2g m",
-        audio_path, beats_used.n_beats, timing, np.nanmax(errors) if errors.size else float("nan"),
+        "conducted %s: %d beats, %s timing, patterns %s, max goal error %.2g m",
+        audio_path, beats_used.n_beats, timing, [sec.time_signature for sec in sections],
+        np.nanmax(errors) if errors.size else float("nan"),
     )  # fmt: skip
     return Performance(
         audio=audio,
-        gesture=gesture,
+        gesture=first,
         beats=beats_used,
         trajectory=trajectory,
         loudness=loud,
         goal_error=errors,
         timing=timing,
-        model=_model_name(gesture, source),
-        metadata={"audio_path": str(Path(audio_path)), "rate": rate, "loudness": bool(loudness)},
-    )
+        model=_model_name(first, source if _single_gesture(source) else None),
+        metadata={
+            "audio_path": str(Path(audio_path)), "rate": rate, "loudness": bool(loudness),
+            "patterns": trajectory.metadata["patterns"],
+        },
+        gestures=used,
+    )  # fmt: skip
+
+
+def _with_sections(beats: Beats, label: str) -> Beats:
+    """``beats`` in one meter section of ``label`` (a given meter overrides what the tracker found)."""
+    if beats.metadata.get("meter_sections") == [(0.0, label)]:
+        return beats
+    return Beats(
+        times=beats.times, beat_in_bar=beats.beat_in_bar, meter=beats.meter, tempo_times=beats.tempo_times,
+        tempo_bpm=beats.tempo_bpm, confidence=beats.confidence, source=beats.source,
+        metadata={**beats.metadata, "time_signature": label, "meter_sections": [(0.0, label)]},
+    )  # fmt: skip
+
+
+def _section_errors(trajectory: Trajectory, gesture: GeneralisedGesture, sec) -> np.ndarray:
+    """Goal errors (m) of the beats of one pattern section."""
+    from dataclasses import replace
+
+    b = trajectory.beats
+    sub = Beats(
+        times=b.times[sec.start : sec.stop], beat_in_bar=(b.beat_in_bar[sec.start : sec.stop] - 1) % gesture.meter + 1,
+        meter=gesture.meter, source=b.source,
+    )  # fmt: skip
+    if sub.n_beats < 2:
+        return np.full(sub.n_beats, np.nan)
+    meta = {k: v for k, v in trajectory.metadata.items() if k != "centre"}  # each pattern has its own centre
+    return goal_errors(replace(trajectory, beats=sub, metadata=meta), gesture)

@@ -39,9 +39,13 @@ def write_outputs(
     write_beats(folder / BEATS_TXT, perf.beats, header=f"beats used by ictus conduct for {song.name} "
                 f"({perf.beats.source}); columns: time_s beat_in_bar")  # fmt: skip
     write_targets_json(folder / TARGETS_JSON, traj)
+    fig_gesture, fig_traj = perf.first_section()  # Fig. 13 maps one pattern: the first section's
     plot_goal_mapping(
-        folder / FIGURE_PNG, perf.gesture, traj, title=f"{song.name}: goal-point mapping (Fig. 13)"
-    )
+        folder / FIGURE_PNG, fig_gesture, fig_traj,
+        title=f"{song.name}: goal-point mapping (Fig. 13), {perf.patterns[0]['time_signature']}",
+    )  # fmt: skip
+    patterns = ", ".join(f"{p['time_signature']} {p['model']}" for p in perf.patterns)
+    title = f"ictus — {song.name} — {patterns}"
     info = None
     if video:
         from ictus.music.audio import load_audio
@@ -50,10 +54,10 @@ def write_outputs(
         sound = load_audio(song, mono=False)  # the analysis' own decoder (in sync with the beats), in stereo
         info = render_video(
             folder / VIDEO_MP4, traj, audio=sound, outline=perf.outline()[:, :2],
-            goal_points=perf.goal_points()[:, :2], fps=fps, title=f"ictus — {song.name}", progress=progress,
+            goal_points=perf.goal_points()[:, :2], fps=fps, title=title, progress=progress,
         )  # fmt: skip
     if html:
         from ictus.render.player import write_player
 
-        write_player(folder, [perf], audio_path=song, title=f"ictus — {song.name}")
+        write_player(folder, [perf], audio_path=song, title=title)
     return info

@@ -23,13 +23,18 @@ from ictus.music.features import SpectralFeatures
 
 logger = logging.getLogger(__name__)
 
-#: Mean accents (low-band flux, chroma change, onset strength; z-scores) at each position of a bar, per meter.
+#: Mean accents (low-band flux, chroma change, onset strength, two-beat chroma change; z-scores) at each position of a bar, per meter.
 #: Fitted on the *tune* part of the development set's annotated beats (``python -m benchmarks.bench_beats
 #: --fit-meter``, see docs/beats.md); position 1 is the downbeat.
-TEMPLATES: dict[int, tuple[tuple[float, float, float], ...]] = {
-    2: ((0.82, 0.24, 0.03), (-0.84, -0.25, -0.03)),
-    3: ((0.90, 0.34, 0.35), (-0.50, -0.32, -0.31), (-0.45, -0.03, -0.06)),
-    4: ((1.15, 0.30, 0.31), (-0.93, 0.11, -0.33), (-0.25, -0.32, -0.04), (-0.03, -0.13, 0.05)),
+TEMPLATES: dict[int, tuple[tuple[float, ...], ...]] = {
+    2: ((0.82, 0.22, 0.05, 0.26), (-0.84, -0.22, -0.05, -0.27)),
+    3: ((1.13, 0.27, 0.39, 0.37), (-0.70, -0.26, -0.35, -0.27), (-0.47, -0.02, -0.05, -0.11)),
+    4: (
+        (0.83, 0.22, 0.36, 0.31),
+        (-0.66, -0.04, -0.28, 0.01),
+        (0.14, -0.15, -0.41, -0.27),
+        (-0.33, -0.04, 0.35, -0.07),
+    ),
 }
 #: Cost (nats) of a meter change at a bar line: a piece changes meter rarely, and a section needs several
 #: bars of evidence to beat this.
@@ -97,7 +102,9 @@ class BarLines:
 
 def _emissions(acc: np.ndarray) -> tuple[list[tuple[int, int]], np.ndarray]:
     states = [(m, k) for m in sorted(TEMPLATES) for k in range(m)]
-    mu = np.array([TEMPLATES[m][k] for m, k in states])  # (n_states, 3)
+    mu = np.array([TEMPLATES[m][k] for m, k in states])  # (n_states, n_features)
+    # unit spread for every feature and position (fitted spreads were measured and did worse on the tune part:
+    # the narrow weak-beat positions of 2/4 then won too often)
     ll = -0.5 * ((acc[:, None, :] - mu[None, :, :]) ** 2).sum(axis=2)  # (n_beats, n_states)
     return states, ll
 
@@ -230,12 +237,12 @@ def estimate_bars(
 
 
 def fit_templates(examples: list[tuple[np.ndarray, np.ndarray, int]]) -> dict[int, np.ndarray]:
-    """Mean accents per bar position from annotated beats: ``examples`` of (accents (n, 3), beat_in_bar (n,), m).
+    """Mean accents per bar position from annotated beats: ``examples`` of (accents (n, 4), beat_in_bar (n,), m).
 
-    Returns ``{m: array (m, 3)}``, what :data:`TEMPLATES` holds (rounded).
+    Returns ``{m: array (m, 4)}``, what :data:`TEMPLATES` holds (rounded).
     """
     out = {}
     for m in sorted({e[2] for e in examples}):
         rows = [np.concatenate([a[b == k + 1] for a, b, mm in examples if mm == m]) for k in range(m)]
-        out[m] = np.array([r.mean(axis=0) if r.size else np.zeros(3) for r in rows])
+        out[m] = np.array([r.mean(axis=0) if r.size else np.zeros(examples[0][0].shape[1]) for r in rows])
     return out

@@ -53,10 +53,12 @@ def beat_frames(times: np.ndarray, features: SpectralFeatures) -> np.ndarray:
 
 
 def beat_accents(times: np.ndarray, features: SpectralFeatures) -> np.ndarray:
-    """What makes a beat a downbeat, per beat, each z-scored over the piece, shape (n_beats, 3).
+    """What makes a beat a downbeat, per beat, each z-scored over the piece, shape (n_beats, 4).
 
     Columns: sub-200 Hz flux at the beat (kick, bass), chroma change from the previous beat interval to this
-    one (1 − cosine of the beat-synchronous mean chroma), and the onset strength at the beat.
+    one (1 − cosine of the beat-synchronous mean chroma), the onset strength at the beat, and the chroma change
+    from the two beats before it to the two beats from it (harmony that changes per bar marks beat 1 of 4/4
+    but not beat 3; per two beats, every beat 1 of 2/4).
     """
     times = np.asarray(times, dtype=float)
     frames = beat_frames(times, features)
@@ -75,7 +77,13 @@ def beat_accents(times: np.ndarray, features: SpectralFeatures) -> np.ndarray:
     cos = np.sum(sync[:, 1:] * sync[:, :-1], axis=0) / (norm[1:] * norm[:-1])
     change = _zscore(np.concatenate([[0.0], 1.0 - cos]))
     onset = _zscore(_beat_values(features.onset, frames, radius=1))
-    return np.column_stack([low, change, onset])
+    # harmonic change across the beat at the half-bar scale: the two beats after it against the two before
+    two = sync[:, :-1] + sync[:, 1:] if sync.shape[1] > 1 else sync  # two = beats (i, i+1)
+    wide = np.zeros(times.size)
+    for i in range(2, times.size - 1):
+        a, b = two[:, i - 2], two[:, i]
+        wide[i] = 1.0 - float(a @ b) / (float(np.linalg.norm(a) * np.linalg.norm(b)) + 1e-9)
+    return np.column_stack([low, change, onset, _zscore(wide)])
 
 
 def downbeat_scores(times: np.ndarray, *, features: SpectralFeatures, meter: int) -> np.ndarray:
@@ -103,7 +111,7 @@ def downbeat_scores(times: np.ndarray, *, features: SpectralFeatures, meter: int
     times = np.asarray(times, dtype=float)
     frames = beat_frames(times, features)
     acc = beat_accents(times, features)
-    low, change = acc[:, 0], acc[:, 1]
+    low, change = acc[:, 0], acc[:, 1]  # the downbeat scores use these two
     chroma = features.chroma
     total = low + change
     idx = np.arange(times.size)
