@@ -103,7 +103,9 @@ def split_of(bases: list[str]) -> dict[str, str]:
     each style × meter) the pieces are sorted by the SHA-256 of their name and assigned tune, check, tune, …"""
     out = {}
     for group in sorted({_group(b) for b in bases}):
-        order = sorted((b for b in bases if _group(b) == group), key=lambda b: hashlib.sha256(b.encode()).hexdigest())
+        order = sorted(
+            (b for b in bases if _group(b) == group), key=lambda b: hashlib.sha256(b.encode()).hexdigest()
+        )
         out.update({b: ("tune" if i % 2 == 0 else "check") for i, b in enumerate(order)})
     return out
 

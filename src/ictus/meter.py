@@ -61,7 +61,7 @@ class TimeSignature:
         return self.label
 
 
-def parse_meter(value: str | int | TimeSignature) -> TimeSignature:
+def parse_meter(value: str | int | TimeSignature, *, name: str = "meter") -> TimeSignature:
     """``"3/4"``, ``"6/8"``, ``"4"`` or ``4`` (= 4/4) → :class:`TimeSignature`.
 
     Raises
@@ -78,7 +78,7 @@ def parse_meter(value: str | int | TimeSignature) -> TimeSignature:
         return value
     if isinstance(value, bool):
         raise ParameterError(
-            f"meter must look like 3/4, 4/4, 2/4 or 6/8 (or a number of beats), got {value!r}"
+            f"{name} must look like 3/4, 4/4, 2/4 or 6/8 (or a number of beats), got {value!r}"
         )
     if isinstance(value, int):
         return TimeSignature(int(value), 4)
@@ -86,7 +86,7 @@ def parse_meter(value: str | int | TimeSignature) -> TimeSignature:
     top, _, bottom = text.partition("/")
     if not top.strip().isdigit() or (bottom and not bottom.strip().isdigit()):
         raise ParameterError(
-            f"meter must look like 3/4, 4/4, 2/4 or 6/8 (or a number of beats), got {value!r}"
+            f"{name} must look like 3/4, 4/4, 2/4 or 6/8 (or a number of beats), got {value!r}"
         )
     return TimeSignature(int(top), int(bottom) if bottom else 4)
 

@@ -63,7 +63,7 @@ def test_gestures_by_meter_from_a_folder_and_duplicates(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("meter", "style"), [("3/4", "piano"), ("4/4", "percussive")])
+@pytest.mark.parametrize(("meter", "style"), [("3/4", "percussive"), ("4/4", "piano")])
 def test_conduct_without_a_gesture_picks_the_meters_pattern(meter, style, tmp_path):
     import soundfile as sf
 

@@ -231,7 +231,7 @@ def test_cli_refuses_to_overwrite_input_and_bad_meter(tmp_path, capsys):
     assert "also an input" in capsys.readouterr().err
     assert song.read_bytes() == before
     assert main(["beats", str(song), "--meter", "four"]) == 2
-    assert "--meter must be" in capsys.readouterr().err
+    assert "--meter must look like" in capsys.readouterr().err
 
 
 # ---- tempo salience, prior and path (ictus.music.tempo) ----------------------------------------------

@@ -16,7 +16,7 @@ def parse_meter(text: str | None):
         return None
     from ictus.meter import parse_meter as parse
 
-    return parse(text)
+    return parse(text, name="--meter")
 
 
 def describe_octave(beats) -> str:

@@ -19,7 +19,7 @@ def parse_meter(text: str | None):
         return None
     from ictus.meter import parse_meter as parse
 
-    return parse(text)
+    return parse(text, name="--meter")
 
 
 def register(app: typer.Typer) -> None:

@@ -39,6 +39,9 @@ TEMPLATES: dict[int, tuple[tuple[float, ...], ...]] = {
 #: Cost (nats) of a meter change at a bar line: a piece changes meter rarely, and a section needs several
 #: bars of evidence to beat this.
 SWITCH_COST = 12.0
+#: 2 beats per bar must explain a section better than 4 by this much (nats), or it is read as 4/4. Off: 3 and
+#: 6 nats were measured on the tune part and did worse (meter right .716 and .642 against .768 at 0).
+TWO_OVER_FOUR_NATS = 0.0
 #: Log-prior of each meter (4/4 and 3/4 are the commonest in the music conductors meet).
 METER_PRIOR = {2: -0.3, 3: 0.0, 4: 0.0}
 #: A section whose subdivision score (:func:`subdivision_score`) is above this is in threes: 2 beats per bar
@@ -222,6 +225,9 @@ def estimate_bars(
         ranked = sorted(scores, key=scores.get, reverse=True)
         m = ranked[0]
         margin = scores[ranked[0]] - scores[ranked[1]]
+        if m == 2 and scores[2] - scores[4] < TWO_OVER_FOUR_NATS:
+            # 2 and 4 beats per bar explain the beats about equally well: 4/4 is the commoner reading
+            m, margin = 4, scores[4] - max(scores[k] for k in scores if k != 4)
         seg_times = times[a:b]
         phase = int(np.argmax(downbeat_scores(seg_times, features=features, meter=m))) if b - a >= m else 0
         bib[a:b] = assign_bars(b - a, meter=m, phase=phase)
