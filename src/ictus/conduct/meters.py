@@ -49,19 +49,23 @@ def gestures_by_meter(gestures, *, builtin: bool = True) -> dict[str, Generalise
     from ictus.conduct.builtin import BUILTIN_MODELS, builtin_gesture, gesture_time_signature
     from ictus.conduct.offline import load_gesture
 
-    items: list = []
     if gestures is None:
-        items = []
+        given: list = []
     elif isinstance(gestures, Mapping):
-        items = list(gestures.values())
-    elif isinstance(gestures, str | os.PathLike) and Path(gestures).is_dir():
-        items = sorted(Path(gestures).glob("*.json"))
-        if not items:
-            raise ParameterError(f"--gesture folder {gestures} holds no gesture .json files")
+        given = list(gestures.values())
     elif isinstance(gestures, list | tuple):
-        items = list(gestures)
+        given = list(gestures)
     else:
-        items = [gestures]
+        given = [gestures]
+    items: list = []
+    for item in given:  # folders stand for the gesture files in them
+        if isinstance(item, str | os.PathLike) and Path(item).is_dir():
+            found = sorted(Path(item).glob("*.json"))
+            if not found:
+                raise ParameterError(f"--gesture folder {item} holds no gesture .json files")
+            items.extend(found)
+        else:
+            items.append(item)
     out: dict[str, GeneralisedGesture] = {}
     for item in items:
         g = load_gesture(item)
