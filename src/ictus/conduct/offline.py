@@ -297,9 +297,7 @@ def conduct(
         from ictus.music.loudness import loudness_envelope
 
         loud = loudness_envelope(y=audio.y, sr=audio.sr, smooth_s=LOUDNESS_SMOOTH_S)
-
-        def gain(t: np.ndarray) -> np.ndarray:
-            return loud.gain(t, min_gain=MIN_GAIN, max_gain=MAX_GAIN)
+        gain = loud.gain_function(min_gain=MIN_GAIN, max_gain=MAX_GAIN)  # C¹: no velocity kinks
 
     if len(gestures) == 1 and given is not None:
         beats_used = _with_sections(beats_used, given.label)
