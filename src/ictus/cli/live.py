@@ -47,6 +47,11 @@ def register(app: typer.Typer) -> None:
         block: int = typer.Option(512, "--block", help="Samples per audio block."),
         sample_rate: float | None = typer.Option(None, "--sample-rate", help="Capture rate in Hz (--input)."),
         seconds: float | None = typer.Option(None, "--seconds", help="Stop after this much audio (s)."),
+        robot: str | None = typer.Option(
+            None,
+            "--robot",
+            help="Also stream this robot arm's joint targets (OSC /ictus/joints; --out: robot_bag/).",
+        ),
     ) -> None:
         """Conduct SONG live: follow the beat causally, stream the hand (OSC, --serve) and write --out on exit."""
         from ictus.errors import ParameterError
@@ -89,13 +94,21 @@ def register(app: typer.Typer) -> None:
             raise ParameterError(f"--first-downbeat must be a time >= 0 s, got {first_downbeat!r}")
         check_output_folder(out, "--out")
         check_output_file(report, "--report", (".json",))
+        if robot is not None:
+            from ictus.robot.models import get_robot
+
+            robot = get_robot(robot).name
         from ictus.conduct.live_report import BEATS_TXT, REPORT_JSON, TRAJECTORY_CSV
         from ictus.conduct.offline import load_gesture
         from ictus.io.atomic import refuse_overwrite_inputs
 
         inputs = [p for p in (song, gesture, reference) if p is not None]
         for target in [
-            *(out / n for n in (TRAJECTORY_CSV, BEATS_TXT, REPORT_JSON) if out),
+            *(
+                out / n
+                for n in (TRAJECTORY_CSV, BEATS_TXT, REPORT_JSON, *(["robot_bag"] if robot else []))
+                if out
+            ),
             *([report] if report else []),
         ]:
             refuse_overwrite_inputs(target, inputs)
@@ -118,11 +131,15 @@ def register(app: typer.Typer) -> None:
         source = FileSource(song, block=block) if song is not None else None
         sinks = []
         page = None
+        joints = None
         try:
             if not no_osc:
                 from ictus.conduct.osc import OscSink, parse_host_port
 
                 sinks.append(OscSink(*parse_host_port(osc)))
+            if robot is not None:
+                joints = _joint_stream(robot, g, sinks[0] if sinks else None, record=out is not None)
+                sinks.append(joints)
             if source is None:
                 source = DeviceSource(input_device, block=block, sample_rate=sample_rate)
             if serve:
@@ -170,6 +187,12 @@ def register(app: typer.Typer) -> None:
             from ictus.conduct.live_report import write_live_outputs
 
             write_live_outputs(out, conductor, result, song=str(song or input_device))
+            if joints is not None and joints.rows:
+                joints.write_bag(out / "robot_bag")
+        if joints is not None:
+            con.print(f"robot {robot}: {joints.n_ticks} joint targets streamed"
+                      f"{' over OSC /ictus/joints' if not no_osc else ''}, {joints.clipped} ticks speed-clipped to "
+                      f"90 % of the limits" + (f"; wrote {out / 'robot_bag'}" if out is not None and joints.rows else ""))  # fmt: skip
         if report is not None:
             from ictus.conduct.live_report import write_report
 
@@ -177,6 +200,20 @@ def register(app: typer.Typer) -> None:
         _summary(con, result, out, report)
         if failure is not None:
             raise failure
+
+
+def _joint_stream(robot: str, gesture, osc_sink, *, record: bool):
+    """The live sink that turns each hand tick into the robot's joint targets (and sends them over OSC)."""
+    from ictus.conduct.adapt import pattern_centre
+    from ictus.robot.stream import JointStream
+
+    send = None
+    if osc_sink is not None:
+
+        def send(t, q, qd):
+            osc_sink.send_message("/ictus/joints", float(t), *map(float, q), *map(float, qd))
+
+    return JointStream(robot, origin=pattern_centre(gesture), send=send, record=record)
 
 
 def _hello(gesture, name) -> dict:

@@ -10,6 +10,8 @@ Address space (all floats 32-bit, big-endian, as OSC 1.0):
 ``/ictus/tempo bpm``                   the tracked tempo (float), whenever it changes by 0.5 BPM or more
 ``/ictus/next t beat_in_bar``          the predicted next beat (float s, int): where the hand is heading
 ``/ictus/state name``                  ``"playing"`` or ``"resting"`` (string) when it changes
+``/ictus/joints t q1..qn qd1..qdn``    with ``ictus live --robot NAME``: the arm's joint position (rad) and velocity
+                                       (rad/s) targets at every control tick (floats; ``t`` in s)
 =====================================  ==========================================================================
 """
 
@@ -26,7 +28,7 @@ from ictus.errors import DataError, ParameterError
 logger = logging.getLogger(__name__)
 
 DEFAULT_HOST, DEFAULT_PORT = "127.0.0.1", 9000
-ADDRESSES = ("/ictus/hand", "/ictus/beat", "/ictus/tempo", "/ictus/next", "/ictus/state")
+ADDRESSES = ("/ictus/hand", "/ictus/beat", "/ictus/tempo", "/ictus/next", "/ictus/state", "/ictus/joints")
 
 
 def parse_host_port(text: str, *, option: str = "--osc") -> tuple[str, int]:
@@ -99,6 +101,10 @@ class OscSink:
         for a in args:
             b.add_arg(a, "i" if isinstance(a, int | np.integer) else "s" if isinstance(a, str) else "f")
         return b.build().dgram
+
+    def send_message(self, address: str, *args) -> None:
+        """Send one OSC message (as :meth:`message` builds it); for streams other than the hand's."""
+        self._send(self.message(address, *args))
 
     def tick(self, t: float, position: np.ndarray, velocity: np.ndarray) -> None:
         # the hand message is packed directly (same bytes as python-osc's builder, 10× faster; tested)

@@ -123,23 +123,28 @@ def plan_within_limits(
     t, x, v = _targets(trajectory, placement, SEARCH_RATE)
     check_reach(arm, x, t)
     factor = 1.0
-    for _ in range(8):
+    vmargin, emargin = speed_margin * vmax, speed_margin * emax
+    for _ in range(8):  # quick plans at 200 Hz find the amplitude; the residual is judged on the accepted one
         t, x, v = _targets(trajectory, placement.with_scale(placement.scale * factor), SEARCH_RATE)
         quick = plan_path(arm, t, x, v, **ik_options)
-        _check_residual(arm, quick, t, tolerance=_tolerance(SEARCH_RATE))
-        use = _usage(arm, quick, speed_margin)
-        if use.max() <= 1.0 or on_limit == "refuse":
+        torque = plan_torques(arm, quick)
+        speed_use, effort_use = np.abs(quick.qd) / vmargin, np.abs(torque) / emargin
+        use = max(speed_use.max(), effort_use.max())
+        if use > 1.0 and on_limit == "refuse":
+            raise DataError(_refusal(arm, trajectory.beats, t, quick.qd, torque, speed_use, effort_use,
+                                     placement.scale, speed_margin))  # fmt: skip
+        if use <= 1.0:
             break
-        factor *= 0.98 / use.max()
+        factor *= 0.98 / use
+    _check_residual(arm, quick, t, tolerance=_tolerance(SEARCH_RATE))
     for _ in range(4):
         used = placement.with_scale(placement.scale * factor)
         t, x, v = _targets(trajectory, used, rate)
         plan = plan_path(arm, t, x, v, **ik_options)
-        _check_residual(arm, plan, t, tolerance=_tolerance(rate))
         torque = plan_torques(arm, plan)
-        speed_use = np.abs(plan.qd) / (speed_margin * vmax)
-        effort_use = np.abs(torque) / (speed_margin * emax)
+        speed_use, effort_use = np.abs(plan.qd) / vmargin, np.abs(torque) / emargin
         if max(speed_use.max(), effort_use.max()) <= 1.0:
+            _check_residual(arm, plan, t, tolerance=_tolerance(rate))
             break
         if on_limit == "refuse":
             raise DataError(_refusal(arm, trajectory.beats, t, plan.qd, torque, speed_use, effort_use,
@@ -184,13 +189,6 @@ def plan_torques(arm: Arm, plan: JointPlan) -> np.ndarray:
         )  # fmt: skip
         out[k] = tau[: arm.n]
     return out
-
-
-def _usage(arm: Arm, plan: JointPlan, margin: float) -> np.ndarray:
-    """Per joint, the larger of peak speed and peak torque as a fraction of ``margin`` × limit, (n_joints,)."""
-    speed = np.abs(plan.qd).max(axis=0) / (margin * arm.limits.velocity)
-    effort = np.abs(plan_torques(arm, plan)).max(axis=0) / (margin * arm.limits.effort)
-    return np.maximum(speed, effort)
 
 
 def _refusal(arm, beats, t, qd, torque, speed_use, effort_use, scale, margin) -> str:
