@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import typer.main
 
-from ictus.batch.engine import open_session, run_batch
+from ictus.batch.engine import open_session, pending, run_batch
 from ictus.batch.jobs import ATTEMPTS, PART, RECORD
 from ictus.batch.plan import read_plan
 from ictus.batch.summary import write_summary
@@ -76,6 +76,9 @@ def test_twenty_jobs_three_broken_then_a_rerun_that_does_nothing_new(tmp_path, s
     again = run_batch(read_plan(tmp_path / "plan.csv", commands=COMMANDS, app_ref=APP_REF), out, session)
     assert again.count("skipped") == 17 and again.count("failed") == 3 and again.count("done") == 0
     assert {p: p.stat().st_mtime_ns for p in (out / "jobs").rglob("*")} == before
+    good = [j for j in jobs if j.label.startswith("take")]
+    assert pending(good, out) == []
+    assert run_batch(good, out, None).count("skipped") == 17  # every job done: no cluster needed
 
 
 def test_a_worker_killed_mid_job_is_retried_and_leaves_no_partial_output(tmp_path, session):

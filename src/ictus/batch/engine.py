@@ -49,6 +49,20 @@ def _dashboard_available() -> bool:
     return importlib.util.find_spec("bokeh") is not None
 
 
+def check_cluster_options(*, workers: int | None, scheduler: str | None, timeout: float) -> None:
+    """Refuse cluster options that cannot work, before anything starts (:class:`ParameterError`)."""
+    if workers is not None and scheduler is not None:
+        raise ParameterError(
+            "--workers starts a local cluster and --scheduler uses an existing one; give one"
+        )
+    if workers is not None and (isinstance(workers, bool) or not 1 <= workers <= MAX_WORKERS):
+        raise ParameterError(f"--workers must be between 1 and {MAX_WORKERS}, got {workers}")
+    if not timeout > 0:
+        raise ParameterError(f"the scheduler timeout must be positive seconds, got {timeout}")
+    if scheduler is not None and not _ADDRESS.match(scheduler):
+        raise ParameterError(f"--scheduler must be an address like tcp://HOST:8786, got {scheduler!r}")
+
+
 @contextlib.contextmanager
 def open_session(
     *, workers: int | None = None, scheduler: str | None = None, timeout: float = 10.0, max_failures: int = 3
@@ -76,17 +90,8 @@ def open_session(
     import dask
     from distributed import Client, LocalCluster
 
-    if workers is not None and scheduler is not None:
-        raise ParameterError(
-            "--workers starts a local cluster and --scheduler uses an existing one; give one"
-        )
-    if workers is not None and (isinstance(workers, bool) or not 1 <= workers <= MAX_WORKERS):
-        raise ParameterError(f"--workers must be between 1 and {MAX_WORKERS}, got {workers}")
-    if not timeout > 0:
-        raise ParameterError(f"the scheduler timeout must be positive seconds, got {timeout}")
+    check_cluster_options(workers=workers, scheduler=scheduler, timeout=timeout)
     if scheduler is not None:
-        if not _ADDRESS.match(scheduler):
-            raise ParameterError(f"--scheduler must be an address like tcp://HOST:8786, got {scheduler!r}")
         try:
             client = Client(scheduler, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError) as exc:
@@ -121,6 +126,9 @@ def open_session(
         try:
             client = Client(cluster, set_as_default=False)
             try:
+                from ictus.batch._worker import IgnoreCtrlC
+
+                client.register_plugin(IgnoreCtrlC())  # also on workers the nanny restarts
                 link = cluster.dashboard_link if dashboard else None
                 yield Session(client, f"local cluster: {n} worker processes × 1 thread", link, n)
             finally:
@@ -199,13 +207,19 @@ def _locked(out: Path) -> Iterator[None]:
         yield
 
 
+def pending(jobs: list[Job], out: Path) -> list[Job]:
+    """The jobs that have no finished folder under ``out/jobs`` yet (duplicates left out)."""
+    return [j for j in jobs if j.duplicate_of is None and read_record(out / "jobs" / j.folder) is None]
+
+
 def run_batch(
-    jobs: list[Job], out: Path, session: Session, *, retries: int = 1, progress: Progress = None
+    jobs: list[Job], out: Path, session: Session | None, *, retries: int = 1, progress: Progress = None
 ) -> BatchReport:
     """Run ``jobs`` on ``session`` into ``out/jobs/``, skipping those already done; return one row per job.
 
     Ctrl+C (KeyboardInterrupt) stops submitting and waits for the jobs already running; a second Ctrl+C
     cancels them. Jobs that did not run are reported ``cancelled`` and the report has ``interrupted=True``.
+    ``session`` may be ``None`` when every job is already done (see :func:`pending`).
     """
     from distributed import as_completed
 
@@ -214,7 +228,7 @@ def run_batch(
     with _locked(out):
         clean_stale(jobs_dir)
         rows: list[dict[str, Any] | None] = [None] * len(jobs)
-        pending = []
+        todo = []
         for i, job in enumerate(jobs):
             if job.duplicate_of is not None:
                 continue
@@ -222,15 +236,17 @@ def run_batch(
             if record is not None:
                 rows[i] = _row(job, out, record, "skipped")
             else:
-                pending.append(i)
+                todo.append(i)
         total = len(jobs)
         completed = sum(r is not None for r in rows)
         if progress is not None:
             progress("jobs", completed, total)
-        window = max(2, 2 * session.threads)
-        queue = list(reversed(pending))
+        if todo and session is None:
+            raise ParameterError(f"{len(todo)} jobs need a cluster to run on; open a session")
+        window = max(2, 2 * session.threads) if session is not None else 0
+        queue = list(reversed(todo))
         running: dict[Any, int] = {}
-        stream = as_completed(loop=session.client.loop)
+        stream = as_completed(loop=session.client.loop) if session is not None else []
         interrupted = False
 
         def submit() -> None:

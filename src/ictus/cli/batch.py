@@ -58,10 +58,12 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Run every job of PLAN once, each into its own folder; a rerun skips the jobs already done."""
+        import contextlib
+
         import typer.main
         from rich.markup import escape
 
-        from ictus.batch.engine import open_session, run_batch
+        from ictus.batch.engine import check_cluster_options, open_session, pending, run_batch
         from ictus.batch.plan import read_plan
         from ictus.batch.summary import SUMMARY_CSV, SUMMARY_PARQUET, write_benchmark_reports, write_summary
         from ictus.cli._checks import check_output_folder
@@ -77,13 +79,20 @@ def register(app: typer.Typer) -> None:
             raise ParameterError(f"--max-failures must be between 1 and 100, got {max_failures}")
         for name in (SUMMARY_CSV, SUMMARY_PARQUET):
             refuse_overwrite_inputs(out / name, [plan])
+        check_cluster_options(workers=workers, scheduler=scheduler, timeout=timeout)
         jobs = read_plan(plan, commands=typer.main.get_command(app).commands, app_ref=APP_REF)
         con = console()
         con.soft_wrap = True
-        with open_session(
-            workers=workers, scheduler=scheduler, timeout=timeout, max_failures=max_failures
-        ) as session:
-            print_session(session)
+        cluster = contextlib.nullcontext()  # a rerun with every job done needs no cluster
+        if pending(jobs, out):
+            cluster = open_session(
+                workers=workers, scheduler=scheduler, timeout=timeout, max_failures=max_failures
+            )
+        with cluster as session:
+            if session is not None:
+                print_session(session)
+            else:
+                con.print("every job is done already")
             out.mkdir(parents=True, exist_ok=True)
             with progress_bar() as cb:
                 report = run_batch(jobs, out, session, progress=cb)
