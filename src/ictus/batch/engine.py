@@ -113,13 +113,15 @@ def open_session(
         "distributed.scheduler.allowed-failures": int(max_failures),
         "distributed.nanny.pre-spawn-environ": environ,
     }
-    dashboard = "127.0.0.1:0" if _dashboard_available() else None
+    # a free port: the scheduler serves HTTP (the dashboard when bokeh is there) even without a dashboard, and
+    # the default 8787 is taken as soon as a second cluster runs on the machine
+    dashboard = _dashboard_available()
     with dask.config.set(settings):
         cluster = LocalCluster(
             n_workers=n,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=dashboard,
+            dashboard_address="127.0.0.1:0",
             silence_logs=logging.ERROR,
             host="127.0.0.1",
         )
