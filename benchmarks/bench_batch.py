@@ -1,9 +1,10 @@
 """`ictus batch` on this machine: N simulated takes learned in one process, then on 1 and 2 Dask workers.
 
 Measures the per-job cost without Dask (the same job function, called in this process), the wall time with a
-LocalCluster of 1 and 2 worker processes (cluster start-up timed apart), the speed-up, Dask's per-job overhead
-(1-worker batch time minus the in-process time, per job) and the scheduler's round trip for an empty task; then
-estimates the throughput of 10 and 100 machines from those numbers (docs/batch.md explains the estimate).
+LocalCluster of 1 and 2 worker processes (cluster start-up timed apart) and so the speed-up, Dask's per-job
+overhead in CPU seconds (worker processes' CPU beyond the jobs' own, plus the client's, scheduler's and nannies' CPU
+in this process: unlike wall time, not inflated by other programs on a shared machine), and the scheduler's cost
+of an empty task; then estimates the throughput of 10 and 100 machines (docs/batch.md explains the estimate).
 
     python -m benchmarks.bench_batch [--takes 200] [--bars 20] [--cores-per-machine 8]
 
@@ -63,6 +64,10 @@ def read(plan: Path) -> list:
     return read_plan(plan, commands=typer.main.get_command(app).commands, app_ref=APP_REF)
 
 
+def _cpu() -> float:
+    return time.process_time()
+
+
 def in_process(jobs: list, out: Path) -> dict:
     """The batch's own job function, called here one job after the other (no Dask)."""
     from ictus.batch.jobs import run_job
@@ -71,35 +76,47 @@ def in_process(jobs: list, out: Path) -> dict:
     run_job(
         {**jobs[0].spec, "key": jobs[0].key, "folder": str(out / "warm")}
     )  # imports, as a worker's first job
-    start = time.perf_counter()
-    seconds = []
-    for job in jobs:
-        record = run_job({**job.spec, "key": job.key, "folder": str(out / "jobs" / job.folder)})
-        assert record["status"] == "done", record["error"]
-        seconds.append(record["seconds"])
-    wall = time.perf_counter() - start
-    return {"wall_s": wall, "per_job_s": wall / len(jobs), "median_job_s": statistics.median(seconds)}
+    load = os.getloadavg()[0]
+    start, cpu = time.perf_counter(), time.process_time()
+    records = [
+        run_job({**job.spec, "key": job.key, "folder": str(out / "jobs" / job.folder)}) for job in jobs
+    ]
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    assert all(r["status"] == "done" for r in records), [r["error"] for r in records if r["error"]]
+    job_cpu = [r["cpu_seconds"] for r in records]
+    return {"wall_s": wall, "per_job_s": wall / len(jobs), "cpu_s": cpu, "per_job_cpu_s": cpu / len(jobs),
+            "median_job_cpu_s": statistics.median(job_cpu), "load_1min_before": load}  # fmt: skip
 
 
 def on_cluster(jobs: list, out: Path, workers: int) -> dict:
+    """The batch on a local cluster: wall time; CPU of the jobs, of the worker processes and of this process
+    (client, scheduler and nannies: LocalCluster runs them here)."""
     from ictus.batch.engine import open_session, run_batch
 
     start = time.perf_counter()
     with open_session(workers=workers) as session:
         started = time.perf_counter() - start
-        # one warm-up round trip per worker (imports), as in-process had its warm-up job
-        session.client.run(_warm)
-        t0 = time.perf_counter()
+        client = session.client
+        client.run(_warm)  # every worker imports what a job needs, as in-process had its warm-up job
+        load = os.getloadavg()[0]
+        workers_cpu = sum(client.run(_cpu).values())
+        t0, cpu0 = time.perf_counter(), time.process_time()
         report = run_batch(jobs, out, session)
-        wall = time.perf_counter() - t0
+        wall, here = time.perf_counter() - t0, time.process_time() - cpu0
+        workers_cpu = sum(client.run(_cpu).values()) - workers_cpu
         assert report.count("done") == len(jobs), [r["error"] for r in report.rows if r["error"]]
-        t1 = time.perf_counter()
+        job_cpu = sum(r["cpu_seconds"] for r in report.rows)
         n_empty = 1000
-        futures = session.client.map(_noop, range(n_empty), pure=False)
-        session.client.gather(futures)
-        empty = (time.perf_counter() - t1) / n_empty
-    return {"workers": workers, "startup_s": started, "wall_s": wall, "per_job_s": wall / len(jobs),
-            "empty_task_s": empty}  # fmt: skip
+        t1, cpu1 = time.perf_counter(), time.process_time()
+        client.gather(client.map(_noop, range(n_empty), pure=False))
+        empty, empty_cpu = (time.perf_counter() - t1) / n_empty, (time.process_time() - cpu1) / n_empty
+    n = len(jobs)
+    return {"workers": workers, "startup_s": started, "wall_s": wall, "per_job_s": wall / n,
+            "job_cpu_s": job_cpu, "per_job_cpu_s": job_cpu / n,
+            "worker_overhead_cpu_per_job_s": (workers_cpu - job_cpu) / n,
+            "scheduler_client_cpu_per_job_s": here / n,
+            "cpu_used_per_wall_s": (workers_cpu + here) / wall,
+            "empty_task_wall_s": empty, "empty_task_scheduler_cpu_s": empty_cpu, "load_1min_before": load}  # fmt: skip
 
 
 def estimate(job_s: float, overhead_s: float, task_s: float, machines: int, cores: int) -> dict:
@@ -128,8 +145,10 @@ def main() -> None:
         two = on_cluster(jobs, root / "w2", 2)
     finally:
         shutil.rmtree(root, ignore_errors=True)
-    overhead = max(0.0, one["per_job_s"] - serial["per_job_s"])
-    task = max(two["empty_task_s"], DOCUMENTED_TASK_OVERHEAD_S)
+    # Dask's cost per job in CPU seconds (load-independent): the worker process's own work around the job
+    # plus what the client, scheduler and nanny spend on it
+    overhead = one["worker_overhead_cpu_per_job_s"] + one["scheduler_client_cpu_per_job_s"]
+    task = max(two["empty_task_scheduler_cpu_s"], DOCUMENTED_TASK_OVERHEAD_S)
     doc = {
         "takes": args.takes,
         "bars_per_take": args.bars,
@@ -138,11 +157,12 @@ def main() -> None:
         "workers_1": one,
         "workers_2": two,
         "speedup_2_vs_1": one["wall_s"] / two["wall_s"],
-        "dask_overhead_per_job_s": overhead,
+        "dask_overhead_cpu_per_job_s": overhead,
+        "job_cpu_s": serial["per_job_cpu_s"],
         "scheduler_task_s_used": task,
         "scheduler_task_s_documented": DOCUMENTED_TASK_OVERHEAD_S,
         "estimates": [
-            estimate(serial["per_job_s"], overhead, task, m, args.cores_per_machine) for m in (10, 100)
+            estimate(serial["per_job_cpu_s"], overhead, task, m, args.cores_per_machine) for m in (10, 100)
         ],
         "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
                     "load_1min": os.getloadavg()[0],

@@ -122,7 +122,7 @@ def open_session(
             threads_per_worker=1,
             processes=True,
             dashboard_address="127.0.0.1:0",
-            silence_logs=logging.ERROR,
+            silence_logs=logging.CRITICAL,  # workers' shutdown chatter; job errors are in the records
             host="127.0.0.1",
         )
         try:
@@ -182,6 +182,7 @@ def _row(job: Job, out: Path, record: dict[str, Any] | None, status: str, note: 
         "status": status,
         "error": record.get("error") or note or None,
         "seconds": record.get("seconds"),
+        "cpu_seconds": record.get("cpu_seconds"),
         "worker": record.get("worker"),
         "attempts": record.get("attempts"),
         "folder": f"jobs/{job.folder}" if status in ("done", "skipped") else None,
@@ -295,7 +296,9 @@ def run_batch(
             if job.duplicate_of is not None:
                 same = first[job.key]
                 status = "skipped" if same["status"] in ("done", "skipped") else same["status"]
-                shared = {k: same[k] for k in ("seconds", "worker", "attempts", "folder", "metrics")}
+                shared = {
+                    k: same[k] for k in ("seconds", "cpu_seconds", "worker", "attempts", "folder", "metrics")
+                }
                 note = f"same job as line {job.duplicate_of}"
                 rows[i] = {**_row(job, out, None, status), **shared, "error": same["error"] or note}
         clean_stale(jobs_dir)

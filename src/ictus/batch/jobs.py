@@ -68,10 +68,10 @@ def read_record(folder: Path) -> dict[str, Any] | None:
 def run_job(spec: dict[str, Any]) -> dict[str, Any]:
     """Run the job ``spec`` (from :mod:`ictus.batch.plan`, with ``folder`` set) and return its small record.
 
-    The record holds ``status`` (``done`` or ``failed``), ``error``, ``seconds``, ``worker``, ``attempts``
+    The record holds ``status`` (``done`` or ``failed``), ``error``, ``seconds``, ``cpu_seconds``, ``worker``, ``attempts``
     (1 + the earlier attempts whose worker died) and ``metrics``. A job found already done is ``skipped``.
     """
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     final = Path(spec["folder"])
     done = read_record(final)
     if done is not None:
@@ -92,7 +92,7 @@ def run_job(spec: dict[str, Any]) -> dict[str, Any]:
     try:
         with _thread_limit(), contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
             metrics = RUNNERS[spec["kind"]](spec, tmp)
-        record.update(status="done", error=None, metrics=metrics, seconds=time.perf_counter() - start)
+        record.update(status="done", error=None, metrics=metrics, **_elapsed(start, cpu))
         (tmp / LOG).write_text(log.getvalue(), encoding="utf-8")
         with open(tmp / RECORD, "w", encoding="utf-8") as fh:
             json.dump(record, fh, indent=1, allow_nan=False, default=_plain)
@@ -105,12 +105,17 @@ def run_job(spec: dict[str, Any]) -> dict[str, Any]:
             if read_record(final) is None:
                 raise
     except Exception as exc:  # the job failed; the batch goes on
-        record.update(status="failed", error=one_line(exc), metrics={}, seconds=time.perf_counter() - start)
+        record.update(status="failed", error=one_line(exc), metrics={}, **_elapsed(start, cpu))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         with contextlib.suppress(OSError):
             (final.parent / (final.name + ATTEMPTS)).unlink()
     return record
+
+
+def _elapsed(start: float, cpu: float) -> dict[str, float]:
+    """Wall and CPU seconds since ``start``/``cpu`` (CPU time is what a shared machine does not distort)."""
+    return {"seconds": time.perf_counter() - start, "cpu_seconds": time.process_time() - cpu}
 
 
 def _plain(value: Any) -> Any:

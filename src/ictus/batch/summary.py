@@ -23,6 +23,7 @@ COLUMNS = {
     "status": "string",
     "error": "string",
     "seconds": "float64",
+    "cpu_seconds": "float64",
     "worker": "string",
     "attempts": "int64",
     "folder": "string",
