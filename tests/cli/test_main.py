@@ -31,12 +31,13 @@ def test_help_lists_every_command(capsys):
         "batch",
         "beats",
         "conduct",
+        "live",
         "info",
         "serve",
         "demo",
     ):
         assert name in out
-    assert len(COMMAND_MODULES) == 11
+    assert len(COMMAND_MODULES) == 12
 
 
 def test_help_imports_no_heavy_library():

@@ -28,6 +28,7 @@ COMMAND_MODULES = (
     "batch",
     "beats",
     "conduct",
+    "live",
     "info",
     "serve",
     "demo",
