@@ -9,7 +9,9 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+import soundfile
 import typer.main
 
 from ictus.batch.engine import open_session, pending, run_batch
@@ -20,6 +22,7 @@ from ictus.cli.batch import APP_REF
 from ictus.cli.main import app
 from ictus.io.npz import save_recording
 from ictus.learn.gesture import GeneralisedGesture
+from ictus.music.synth import synthesise_demo
 from ictus.simulate import simulate
 
 pytestmark = pytest.mark.slow
@@ -37,15 +40,19 @@ def _take(path: Path, *, model: int, seed: int, bars: int = 8) -> None:
 
 
 def test_twenty_jobs_three_broken_then_a_rerun_that_does_nothing_new(tmp_path, session):
-    lines = ["kind,input,options"]
-    for i in range(17):
+    lines = ["kind,input,options,reference"]
+    for i in range(16):
         _take(tmp_path / f"take{i:02d}.npz", model=i % 5 + 1, seed=i)
-        lines.append(f"learn,take{i:02d}.npz,--seed {i}")
+        lines.append(f"learn,take{i:02d}.npz,--seed {i},")
+    music = synthesise_demo(duration=8.0, meter=3, random_state=0)  # conducted with the built-in 3/4 gesture
+    soundfile.write(tmp_path / "waltz.wav", music.y, music.sr)
+    np.savetxt(tmp_path / "waltz.beats", music.beats.times)
+    lines.append("conduct,waltz.wav,--no-video,waltz.beats")
     (tmp_path / "garbage.npz").write_bytes(b"not a zip archive")
     whole = (tmp_path / "take00.npz").read_bytes()
     (tmp_path / "short.npz").write_bytes(whole[: len(whole) // 2])  # a take cut off mid-file
     (tmp_path / "junk.csv").write_text("this,is\nnot,a take\n")
-    lines += ["learn,garbage.npz,", "learn,short.npz,", "learn,junk.csv,"]
+    lines += ["learn,garbage.npz,,", "learn,short.npz,,", "learn,junk.csv,,"]
     (tmp_path / "plan.csv").write_text("\n".join(lines) + "\n")
     out = tmp_path / "out"
 
@@ -58,8 +65,10 @@ def test_twenty_jobs_three_broken_then_a_rerun_that_does_nothing_new(tmp_path, s
     assert set(failed) == {"garbage.npz", "short.npz", "junk.csv"}
     assert all(e and "\n" not in e for e in failed.values())
     assert len(list((out / "jobs").iterdir())) == 17  # a folder per done job, nothing for the failed ones
+    (conducted,) = [r for r in report.rows if r["kind"] == "conduct"]
+    assert conducted["metrics"]["meter"] == 3 and conducted["metrics"]["f_measure"] > 0.9
     for row in report.rows:
-        if row["status"] == "done":
+        if row["status"] == "done" and row["kind"] == "learn":
             folder = out / row["folder"]
             GeneralisedGesture.load(folder / "gesture.json")
             assert row["metrics"]["n_states"] >= 2 and row["metrics"]["fit_seconds"] > 0
@@ -76,7 +85,7 @@ def test_twenty_jobs_three_broken_then_a_rerun_that_does_nothing_new(tmp_path, s
     again = run_batch(read_plan(tmp_path / "plan.csv", commands=COMMANDS, app_ref=APP_REF), out, session)
     assert again.count("skipped") == 17 and again.count("failed") == 3 and again.count("done") == 0
     assert {p: p.stat().st_mtime_ns for p in (out / "jobs").rglob("*")} == before
-    good = [j for j in jobs if j.label.startswith("take")]
+    good = [j for j in jobs if j.label.startswith(("take", "waltz"))]
     assert pending(good, out) == []
     assert run_batch(good, out, None).count("skipped") == 17  # every job done: no cluster needed
 

@@ -142,12 +142,12 @@ def conduct_metrics(folder: Path, reference: Path | None = None) -> dict[str, An
     from ictus.conduct.outputs import BEATS_TXT
     from ictus.music.beatfile import read_beats
 
-    beats = read_beats(folder / KINDS["conduct"].output / BEATS_TXT)
+    beats = read_beats(folder / KINDS["conduct"].output / BEATS_TXT, meter=1)  # the file's own numbering
     times = np.asarray(beats.times, dtype=float)
     gaps = np.diff(times)
     out: dict[str, Any] = {
         "n_beats": int(times.size),
-        "meter": int(beats.meter),
+        "meter": int(np.max(beats.beat_in_bar)) if times.size else None,  # the largest meter of the piece
         "tempo_bpm": float(60.0 / np.median(gaps)) if gaps.size else None,  # [s/min] / [s/beat]
     }
     if reference is not None:
