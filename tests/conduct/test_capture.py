@@ -23,25 +23,42 @@ def _pactl(*args: str) -> str:
 
 @pytest.fixture()
 def null_sink():
-    if shutil.which("pactl") is None:
-        pytest.skip("no pactl: install pulseaudio (as .ci/run does) to test a capture device")
+    """A PulseAudio null sink; the server is started for this test only (and stopped after it) when none runs.
+
+    A PulseAudio server left running would become Chromium's audio output and its clock (a null sink's clock
+    under load), which the web player's tests do not expect.
+    """
+    if shutil.which("pactl") is None or shutil.which("pulseaudio") is None:
+        pytest.skip("no pulseaudio/pactl: install pulseaudio (as .ci/run does) to test a capture device")
+    started = False
     try:
         _pactl("info")
     except (subprocess.CalledProcessError, subprocess.TimeoutExpired):
-        pytest.skip("no PulseAudio server running (.ci/run starts one with a null sink)")
+        subprocess.run(
+            ["pulseaudio", "-D", "--exit-idle-time=-1", "--disallow-exit"], capture_output=True, timeout=20
+        )
+        started = True
+        try:
+            _pactl("info")
+        except (subprocess.CalledProcessError, subprocess.TimeoutExpired):
+            pytest.skip("could not start a PulseAudio server for the capture test")
     try:
-        from ictus.conduct.live_run import list_devices
+        try:
+            from ictus.conduct.live_run import list_devices
 
-        names = [d["name"] for d in list_devices() if d["inputs"] > 0]
-    except Exception as exc:  # sounddevice or PortAudio missing
-        pytest.skip(f"no PortAudio capture: {exc}")
-    if "pulse" not in names:
-        pytest.skip(f"PortAudio has no 'pulse' device (ALSA pulse plugin missing); inputs: {names}")
-    module = _pactl("load-module", "module-null-sink", "sink_name=ictus_test_sink").strip()
-    _pactl("set-default-sink", "ictus_test_sink")
-    _pactl("set-default-source", "ictus_test_sink.monitor")
-    yield module
-    subprocess.run(["pactl", "unload-module", module], capture_output=True, timeout=10)
+            names = [d["name"] for d in list_devices() if d["inputs"] > 0]
+        except Exception as exc:  # sounddevice or PortAudio missing
+            pytest.skip(f"no PortAudio capture: {exc}")
+        if "pulse" not in names:
+            pytest.skip(f"PortAudio has no 'pulse' device (ALSA pulse plugin missing); inputs: {names}")
+        module = _pactl("load-module", "module-null-sink", "sink_name=ictus_test_sink").strip()
+        _pactl("set-default-sink", "ictus_test_sink")
+        _pactl("set-default-source", "ictus_test_sink.monitor")
+        yield module
+        subprocess.run(["pactl", "unload-module", module], capture_output=True, timeout=10)
+    finally:
+        if started:
+            subprocess.run(["pulseaudio", "--kill"], capture_output=True, timeout=20)
 
 
 def test_capture_from_a_null_sink_monitor_then_the_device_vanishes(null_sink):
