@@ -1,6 +1,6 @@
 """A real capture device: PortAudio (sounddevice) records a PulseAudio null sink's monitor while clicks are
 played into that sink; then the sink is removed mid-stream. Skipped, with the reason, where no PulseAudio
-server with ``pactl`` runs (.ci/run starts one)."""
+server can be started (.ci/run installs pulseaudio; the test starts and stops its own server)."""
 
 from __future__ import annotations
 
