@@ -12,7 +12,14 @@ from sklearn.model_selection import GridSearchCV, KFold
 from sklearn.utils import estimator_checks
 from sklearn.utils.validation import check_is_fitted
 
-from ictus.baselines import DBAGeneraliser, GMRGeneraliser, MeanGeneraliser, UniformSplineGeneraliser
+from ictus.baselines import (
+    DBAGeneraliser,
+    DMPGeneraliser,
+    GMRGeneraliser,
+    MeanGeneraliser,
+    ProMPGeneraliser,
+    UniformSplineGeneraliser,
+)
 from ictus.errors import DataError, IctusError, NotFittedError, ParameterError
 from ictus.learn.base import BaseGeneraliser, trajectory_scorer
 from ictus.learn.generaliser import KeypointGeneraliser
@@ -23,6 +30,8 @@ ESTIMATORS = [
     GMRGeneraliser(n_components=4),
     DBAGeneraliser(),
     MeanGeneraliser(),
+    ProMPGeneraliser(),
+    DMPGeneraliser(),
 ]
 IDS = [type(e).__name__ for e in ESTIMATORS]
 

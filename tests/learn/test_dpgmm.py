@@ -169,3 +169,29 @@ def test_non_convergence_is_one_ictus_warning(monkeypatch):
             assert not mix.converged and mix.n_iter == 2
     assert [type(w.message) for w in caught] == [ConvergenceWarning]  # and no scikit-learn warning
     assert "did not converge within max_iter" in str(caught[0].message)
+
+
+def test_subsample_sees_every_phase_of_the_bar(monkeypatch):
+    # 60 cycles x 200 samples with max_samples=120 used to be a stride of 100: two phases of the bar only
+    import sklearn.mixture
+
+    class Spy(Exception):
+        pass
+
+    seen = {}
+
+    def fake_fit(self, z):
+        seen["z"] = z
+        raise Spy
+
+    monkeypatch.setattr(sklearn.mixture.BayesianGaussianMixture, "fit", fake_fit)
+    n_cycles, n = 60, 200
+    angle = 2 * np.pi * np.tile(np.arange(n), n_cycles) / n
+    x = np.column_stack([np.cos(angle), np.sin(angle), -np.sin(angle), np.cos(angle)])
+    x += 0.01 * np.random.default_rng(0).normal(size=x.shape)
+    with pytest.raises(Spy):
+        fit_dpgmm(x, max_samples=n_cycles * 2, random_state=0)
+    z = seen["z"]
+    assert z.shape == (n_cycles * 2, 4)
+    quarters = np.floor((np.arctan2(z[:, 1], z[:, 0]) + np.pi) / (np.pi / 2))
+    assert np.unique(quarters).size == 4

@@ -285,3 +285,15 @@ def test_array_input_takes_its_meter():
     np.testing.assert_allclose(est.gesture_.goal_times, np.arange(3) * g.bar_duration / 3)
     with pytest.raises(ParameterError, match="differs from the gestures' own meter"):
         KeypointGeneraliser().fit(g, meter=4)
+
+
+def test_hmm_trains_on_at_most_hmm_max_cycles(simulated):
+    _, g = simulated
+    every = KeypointGeneraliser(random_state=0, hmm_max_cycles=None).fit(g)
+    few = KeypointGeneraliser(random_state=0, hmm_max_cycles=10).fit(g)
+    assert g.n_cycles > 10
+    # the subset is evenly spread; Viterbi, the reference and DTW still see every cycle
+    assert few.states_.shape == every.states_.shape == (g.n_cycles, g.n_samples)
+    assert few.warped_.shape[0] == g.n_cycles
+    assert abs(few.n_states_ - every.n_states_) == 0
+    np.testing.assert_allclose(few.time_vector_, every.time_vector_, atol=0.06)

@@ -216,3 +216,21 @@ def test_impossible_cycle_is_a_data_error():
     log_b[:, :, 0] = -np.inf  # state 0 cannot emit, and the chain can never leave it
     with pytest.raises(DataError, match="zero probability"):
         forward_backward(log_b, init.startprob, init.transmat)
+
+
+def test_blocks_of_cycles_give_the_same_statistics(problem, monkeypatch):
+    # streaming over cycles (bounded memory at archive scale) changes nothing but the memory
+    from ictus.learn import hmm
+
+    x, init = problem
+    ll, stats = hmm.e_step(x, init)
+    ll5, stats5 = hmm.e_step(x, init, chunk=5)
+    np.testing.assert_allclose(ll5, ll, rtol=1e-12)
+    for a, b in ((stats5.post, stats.post), (stats5.obs_obs, stats.obs_obs), (stats5.xi_sum, stats.xi_sum)):
+        np.testing.assert_allclose(a, b, rtol=1e-10)
+    states, log_prob = viterbi(x, init)
+    monkeypatch.setattr(hmm, "CHUNK_CYCLES", 5)
+    s5, lp5 = viterbi(x, init)
+    np.testing.assert_array_equal(s5, states)
+    np.testing.assert_allclose(lp5, log_prob)
+    np.testing.assert_allclose(hmm.cycle_log_likelihood(x, init), ll)

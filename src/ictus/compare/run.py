@@ -22,7 +22,7 @@ from ictus.errors import DataError, ParameterError
 
 logger = logging.getLogger(__name__)
 
-METHODS = ("keypoint", "uniform_spline", "gmr", "dba", "mean")
+METHODS = ("keypoint", "uniform_spline", "gmr", "dba", "mean", "promp", "rhythmic_dmp")
 #: tried improvements, run only when asked for (``--methods ...,keypoint_retimed``)
 EXTRA_METHODS = tuple(VARIANTS)
 ALL_METHODS = METHODS + EXTRA_METHODS
@@ -161,7 +161,14 @@ def make_estimators(
     methods: Sequence[str], *, periodic: bool, random_state: int, n_knots: int, n_components: int
 ) -> dict[str, Any]:
     """The baselines configured like the fitted key-point learner (same knot count, DPGMM component count)."""
-    from ictus.baselines import DBAGeneraliser, GMRGeneraliser, MeanGeneraliser, UniformSplineGeneraliser
+    from ictus.baselines import (
+        DBAGeneraliser,
+        DMPGeneraliser,
+        GMRGeneraliser,
+        MeanGeneraliser,
+        ProMPGeneraliser,
+        UniformSplineGeneraliser,
+    )
 
     factories = {
         "uniform_spline": lambda: UniformSplineGeneraliser(n_knots=n_knots, periodic=periodic),
@@ -170,6 +177,10 @@ def make_estimators(
         ),
         "dba": lambda: DBAGeneraliser(n_knots=n_knots, periodic=periodic),
         "mean": lambda: MeanGeneraliser(periodic=periodic),
+        # 20 basis functions per channel (movement_primitives' default is 10; 20 is measured closer on model 1)
+        "promp": lambda: ProMPGeneraliser(periodic=periodic),
+        # rhythmic for bars; with periodic=False (LASA) the same row is the discrete DMP
+        "rhythmic_dmp": lambda: DMPGeneraliser(periodic=periodic),
     }
     return {m: factories[m]() for m in methods if m in factories}
 

@@ -43,6 +43,9 @@ def warn_convergence_once(message: str) -> None:
     warnings.warn(message, ConvergenceWarning, stacklevel=3)
 
 
+_ROWS = 1 << 15  # samples per block of gaussian_log_density
+
+
 def gaussian_log_density(x: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> np.ndarray:
     """Log density of every sample under every full-covariance Gaussian.
 
@@ -73,14 +76,23 @@ def gaussian_log_density(x: np.ndarray, means: np.ndarray, covariances: np.ndarr
     flat = x.reshape(-1, d)
     inv_chol = np.linalg.inv(chol)  # (K, d, d); z_k = L_k^-1 (x - mu_k)
     k = means.shape[0]
-    # one (n, d) @ (d, K d) product instead of K small batched ones
-    z = (flat @ inv_chol.transpose(2, 0, 1).reshape(d, k * d)).reshape(-1, k, d)
-    z -= np.einsum("kij,kj->ki", inv_chol, means)
-    np.square(z, out=z)
-    maha = z.reshape(-1, k * d) @ np.repeat(np.eye(k), d, axis=0)  # sum over d as a BLAS product
+    proj = inv_chol.transpose(2, 0, 1).reshape(d, k * d)
+    shift = np.einsum("kij,kj->ki", inv_chol, means).reshape(-1)
+    summer = np.repeat(np.eye(k), d, axis=0)
     log_det = 2 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)  # (K,)
-    maha += log_det + d * np.log(2 * np.pi)
-    maha *= -0.5
+    const = log_det + d * np.log(2 * np.pi)
+    maha = np.empty((flat.shape[0], k))
+    # in blocks of rows, so the (rows, K d) intermediate stays small however many cycles come in (10,000 bars:
+    # 2 M samples would make it 640 MB)
+    for lo in range(0, flat.shape[0], _ROWS):
+        # one (n, d) @ (d, K d) product instead of K small batched ones
+        z = flat[lo : lo + _ROWS] @ proj
+        z -= shift
+        np.square(z, out=z)
+        out = maha[lo : lo + _ROWS]
+        np.matmul(z, summer, out=out)  # sum over d as a BLAS product
+        out += const
+        out *= -0.5
     return maha.reshape(*x.shape[:-1], k)
 
 
@@ -123,9 +135,9 @@ class Mixture:
 
     def score_samples(self, x: np.ndarray) -> np.ndarray:
         """Log-likelihood of every sample under the mixture (paper Eq. 2), shape ``x.shape[:-1]``."""
-        from scipy.special import logsumexp
-
-        return logsumexp(self.log_prob(x), axis=-1)
+        lp = self.log_prob(x)
+        top = lp.max(axis=-1, keepdims=True)  # finite: every component has a positive weight
+        return (top + np.log(np.exp(lp - top).sum(axis=-1, keepdims=True)))[..., 0]
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """Index of the winning component of every sample, shape ``x.shape[:-1]``."""
@@ -164,8 +176,9 @@ def fit_dpgmm(
     weight_threshold : float
         Components with weight below this are negligible and dropped (the rest are renormalised).
     max_samples : int or None
-        Fit on at most this many samples, taken with a regular stride over the whole set (the 100 Hz samples
-        are strongly correlated, so this costs little accuracy and divides the time); ``None`` = all.
+        Fit on at most this many samples, a seeded random subset of the whole set (the 100 Hz samples are
+        strongly correlated, so this costs little accuracy and divides the time); ``None`` = all. Until issue 14
+        this was a regular stride, which on 1000 cycles of 200 samples (stride 100) kept only two phases of the bar.
     max_iter : int
         Maximum variational iterations.
     tol : float
@@ -214,16 +227,15 @@ def fit_dpgmm(
         raise DataError(
             f"channel(s) {np.flatnonzero(flat).tolist()} are constant: a constant signal has no gesture to learn"
         )
-    z = (x - offset) / scale
-    if max_samples is not None:
-        stride = max(
-            1, int(np.ceil(z.shape[0] / positive_int(max_samples, "max_samples", minimum=2 * k_max)))
-        )
-        z_fit = z[::stride]
-    else:
-        z_fit = z
     rng = check_random_state(random_state)
     seed = seed_int(rng)
+    if max_samples is not None and x.shape[0] > positive_int(max_samples, "max_samples", minimum=2 * k_max):
+        # a seeded random subset, not a regular stride: a stride that divides the samples per cycle (100 for 1000
+        # cycles of 200 samples) would show the mixture only the same few phases of every bar
+        pick = np.sort(np.random.default_rng(seed).choice(x.shape[0], size=int(max_samples), replace=False))
+    else:
+        pick = slice(None)
+    z_fit = (x[pick] - offset) / scale  # standardise only what is fitted (no copy of a 10,000-bar take)
     # The Wishart prior's scale is the data covariance; on noise-free data it can be singular (a pure ellipse has
     # velocities that are a linear function of the positions), and a component with almost no responsibility
     # then gets that singular matrix as its covariance (scikit-learn's "ill-defined empirical covariance"
@@ -312,7 +324,10 @@ def best_gesture(cycles: np.ndarray, mixture: Mixture) -> tuple[int, np.ndarray]
         Summed log-likelihood of every cycle.
     """
     cycles = as_float_array(cycles, "cycles", ndim=3)
-    scores = mixture.score_samples(cycles).sum(axis=1)
+    step = max(1, _ROWS // cycles.shape[1])  # cycles per block: no (n_cycles, n_samples, K) array at once
+    scores = np.concatenate(
+        [mixture.score_samples(cycles[c : c + step]).sum(axis=1) for c in range(0, cycles.shape[0], step)]
+    )
     return int(np.argmax(scores)), scores
 
 

@@ -22,7 +22,7 @@ from ictus.learn.dpgmm import best_gesture, fit_dpgmm, merge_flicker, segments_o
 from ictus.learn.dtw import mean_path_time, warp_to_reference
 from ictus.learn.dtw import retime as retime_cycles
 from ictus.learn.gesture import VELOCITY_SOURCES
-from ictus.learn.hmm import HMMParams, bakis_transmat, baum_welch, viterbi
+from ictus.learn.hmm import HMMParams, bakis_transmat, baum_welch, cycle_log_likelihood, viterbi
 from ictus.learn.keypoints import dtw_keypoints, state_boundaries, stretch_reference, time_vector
 from ictus.learn.spline import fit_periodic_spline, gesture_from_spline
 
@@ -67,6 +67,11 @@ class KeypointGeneraliser(BaseGeneraliser):
         Maximum Baum–Welch iterations.
     hmm_backend : {"numpy", "hmmlearn"}
         Baum–Welch implementation (same result; numpy is faster).
+    hmm_max_cycles : int or None
+        Baum–Welch trains on at most this many cycles, evenly spread over the take (default 500; ``None`` = all).
+        The paper's 38 cycles are all used; on an archive-scale take (10,000 bars) it bounds the EM's time, which
+        otherwise grows with the cycles *and* with the iterations a larger set needs (``docs/method.md``). Viterbi,
+        the reference's likelihood, DTW and the spline always use every cycle.
     retime : bool
         ictus addition, off by default (the paper's method): after DTW, move the warped cycles from the
         reference cycle's own timing to the population's mean timing (:func:`~ictus.learn.dtw.retime`) before
@@ -122,6 +127,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         "periodic": ["boolean"],
         "hmm_iter": [Interval(Integral, 1, None, closed="left")],
         "hmm_backend": [StrOptions({"numpy", "hmmlearn"})],
+        "hmm_max_cycles": [Interval(Integral, 3, None, closed="left"), None],
         "retime": ["boolean"],
         "random_state": [Interval(Integral, 0, None, closed="left"), np.random.Generator, None],
     }
@@ -138,6 +144,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         periodic: bool = True,
         hmm_iter: int = 50,
         hmm_backend: str = "numpy",
+        hmm_max_cycles: int | None = 500,
         retime: bool = False,
         random_state: Any = None,
     ) -> None:
@@ -150,6 +157,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.periodic = periodic
         self.hmm_iter = hmm_iter
         self.hmm_backend = hmm_backend
+        self.hmm_max_cycles = hmm_max_cycles
         self.retime = retime
         self.random_state = random_state
 
@@ -234,7 +242,16 @@ class KeypointGeneraliser(BaseGeneraliser):
         init = HMMParams(
             startprob=np.eye(n_states)[0], transmat=bakis_transmat(lengths), means=means, covars=covars
         )
-        hmm = baum_welch(x, init, n_iter=hmm_iter, backend=self.hmm_backend)
+        limit = self.hmm_max_cycles
+        if limit is None or n_cycles <= limit:
+            train = x
+        else:  # evenly spread over the take, so slow drifts are represented
+            train = x[np.unique(np.round(np.linspace(0, n_cycles - 1, int(limit))).astype(np.int64))]
+        hmm = baum_welch(train, init, n_iter=hmm_iter, backend=self.hmm_backend)
+        if train is x:
+            cycle_ll = hmm.cycle_log_likelihood
+        else:
+            cycle_ll = cycle_log_likelihood(x, hmm.params)
         start = tick("hmm", start)
 
         # 3. Viterbi key points and the time vector
@@ -244,7 +261,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         start = tick("viterbi", start)
 
         # 4. Reference: the most likely cycle, stretched so its key points land on the time vector
-        ref_index = int(np.argmax(hmm.cycle_log_likelihood))
+        ref_index = int(np.argmax(cycle_ll))
         reference = stretch_reference(
             x[ref_index], keypoints[ref_index], markers / dt, periodic=self.periodic
         )

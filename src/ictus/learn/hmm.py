@@ -273,28 +273,64 @@ def default_covars_prior(x: np.ndarray, strength: float = 1e-2) -> np.ndarray:
     return strength * np.diag(flat.var(axis=0))
 
 
-def _outer_products(x: np.ndarray) -> np.ndarray:
-    """``x x^T`` of every sample, flattened: shape (n_samples, d * d); fixed during Baum–Welch, so computed once."""
-    flat = x.reshape(-1, x.shape[-1])
-    return (flat[:, :, None] * flat[:, None, :]).reshape(flat.shape[0], -1)
+#: cycles per block of the E-step and of Viterbi: memory stays bounded (~30 MB of (cycles, T, K) arrays for
+#: 200 samples and 10 states) however long the take, and the time loop still runs over many cycles at once
+CHUNK_CYCLES = 512
 
 
-def _m_step(
-    x: np.ndarray,
-    gamma: np.ndarray,
-    xi_sum: np.ndarray,
-    params: HMMParams,
-    covars_prior: np.ndarray,
-    outer: np.ndarray | None = None,
-) -> HMMParams:
-    k, d = gamma.shape[2], x.shape[2]
-    g = gamma.reshape(-1, k)
-    flat = x.reshape(-1, d)
-    if outer is None:
-        outer = _outer_products(x)
-    post = g.sum(axis=0)  # (K,)
-    obs = g.T @ flat  # (K, d)
-    obs_obs = (g.T @ outer).reshape(k, d, d)
+@dataclass
+class _Stats:
+    """Sufficient statistics of one E-step, accumulated over blocks of cycles."""
+
+    post: np.ndarray  # (K,)
+    obs: np.ndarray  # (K, d)
+    obs_obs: np.ndarray  # (K, d, d)
+    xi_sum: np.ndarray  # (K, K)
+
+    @classmethod
+    def zeros(cls, k: int, d: int) -> _Stats:
+        return cls(np.zeros(k), np.zeros((k, d)), np.zeros((k, d, d)), np.zeros((k, k)))
+
+    def add(self, x: np.ndarray, gamma: np.ndarray, xi_sum: np.ndarray) -> None:
+        k, d = gamma.shape[2], x.shape[2]
+        g = gamma.reshape(-1, k)
+        flat = x.reshape(-1, d)
+        self.post += g.sum(axis=0)
+        self.obs += g.T @ flat
+        # sum_n g[n, k] x_n x_n^T as one BLAS product over the flattened outer products of this block
+        outer = (flat[:, :, None] * flat[:, None, :]).reshape(flat.shape[0], -1)
+        self.obs_obs += (g.T @ outer).reshape(k, d, d)
+        self.xi_sum += xi_sum
+
+
+def e_step(x: np.ndarray, params: HMMParams, *, chunk: int = CHUNK_CYCLES) -> tuple[np.ndarray, _Stats]:
+    """Forward–backward over blocks of ``chunk`` cycles: every cycle's log-likelihood and the summed statistics.
+
+    Returns
+    -------
+    cycle_log_likelihood : array, shape (n_cycles,)
+    stats : the posterior occupancies, first and second moments and transition counts summed over cycles
+    """
+    n_cycles, _, d = x.shape
+    stats = _Stats.zeros(params.n_states, d)
+    ll = np.empty(n_cycles)
+    for lo in range(0, n_cycles, chunk):
+        part = x[lo : lo + chunk]
+        ll[lo : lo + chunk], gamma, xi_sum = forward_backward(
+            emission_log_prob(part, params), params.startprob, params.transmat
+        )
+        stats.add(part, gamma, xi_sum)
+    return ll, stats
+
+
+def cycle_log_likelihood(x: np.ndarray, params: HMMParams) -> np.ndarray:
+    """``log p(x_c)`` of every cycle under the HMM, shape (n_cycles,), in blocks of cycles (bounded memory)."""
+    x = as_float_array(x, "cycles", ndim=3)
+    return e_step(x, params)[0]
+
+
+def _m_step(stats: _Stats, params: HMMParams, covars_prior: np.ndarray) -> HMMParams:
+    post, obs, obs_obs, xi_sum = stats.post, stats.obs, stats.obs_obs, stats.xi_sum
     live = post > 1e-10  # a state no sample visits keeps its previous emission
     means = params.means.copy()
     means[live] = obs[live] / post[live, None]
@@ -414,11 +450,8 @@ def _baum_welch_numpy(
     objective: list[float] = []
     converged = False
     cycle_ll = np.zeros(x.shape[0])
-    outer = _outer_products(x)
     for it in range(n_iter + 1):
-        cycle_ll, gamma, xi_sum = forward_backward(
-            emission_log_prob(x, params), params.startprob, params.transmat
-        )
+        cycle_ll, stats = e_step(x, params)
         history.append(float(cycle_ll.sum()))
         objective.append(history[-1] + _log_prior(params, prior))
         if progress is not None:
@@ -428,7 +461,7 @@ def _baum_welch_numpy(
             break
         if it == n_iter:
             break
-        params = _m_step(x, gamma, xi_sum, params, prior, outer)
+        params = _m_step(stats, params, prior)
     if not converged:
         logger.info("Baum-Welch did not converge in %d iterations", n_iter)
     return BaumWelchResult(
@@ -507,11 +540,21 @@ def viterbi(x: np.ndarray, params: HMMParams) -> tuple[np.ndarray, np.ndarray]:
         Log joint probability of every cycle with its best path.
     """
     x = as_float_array(x, "cycles", ndim=3)
+    states = np.empty(x.shape[:2], dtype=np.int64)
+    log_prob = np.empty(x.shape[0])
+    for lo in range(0, x.shape[0], CHUNK_CYCLES):  # bounded memory: psi is (cycles, T, K) integers
+        states[lo : lo + CHUNK_CYCLES], log_prob[lo : lo + CHUNK_CYCLES] = _viterbi(
+            x[lo : lo + CHUNK_CYCLES], params
+        )
+    return states, log_prob
+
+
+def _viterbi(x: np.ndarray, params: HMMParams) -> tuple[np.ndarray, np.ndarray]:
     log_b = emission_log_prob(x, params)
     n_cycles, n_t, k = log_b.shape
     log_a = _log_structural(params.transmat)
     log_pi = _log_structural(params.startprob)
-    psi = np.empty((n_cycles, n_t, k), dtype=np.int64)
+    psi = np.empty((n_cycles, n_t, k), dtype=np.int32)
     delta = log_pi[None, :] + log_b[:, 0]
     for t in range(1, n_t):
         cand = delta[:, :, None] + log_a[None]  # (c, from, to)
