@@ -52,7 +52,7 @@ def test_check_methods_orders_and_rejects():
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"models": [7]}, "models"), ({"seeds": 0}, "seeds"), ({"subjects": []}, "subjects")],
+    [({"models": [8]}, "models"), ({"seeds": 0}, "seeds"), ({"subjects": []}, "subjects")],
 )
 def test_bad_benchmark_parameters(kwargs, match):
     with pytest.raises(ParameterError, match=match):

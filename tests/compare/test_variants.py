@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ictus.compare.run import EXTRA_METHODS, fit_all
+from ictus.compare.run import ALL_METHODS, METHODS, fit_all
 from ictus.compare.variants import VARIANTS, make_variant
 from ictus.errors import ParameterError
 from ictus.learn.generaliser import KeypointGeneraliser
@@ -19,22 +19,27 @@ def gestures():
     return preprocess(simulate(model=1, subject=1, n_bars=12, random_state=0).recording)
 
 
-def test_keypoint_retimed_is_the_learners_retime_option():
+def test_variants_are_the_learners_options():
     est = make_variant("keypoint_retimed", periodic=False, random_state=3)
     assert isinstance(est, KeypointGeneraliser)
-    assert est.get_params() == KeypointGeneraliser(retime=True, periodic=False, random_state=3).get_params()
-    assert set(EXTRA_METHODS) == set(VARIANTS)
+    expect = KeypointGeneraliser(method="paper", retime=True, periodic=False, random_state=3)
+    assert est.get_params() == expect.get_params()
+    assert make_variant("paper").get_params() == KeypointGeneraliser(method="paper").get_params()
+    assert set(ALL_METHODS) >= set(VARIANTS) | set(METHODS)
 
 
 def test_benchmark_variant_equals_a_direct_fit(gestures):
-    fitted, seconds = fit_all(gestures, methods=["keypoint", "keypoint_retimed"], random_state=0)
-    direct = KeypointGeneraliser(retime=True, random_state=0).fit(gestures)
+    fitted, seconds = fit_all(gestures, methods=["keypoint", "paper", "keypoint_retimed"], random_state=0)
+    direct = KeypointGeneraliser(method="paper", retime=True, random_state=0).fit(gestures)
     t = np.linspace(0, gestures.bar_duration, 50, endpoint=False)
     np.testing.assert_array_equal(fitted["keypoint_retimed"].position(t), direct.gesture_.position(t))
-    assert fitted["keypoint_retimed"].method == "keypoint_retimed" and fitted["keypoint"].method == "keypoint"
+    assert fitted["keypoint_retimed"].method == "keypoint_paper,retime=True"
+    assert fitted["keypoint"].method == "keypoint" and fitted["paper"].method == "keypoint_paper"
     # the retimed knots are the key-point knots moved to the mean timing: different, but close
-    kp, rt = fitted["keypoint"].keypoint_times, fitted["keypoint_retimed"].keypoint_times
+    kp, rt = fitted["paper"].keypoint_times, fitted["keypoint_retimed"].keypoint_times
     assert kp.shape == rt.shape and not np.allclose(kp, rt) and np.abs(kp - rt).max() < 0.1
+    # the default adds knots at the extrema and goal points to the (retimed) state knots
+    assert fitted["keypoint"].knots.size > fitted["keypoint_retimed"].knots.size
     assert seconds["keypoint_retimed"] > 0
 
 

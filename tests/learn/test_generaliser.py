@@ -23,7 +23,7 @@ def simulated():
 @pytest.fixture(scope="module")
 def fitted(simulated):
     _, g = simulated
-    return KeypointGeneraliser(random_state=0).fit(g)
+    return KeypointGeneraliser(method="paper", random_state=0).fit(g)
 
 
 def test_fitted_attributes(fitted, simulated):
@@ -37,7 +37,7 @@ def test_fitted_attributes(fitted, simulated):
     assert (np.diff(est.time_vector_) > 0).all() and 0 < est.time_vector_[0] < est.time_vector_[-1] < 2.0
     assert est.reference_.shape == (g.n_samples, 4) and est.warped_.shape == g.shape
     assert est.dtw_keypoints_.shape == (g.n_cycles, k - 1, 4)
-    assert isinstance(est.gesture_, GeneralisedGesture) and est.gesture_.method == "keypoint"
+    assert isinstance(est.gesture_, GeneralisedGesture) and est.gesture_.method == "keypoint_paper"
     np.testing.assert_allclose(est.gesture_.keypoint_times, est.time_vector_)
     assert set(est.stage_seconds_) == {"dpgmm", "hmm", "viterbi", "reference", "dtw", "spline", "total"}
     assert est.reference_index_ == int(np.argmax(est.hmm_.cycle_log_likelihood))
@@ -174,8 +174,8 @@ def test_as_gestures_errors():
 
 def test_retime_option(simulated):
     sim, g = simulated
-    paper = KeypointGeneraliser(random_state=0).fit(g)
-    est = KeypointGeneraliser(random_state=0, retime=True).fit(g)
+    paper = KeypointGeneraliser(method="paper", random_state=0).fit(g)
+    est = KeypointGeneraliser(method="paper", random_state=0, retime=True).fit(g)
     assert est.mean_time_.shape == (g.n_samples,) and paper.mean_time_ is None
     assert est.fit_values_.shape == g.shape
     np.testing.assert_allclose(est.gesture_.keypoint_times, paper.gesture_.keypoint_times, atol=0.05)
@@ -297,3 +297,54 @@ def test_hmm_trains_on_at_most_hmm_max_cycles(simulated):
     assert few.warped_.shape[0] == g.n_cycles
     assert abs(few.n_states_ - every.n_states_) == 0
     np.testing.assert_allclose(few.time_vector_, every.time_vector_, atol=0.06)
+
+
+def test_default_is_retimed_with_knots_at_extrema_and_goals(simulated):
+    sim, g = simulated
+    paper = KeypointGeneraliser(method="paper", random_state=0).fit(g)
+    est = KeypointGeneraliser(random_state=0).fit(g)
+    assert est.gesture_.method == "keypoint" and est.mean_time_ is not None
+    # every goal point is a knot; the state knots are kept (retimed); more knots than the paper's
+    for beat in g.goal_times[1:]:
+        assert np.min(np.abs(est.gesture_.keypoint_times - beat)) < 1e-9
+    assert est.gesture_.keypoint_times.size > paper.gesture_.keypoint_times.size
+
+    def rmse(e):
+        v = e.gesture_.position(sim.truth.t)
+        return np.sqrt(np.mean(np.sum((v - sim.truth.template[:, :2]) ** 2, axis=1)))
+
+    assert rmse(est) < 0.6 * rmse(paper)
+    assert KeypointGeneraliser(method="paper", retime=False, extra_knots=True).get_params()["extra_knots"]
+
+
+def test_spline_input_is_every_warped_sample(fitted, simulated):
+    # the spline is fitted to all warped samples (docs/method.md), not to the DTW key points alone (the literal
+    # reading of §3.5 / Fig. 8, measured no better): refitting the warped mean reproduces it
+    from ictus.learn.spline import fit_periodic_spline
+
+    _, g = simulated
+    knots, coefs = fit_periodic_spline(g.t, fitted.warped_.mean(axis=0), fitted.time_vector_, g.bar_duration)
+    np.testing.assert_allclose(coefs, fitted.gesture_.coefs, atol=1e-12)
+    assert not np.allclose(
+        fit_periodic_spline(g.t[::4], fitted.warped_.mean(axis=0)[::4], fitted.time_vector_, g.bar_duration)[
+            1
+        ],
+        fitted.gesture_.coefs,
+    )
+
+
+def test_spread_along_the_gesture(fitted, simulated, tmp_path):
+    from ictus.learn.gesture import GeneralisedGesture
+
+    _, g = simulated
+    gesture = fitted.gesture_
+    assert gesture.spread.shape == (g.n_samples, g.n_dims) and (gesture.spread > 0).all()
+    direct = np.sqrt(np.mean((fitted.fit_values_ - gesture.evaluate(g.t)[None]) ** 2, axis=0))
+    np.testing.assert_allclose(gesture.std(g.t), direct, rtol=1e-9)
+    path = gesture.save(tmp_path / "g.json")
+    again = GeneralisedGesture.load(path)
+    np.testing.assert_allclose(again.spread, gesture.spread)
+    # a gesture without spread is written as format version 1, readable by older ictus
+    plain = GeneralisedGesture(**{**gesture._fields(), "spread": None})
+    assert plain.to_dict()["version"] == 1 and "spread" not in plain.to_dict()["gesture"]
+    assert gesture.to_dict()["version"] == 2

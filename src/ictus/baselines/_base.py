@@ -43,6 +43,7 @@ def spline_gesture(
     method: str,
     metadata: dict[str, Any],
     t: np.ndarray | None = None,
+    spread: np.ndarray | None = None,
 ) -> GeneralisedGesture:
     """Least-squares cubic spline through ``values`` (cycles or one curve on ``t``) as a gesture.
 
@@ -75,4 +76,5 @@ def spline_gesture(
         periodic=periodic,
         method=method,
         metadata=metadata,
+        spread=spread,
     )

@@ -1,4 +1,5 @@
-"""`ictus benchmark`: the key-point method against uniform spline, GMR, DBA and the mean, on known truths or LASA."""
+"""`ictus benchmark`: the key-point learner (default and paper) against uniform spline, GMR, DBA, the mean, ProMP and
+a rhythmic DMP, on known truths or LASA."""
 
 from __future__ import annotations
 
@@ -88,7 +89,11 @@ def register(app: typer.Typer) -> None:
 
     @app.command("benchmark")
     def benchmark(
-        models: str = typer.Option("1,2,3,4,5", "--models", help="Conducting models, comma-separated (1-5)."),
+        models: str = typer.Option(
+            "1,2,3,4,5,6,7",
+            "--models",
+            help="Conducting models, comma-separated: 1-5 the 4/4 patterns, 6 the 3/4, 7 the 2/4 pattern.",
+        ),
         subjects: str = typer.Option("1,2", "--subjects", help="Simulated subjects, comma-separated."),
         seeds: int = typer.Option(3, "--seeds", help="Random takes per model and subject."),
         bars: int = typer.Option(40, "--bars", help="Bars per simulated take."),
@@ -96,9 +101,10 @@ def register(app: typer.Typer) -> None:
             None, "--warp", help="Simulator per-bar time-warp sd (fraction of a bar; default 0.15)."
         ),
         methods: str = typer.Option(
-            "keypoint,uniform_spline,gmr,dba,mean",
+            "keypoint,paper,hsmm,keypoint_retimed,uniform_spline,gmr,dba,mean,promp,rhythmic_dmp",
             "--methods",
-            help="Methods to compare (keypoint always runs; keypoint_retimed is the tried improvement).",
+            help="Methods to compare (keypoint, the default learner, always runs; also keypoint_hsmm, "
+            "keypoint_refined).",
         ),
         json_out: Path | None = typer.Option(None, "--json", help="Write the results as JSON here."),
         report: Path | None = typer.Option(

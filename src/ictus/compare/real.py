@@ -145,6 +145,7 @@ def run_real(
         "shapes": names,
         "n_samples": int(n_samples),
         "methods": methods,
+        "default_method": "keypoint",
         "metrics": list(REAL_METRICS),
         "periodic": False,
         "threads": threads,

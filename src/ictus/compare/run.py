@@ -17,15 +17,18 @@ from typing import Any
 import numpy as np
 
 from ictus import metrics
-from ictus.compare.variants import VARIANTS, make_variant
+from ictus.compare.variants import DEFAULT_VARIANTS, VARIANTS, make_variant
 from ictus.errors import DataError, ParameterError
 
 logger = logging.getLogger(__name__)
 
-METHODS = ("keypoint", "uniform_spline", "gmr", "dba", "mean", "promp", "rhythmic_dmp")
-#: tried improvements, run only when asked for (``--methods ...,keypoint_retimed``)
-EXTRA_METHODS = tuple(VARIANTS)
-ALL_METHODS = METHODS + EXTRA_METHODS
+#: the default method: KeypointGeneraliser() (``method="ictus"``); named in the JSON's ``config.default_method``
+DEFAULT_METHOD = "keypoint"
+BASELINES = ("uniform_spline", "gmr", "dba", "mean", "promp", "rhythmic_dmp")
+#: the benchmark's rows by default: the default, the paper's method and its HSMM and retimed variants, baselines
+METHODS = (DEFAULT_METHOD, *DEFAULT_VARIANTS, *BASELINES)
+#: every method a run can ask for (``--methods``): also the other variants of :data:`VARIANTS`
+ALL_METHODS = (DEFAULT_METHOD, *VARIANTS, *BASELINES)
 #: metrics scored against a template; ``fit_seconds`` is added from the timing
 TEMPLATE_METRICS = tuple(m for m in metrics.METRICS if m != "fit_seconds")
 #: direction of "better" for each metric: -1 lower is better, 0 closest to 1 is better
@@ -188,28 +191,38 @@ def make_estimators(
 def fit_all(
     gestures: Any, *, methods: Sequence[str] = METHODS, periodic: bool = True, random_state: int = 0
 ) -> tuple[dict[str, Any], dict[str, float]]:
-    """Fit the key-point learner, then every baseline with its knot and component counts.
+    """Fit the default key-point learner, the requested variants, then every baseline.
 
-    Returns the fitted gestures by method and the wall-clock fit time of each (perf_counter around ``fit``).
+    The baselines take their knot and component counts from the paper's key-point learner (the same DPGMM:
+    same seed), fitted for that even when its row is not requested. Returns the fitted gestures by method and
+    the wall-clock fit time of each (perf_counter around ``fit``).
     """
     from ictus.baselines import interior_knot_count
     from ictus.learn.generaliser import KeypointGeneraliser
 
-    start = time.perf_counter()
-    keypoint = KeypointGeneraliser(periodic=periodic, random_state=random_state).fit(gestures)
-    seconds = {"keypoint": time.perf_counter() - start}
-    fitted = {"keypoint": keypoint.gesture_}
-    for name in (m for m in methods if m in VARIANTS):
+    fitted: dict[str, Any] = {}
+    seconds: dict[str, float] = {}
+    sizing = None
+    for name in (DEFAULT_METHOD, *VARIANTS):
+        if name not in methods and not (name == "paper" and sizing is None):
+            continue
+        if name == DEFAULT_METHOD:
+            est = KeypointGeneraliser(periodic=periodic, random_state=random_state)
+        else:
+            est = make_variant(name, periodic=periodic, random_state=random_state)
         start = time.perf_counter()
-        variant = make_variant(name, periodic=periodic, random_state=random_state).fit(gestures)
-        seconds[name] = time.perf_counter() - start
-        fitted[name] = variant.gesture_
+        est.fit(gestures)
+        if name in methods:
+            seconds[name] = time.perf_counter() - start
+            fitted[name] = est.gesture_
+        if name == "paper":
+            sizing = est
     estimators = make_estimators(
         methods,
         periodic=periodic,
         random_state=random_state,
-        n_knots=max(1, interior_knot_count(keypoint.gesture_)),
-        n_components=_n_components(keypoint),
+        n_knots=max(1, interior_knot_count(sizing.gesture_)),
+        n_components=_n_components(sizing),
     )
     for name, est in estimators.items():
         start = time.perf_counter()
@@ -221,11 +234,12 @@ def fit_all(
 
 
 def check_methods(methods: Sequence[str]) -> list[str]:
-    """``keypoint`` first, then the requested methods in :data:`ALL_METHODS` order; unknown names are an error."""
+    """``keypoint`` (the default) first, then the requested methods in :data:`ALL_METHODS` order; unknown names
+    are an error."""
     bad = [m for m in methods if m not in ALL_METHODS]
     if bad:
         raise ParameterError(f"unknown methods {bad}; choose from {', '.join(ALL_METHODS)}")
-    return ["keypoint", *[m for m in ALL_METHODS if m in methods and m != "keypoint"]]
+    return [DEFAULT_METHOD, *[m for m in ALL_METHODS if m in methods and m != DEFAULT_METHOD]]
 
 
 def _check_list(values: Iterable[int], name: str, allowed: range | None = None) -> list[int]:
@@ -242,6 +256,75 @@ def _check_list(values: Iterable[int], name: str, allowed: range | None = None) 
     if not out:
         raise ParameterError(f"{name} must not be empty")
     return out
+
+
+@dataclass(frozen=True)
+class Cell:
+    """What one (model, subject, seed) take contributes: its score records, the truth's jerk, maybe an example."""
+
+    records: list[dict[str, Any]]
+    reference: list[dict[str, Any]]
+    example: Example | None = None
+
+
+def run_cell(
+    *,
+    model: int,
+    subject: int,
+    seed: int,
+    methods: Sequence[str],
+    n_bars: int = 40,
+    realism: dict[str, Any] | None = None,
+    threads: int | None = 1,
+    keep_example: bool = False,
+) -> Cell:
+    """One cell of the simulated benchmark: a pure function of (model, subject, seed, methods, config).
+
+    Simulates the take with ``random_state=seed`` (every random step of the fit is seeded by ``seed`` too), fits
+    every method and scores it, so cells can run in any order or in other processes with identical results.
+    """
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    sim = simulate(model=model, subject=subject, n_bars=n_bars, random_state=seed, **(realism or {}))
+    gestures = preprocess(sim.recording)
+    truth = sim.truth
+    n_sp = gestures.n_spatial
+    truth_pos = np.asarray(truth.template)[:, :n_sp]
+    phase = np.asarray(truth.t) / truth.bar_duration
+    with thread_limit(threads):
+        fitted, seconds = fit_all(gestures, methods=methods, random_state=seed)
+    key = {"model": model, "subject": subject, "seed": seed}
+    dt = truth.bar_duration / truth_pos.shape[0]
+    reference = [
+        {**key, "metric": metric, "value": value}
+        for metric, value in (
+            ("jerk_ms", metrics.jerk_ms(truth_pos, dt=dt)),
+            ("jerk_peak", metrics.jerk_peak(truth_pos, dt=dt)),
+        )
+    ]
+    records = []
+    for method, gesture in fitted.items():
+        est = gesture.position(phase * gesture.period)
+        scores = score_trajectory(
+            est, truth_pos, period=truth.bar_duration, goal_times=np.asarray(truth.goal_times)
+        )
+        scores["fit_seconds"] = seconds[method]
+        for metric in metrics.METRICS:
+            records.append({**key, "method": method, "metric": metric, "value": float(scores[metric])})
+    example = None
+    if keep_example:
+        example = Example(
+            model=model,
+            subject=subject,
+            seed=seed,
+            truth_t=np.asarray(truth.t),
+            truth=truth_pos,
+            goal_times=np.asarray(truth.goal_times),
+            period=float(truth.bar_duration),
+            gestures=fitted,
+        )
+    return Cell(records=records, reference=reference, example=example)
 
 
 def run_benchmark(
@@ -264,7 +347,7 @@ def run_benchmark(
     Parameters
     ----------
     models : sequence of int
-        Conducting models (1–5).
+        Conducting models: 1–5 the 4/4 patterns, 6 the 3/4 and 7 the 2/4 pattern.
     subjects : sequence of int
         Simulated subjects (>= 1).
     seeds : int
@@ -284,10 +367,7 @@ def run_benchmark(
     -------
     BenchmarkResult
     """
-    from ictus.preprocess import preprocess
-    from ictus.simulate import simulate
-
-    models = _check_list(models, "models", range(1, 6))
+    models = _check_list(models, "models", range(1, 8))
     subjects = _check_list(subjects, "subjects", range(1, 1000))
     if isinstance(seeds, bool) or not isinstance(seeds, int | np.integer) or seeds < 1:
         raise ParameterError(f"seeds must be a positive number of takes, got {seeds!r}")
@@ -300,44 +380,20 @@ def run_benchmark(
     for model in models:
         for subject in subjects:
             for seed in range(seeds):
-                sim = simulate(
-                    model=model, subject=subject, n_bars=n_bars, random_state=seed, **(realism or {})
+                cell = run_cell(
+                    model=model,
+                    subject=subject,
+                    seed=seed,
+                    methods=methods,
+                    n_bars=n_bars,
+                    realism=realism,
+                    threads=threads,
+                    keep_example=model not in examples,
                 )
-                gestures = preprocess(sim.recording)
-                truth = sim.truth
-                n_sp = gestures.n_spatial
-                truth_pos = np.asarray(truth.template)[:, :n_sp]
-                phase = np.asarray(truth.t) / truth.bar_duration
-                with thread_limit(threads):
-                    fitted, seconds = fit_all(gestures, methods=methods, random_state=seed)
-                key = {"model": model, "subject": subject, "seed": seed}
-                dt = truth.bar_duration / truth_pos.shape[0]
-                for metric, value in (
-                    ("jerk_ms", metrics.jerk_ms(truth_pos, dt=dt)),
-                    ("jerk_peak", metrics.jerk_peak(truth_pos, dt=dt)),
-                ):
-                    reference.append({**key, "metric": metric, "value": value})
-                for method, gesture in fitted.items():
-                    est = gesture.position(phase * gesture.period)
-                    scores = score_trajectory(
-                        est, truth_pos, period=truth.bar_duration, goal_times=np.asarray(truth.goal_times)
-                    )
-                    scores["fit_seconds"] = seconds[method]
-                    for metric in metrics.METRICS:
-                        records.append(
-                            {**key, "method": method, "metric": metric, "value": float(scores[metric])}
-                        )
-                if model not in examples:
-                    examples[model] = Example(
-                        model=model,
-                        subject=subject,
-                        seed=seed,
-                        truth_t=np.asarray(truth.t),
-                        truth=truth_pos,
-                        goal_times=np.asarray(truth.goal_times),
-                        period=float(truth.bar_duration),
-                        gestures=fitted,
-                    )
+                records.extend(cell.records)
+                reference.extend(cell.reference)
+                if cell.example is not None:
+                    examples[model] = cell.example
                 done += 1
                 logger.debug("model %d subject %d seed %d done", model, subject, seed)
                 if progress is not None:
@@ -351,6 +407,7 @@ def run_benchmark(
         "realism": dict(realism or {}),
         "threads": threads,
         "methods": methods,
+        "default_method": DEFAULT_METHOD,
         "metrics": list(metrics.METRICS),
         "channels": "position",
         "evaluation": "gesture.position at the truth's sample times (recording rate) vs truth.template",

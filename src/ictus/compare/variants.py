@@ -1,6 +1,7 @@
-"""Improvements of the key-point method tried in the benchmark, each a configured :class:`KeypointGeneraliser`.
+"""The key-point family in the benchmark besides the default (``keypoint``), each a configured KeypointGeneraliser.
 
-``keypoint_retimed`` is ``KeypointGeneraliser(retime=True)``: the DTW-aligned cycles are moved from the reference
+``paper`` is the paper's exact method; ``hsmm`` the paper's method with explicit state durations (§5);
+``keypoint_retimed`` (``method="paper", retime=True``) the earlier improvement alone: the DTW-aligned cycles are moved from the reference
 cycle's own timing to the population's mean timing before the spline fit (:func:`ictus.learn.dtw.mean_path_time`,
 :func:`ictus.learn.dtw.retime`). The logic lives in :mod:`ictus.learn` only; an earlier copy here (re-timing the
 warped mean by the pooled DTW path times) was measured against it and removed (``docs/benchmark.md``).
@@ -12,10 +13,18 @@ from typing import Any
 
 from ictus.errors import ParameterError
 
-__all__ = ["VARIANTS", "make_variant"]
+__all__ = ["DEFAULT_VARIANTS", "VARIANTS", "make_variant"]
 
 #: variant name → the KeypointGeneraliser options that define it
-VARIANTS: dict[str, dict[str, Any]] = {"keypoint_retimed": {"retime": True}}
+VARIANTS: dict[str, dict[str, Any]] = {
+    "paper": {"method": "paper"},
+    "hsmm": {"method": "paper", "duration_model": "hsmm"},
+    "keypoint_retimed": {"method": "paper", "retime": True},
+    "keypoint_hsmm": {"duration_model": "hsmm"},
+    "keypoint_refined": {"refine": 2},
+}
+#: the benchmark's default rows of the key-point family (the rest run when asked for with ``--methods``)
+DEFAULT_VARIANTS = ("paper", "hsmm", "keypoint_retimed")
 
 
 def make_variant(name: str, *, periodic: bool = True, random_state: Any = None) -> Any:

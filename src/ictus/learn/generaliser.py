@@ -23,13 +23,66 @@ from ictus.learn.dtw import mean_path_time, warp_to_reference
 from ictus.learn.dtw import retime as retime_cycles
 from ictus.learn.gesture import VELOCITY_SOURCES
 from ictus.learn.hmm import HMMParams, bakis_transmat, baum_welch, cycle_log_likelihood, viterbi
-from ictus.learn.keypoints import dtw_keypoints, state_boundaries, stretch_reference, time_vector
-from ictus.learn.spline import fit_periodic_spline, gesture_from_spline
+from ictus.learn.hsmm import fit_durations, hsmm_keypoints
+from ictus.learn.keypoints import (
+    dtw_keypoints,
+    state_boundaries,
+    state_durations,
+    stretch_reference,
+    time_vector,
+)
+from ictus.learn.spline import fit_periodic_spline, gesture_from_spline, spread_about
 
 __all__ = ["KeypointGeneraliser", "as_gestures"]
 
 logger = logging.getLogger(__name__)
 STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
+HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
+
+
+def _extrema(mean: np.ndarray, n_spatial: int, *, periodic: bool) -> list[tuple[int, int, np.ndarray]]:
+    """Prominent extrema of every position channel of ``mean`` (n, d): ``(channel, sign, sample indices)``.
+
+    Extremum: a local maximum (sign +1) or minimum (-1) with prominence >= 10 % of the channel's range (circular
+    when periodic), as ``ictus.metrics.match_extrema`` defines them.
+    """
+    from scipy.signal import find_peaks
+
+    n = mean.shape[0]
+    found = []
+    for d in range(n_spatial):
+        y = mean[:, d]
+        prom = 0.1 * float(np.ptp(y))
+        for sign in (1, -1):
+            sig = sign * y
+            if periodic:
+                peaks, _ = find_peaks(np.concatenate([sig, sig, sig]), prominence=prom)
+                peaks = peaks[(peaks >= n) & (peaks < 2 * n)] - n
+            else:
+                peaks, _ = find_peaks(sig, prominence=prom)
+            found.append((d, sign, peaks))
+    return found
+
+
+def _extrema_and_goal_times(mean: np.ndarray, g: Gestures, *, periodic: bool) -> np.ndarray:
+    """Times (s from the bar line) of the prominent extrema of each position channel of ``mean`` and the goal points."""
+    dt = g.bar_duration / mean.shape[0]
+    found = [peaks * dt for _, _, peaks in _extrema(mean, g.n_spatial, periodic=periodic)]
+    goals = g.goal_times if periodic else np.empty(0)
+    return np.concatenate([*found, goals])
+
+
+def _gesture_method(paper: bool, retime: bool, extra_knots: bool, duration_model: str) -> str:
+    """The gesture's method name: ``keypoint`` (ictus's default), ``keypoint_paper`` or what was changed."""
+    if not paper and retime and extra_knots and duration_model == "hmm":
+        return "keypoint"
+    if paper and not retime and not extra_knots and duration_model == "hmm":
+        return "keypoint_paper"
+    parts = ["keypoint_paper" if paper else "keypoint"]
+    parts += [f"{k}={v}" for k, v in (("retime", retime), ("extra_knots", extra_knots)) if v == paper]
+    if duration_model != "hmm":
+        parts.append(f"duration_model={duration_model}")
+    return ",".join(parts)
 
 
 def _equal_segments(n_samples: int, n_states: int) -> tuple[np.ndarray, np.ndarray]:
@@ -38,7 +91,7 @@ def _equal_segments(n_samples: int, n_states: int) -> tuple[np.ndarray, np.ndarr
 
 
 class KeypointGeneraliser(BaseGeneraliser):
-    """Learn a generalised gesture with the paper's key-point method.
+    """Learn a generalised gesture with the key-point method (paper §3.3–3.5, or ictus's improved default).
 
     Parameters
     ----------
@@ -72,10 +125,29 @@ class KeypointGeneraliser(BaseGeneraliser):
         The paper's 38 cycles are all used; on an archive-scale take (10,000 bars) it bounds the EM's time, which
         otherwise grows with the cycles *and* with the iterations a larger set needs (``docs/method.md``). Viterbi,
         the reference's likelihood, DTW and the spline always use every cycle.
-    retime : bool
-        ictus addition, off by default (the paper's method): after DTW, move the warped cycles from the
-        reference cycle's own timing to the population's mean timing (:func:`~ictus.learn.dtw.retime`) before
-        the spline fit, and the knots with them. On the simulator this cuts the shape RMSE 2–3× (``docs/method.md``).
+    method : {"ictus", "paper"}
+        ``"paper"``: exactly the paper's method (every cycle on the reference cycle's time axis, knots at the
+        time vector only). ``"ictus"`` (default): the variant that wins the benchmark (``docs/benchmark.md``):
+        ``retime`` and ``extra_knots`` on. ``retime`` and ``extra_knots`` left at ``None`` follow ``method``;
+        True/False overrides it.
+    retime : bool or None
+        After DTW, move the warped cycles from the reference cycle's own timing to the population's mean timing
+        (:func:`~ictus.learn.dtw.retime`) before the spline fit, and the knots with them. On the simulator this
+        halves the shape RMSE (``docs/method.md``).
+    duration_model : {"hmm", "hsmm"}
+        ``"hmm"``: key points and time vector from the Bakis HMM's Viterbi paths (paper). ``"hsmm"``: explicit
+        Gaussian state durations (paper §5's hidden semi-Markov model; :mod:`ictus.learn.hsmm`) estimated from
+        the Viterbi durations, then every cycle segmented by the segmental Viterbi with the HMM's emissions and
+        those durations (durations re-estimated from the segmentations, twice); its boundaries are the key
+        points, its mean boundaries the time vector, its best-scoring cycle the reference.
+    refine : int
+        Iterative reference refinement: this many times, the aligned (and retimed) mean becomes the reference
+        and every cycle is aligned to it again (knots follow the new timing). 0 = off (default; measured no
+        better on the simulator, ``docs/benchmark.md``).
+    extra_knots : bool or None
+        Add knots at the prominent extrema of the aligned mean's position channels and at the goal points
+        (beats), to the state-transition knots: HMM state changes do not fall on the extrema the paper wants
+        the non-uniform knots to keep (``docs/method.md``).
     random_state : None, int or numpy Generator
         Seeds the DPGMM (the only random step).
 
@@ -116,7 +188,6 @@ class KeypointGeneraliser(BaseGeneraliser):
         The same in CPU seconds of this process (less sensitive to other jobs on a shared machine).
     """
 
-    method = "keypoint"
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "max_components": [Interval(Integral, 1, None, closed="left")],
         "n_states": [Interval(Integral, 2, None, closed="left"), None],
@@ -128,7 +199,11 @@ class KeypointGeneraliser(BaseGeneraliser):
         "hmm_iter": [Interval(Integral, 1, None, closed="left")],
         "hmm_backend": [StrOptions({"numpy", "hmmlearn"})],
         "hmm_max_cycles": [Interval(Integral, 3, None, closed="left"), None],
-        "retime": ["boolean"],
+        "method": [StrOptions({"ictus", "paper"})],
+        "retime": ["boolean", None],
+        "duration_model": [StrOptions({"hmm", "hsmm"})],
+        "refine": [Interval(Integral, 0, None, closed="left")],
+        "extra_knots": ["boolean", None],
         "random_state": [Interval(Integral, 0, None, closed="left"), np.random.Generator, None],
     }
 
@@ -145,7 +220,11 @@ class KeypointGeneraliser(BaseGeneraliser):
         hmm_iter: int = 50,
         hmm_backend: str = "numpy",
         hmm_max_cycles: int | None = 500,
-        retime: bool = False,
+        method: str = "ictus",
+        retime: bool | None = None,
+        duration_model: str = "hmm",
+        refine: int = 0,
+        extra_knots: bool | None = None,
         random_state: Any = None,
     ) -> None:
         self.max_components = max_components
@@ -158,7 +237,11 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.hmm_iter = hmm_iter
         self.hmm_backend = hmm_backend
         self.hmm_max_cycles = hmm_max_cycles
+        self.method = method
         self.retime = retime
+        self.duration_model = duration_model
+        self.refine = refine
+        self.extra_knots = extra_knots
         self.random_state = random_state
 
     # -- fitting ------------------------------------------------------------------------------------------
@@ -181,6 +264,9 @@ class KeypointGeneraliser(BaseGeneraliser):
 
     def _fit_stages(self, g: Gestures, progress: Progress) -> None:
         min_segment = int(self.min_segment)
+        paper = self.method == "paper"
+        retime = (not paper) if self.retime is None else bool(self.retime)
+        extra_knots = (not paper) if self.extra_knots is None else bool(self.extra_knots)
         hmm_iter = int(self.hmm_iter)
         if self.n_states is not None:
             if self.n_states > g.n_samples // 2:
@@ -258,6 +344,15 @@ class KeypointGeneraliser(BaseGeneraliser):
         states, _ = viterbi(x, hmm.params)
         keypoints = state_boundaries(states, n_states)
         markers = time_vector(states, n_states, dt)  # [s]
+        durations = None
+        if self.duration_model == "hsmm":
+            # explicit Gaussian durations (paper §5), first from the Viterbi paths, then from the HSMM's own
+            # segmentations; its segment starts are the key points, the mean boundaries the time vector
+            durations = fit_durations(state_durations(states, n_states))
+            for _ in range(HSMM_ROUNDS):
+                keypoints, cycle_ll = hsmm_keypoints(x, hmm.params, durations)
+                durations = fit_durations(np.diff(keypoints, axis=1, prepend=0, append=n_samples))
+            markers = keypoints.mean(axis=0) * dt
         start = tick("viterbi", start)
 
         # 4. Reference: the most likely cycle, stretched so its key points land on the time vector
@@ -269,7 +364,7 @@ class KeypointGeneraliser(BaseGeneraliser):
 
         # 5. DTW of every cycle onto the reference; DTW key points
         warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
-        if self.retime:
+        if retime:
             mean_time = mean_path_time(paths, n_samples)  # [samples]
             fit_values = retime_cycles(warped, mean_time)
             grid = np.arange(n_samples, dtype=np.float64)
@@ -278,6 +373,22 @@ class KeypointGeneraliser(BaseGeneraliser):
             mean_time = None
             fit_values = warped
             knot_times = markers
+        for _ in range(int(self.refine)):
+            # iterative refinement: the aligned, retimed mean becomes the reference; align again
+            reference = fit_values.mean(axis=0)
+            warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+            if retime:
+                step_time = mean_path_time(paths, n_samples)
+                fit_values = retime_cycles(warped, step_time)
+                grid = np.arange(n_samples, dtype=np.float64)
+                knot_times = np.interp(knot_times / dt, grid, step_time) * dt
+                mean_time = np.interp(step_time, grid, mean_time)
+            else:
+                fit_values = warped
+        if extra_knots:
+            knot_times = np.union1d(
+                knot_times, _extrema_and_goal_times(fit_values.mean(axis=0), g, periodic=self.periodic)
+            )
         dtw_kp = dtw_keypoints(fit_values, knot_times / dt)
         start = tick("dtw", start)
 
@@ -293,16 +404,19 @@ class KeypointGeneraliser(BaseGeneraliser):
             g.bar_duration if self.periodic else None,
             periodic=self.periodic,
         )
+        # variance along the gesture: the aligned cycles' spread around the trajectory, per sample and channel
+        spread = spread_about(g.t, fit_values, knots, coefs, periodic=self.periodic)
         gesture = gesture_from_spline(
             knots,
             coefs,
+            spread=spread,
             period=period,
             channels=g.channels,
             meter=g.meter,
             keypoint_times=knot_times,
             periodic=self.periodic,
             velocity_source=self.velocity_source,
-            method="keypoint_retimed" if self.retime else "keypoint",
+            method=_gesture_method(paper, retime, extra_knots, self.duration_model),
             metadata={
                 "n_cycles": n_cycles,
                 "n_states": n_states,

@@ -24,7 +24,9 @@ from ictus.io.atomic import atomic_open
 from ictus.io.jsonfile import read_json
 
 SCHEMA = "ictus.gesture"
-SCHEMA_VERSION = 1
+#: version 2 adds the optional ``spread`` (variance along the gesture); a gesture without it is written as
+#: version 1, so older readers still read it; version-1 files read as ``spread=None``
+SCHEMA_VERSION = 2
 VELOCITY_SOURCES = ("fitted", "derivative")
 
 
@@ -57,6 +59,10 @@ class GeneralisedGesture:
         Name of the generaliser that produced it (``keypoint``, ``uniform_spline`` …).
     metadata : dict
         Free JSON-serialisable information (training set, hyper-parameters, scores).
+    spread : array, shape (n_spread, n_dims), optional
+        Standard deviation of the aligned demonstrations around the trajectory, per channel, at
+        ``k * period / n_spread`` (periodic) or ``linspace(0, period, n_spread)`` (open); read it with
+        :meth:`std`. A robot can use it as a stiffness schedule (``ictus.robot.stiffness``).
     """
 
     knots: np.ndarray
@@ -70,6 +76,7 @@ class GeneralisedGesture:
     velocity_source: str = "derivative"
     method: str = "keypoint"
     metadata: dict[str, Any] = field(default_factory=dict)
+    spread: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         degree = positive_int(self.degree, "degree")
@@ -95,6 +102,15 @@ class GeneralisedGesture:
             )
         if not isinstance(self.metadata, dict):
             raise ParameterError("metadata must be a dict")
+        if self.spread is not None:
+            spread = as_float_array(self.spread, "spread", ndim=2)
+            if spread.shape[1] != coefs.shape[1] or spread.shape[0] < 2 or (spread < 0).any():
+                raise DataError(
+                    f"spread must be (n >= 2, {coefs.shape[1]}) non-negative standard deviations, got {spread.shape}"
+                )
+            spread = spread.copy()
+            spread.flags.writeable = False
+            object.__setattr__(self, "spread", spread)
         for name, arr in (("knots", knots), ("coefs", coefs), ("keypoint_times", kp)):
             arr = arr.copy()
             arr.flags.writeable = False
@@ -179,6 +195,30 @@ class GeneralisedGesture:
         """Values of every channel at the key-point times, shape (n_keypoints, n_dims)."""
         return self.evaluate(self.keypoint_times)
 
+    def std(self, t: Any) -> np.ndarray:
+        """Spread of the demonstrations at times ``t`` (s), shape ``t.shape + (n_dims,)`` (linear interpolation).
+
+        Raises
+        ------
+        DataError
+            The gesture has no spread (written before format version 2, or by a method that has none).
+        """
+        if self.spread is None:
+            raise DataError(
+                f"this {self.method} gesture carries no spread; learn it again with ictus >= issue 14"
+            )
+        tt = np.asarray(t, dtype=np.float64)
+        n = self.spread.shape[0]
+        if self.periodic:
+            grid = np.arange(n + 1) * self.period / n
+            values = np.vstack([self.spread, self.spread[:1]])
+            tt = np.mod(tt, self.period)
+        else:
+            grid = np.linspace(0.0, self.period, n)
+            values = self.spread
+        out = np.stack([np.interp(tt.reshape(-1), grid, values[:, d]) for d in range(self.n_dims)], axis=-1)
+        return out.reshape(*tt.shape, self.n_dims)
+
     def with_velocity_source(self, source: str) -> GeneralisedGesture:
         """A copy that returns the other kind of velocity target."""
         return GeneralisedGesture(**{**self._fields(), "velocity_source": source})
@@ -197,6 +237,7 @@ class GeneralisedGesture:
             "velocity_source": self.velocity_source,
             "method": self.method,
             "metadata": self.metadata,
+            "spread": self.spread,
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -210,10 +251,11 @@ class GeneralisedGesture:
                 else value
             )
             for key, value in self._fields().items()
+            if not (key == "spread" and value is None)
         }
         return {
             "schema": SCHEMA,
-            "version": SCHEMA_VERSION,
+            "version": SCHEMA_VERSION if self.spread is not None else 1,
             "checksum": _checksum(payload),
             "gesture": payload,
         }

@@ -184,6 +184,7 @@ def gesture_from_spline(
     velocity_source: str = "derivative",
     method: str = "keypoint",
     metadata: dict[str, Any] | None = None,
+    spread: np.ndarray | None = None,
 ) -> GeneralisedGesture:
     """Wrap a fitted spline as a :class:`~ictus.learn.gesture.GeneralisedGesture`.
 
@@ -203,4 +204,15 @@ def gesture_from_spline(
         velocity_source=velocity_source,
         method=method,
         metadata=dict(metadata or {}),
+        spread=spread,
     )
+
+
+def spread_about(t: np.ndarray, cycles: np.ndarray, knots: np.ndarray, coefs: np.ndarray, *, periodic: bool):
+    """RMS distance of the cycles (n_cycles, n, n_dims) from the spline at their times ``t``, per sample and channel.
+
+    ``sqrt(mean_c (cycles[c, n] - s(t[n]))^2)``, shape (n, n_dims): the variance along the gesture (paper §5's
+    quality view; GMR/ProMP-style), stored as the gesture's ``spread``.
+    """
+    fit = evaluate_spline(knots, coefs, t, periodic=periodic)
+    return np.sqrt(np.mean((np.asarray(cycles) - fit[None]) ** 2, axis=0))
