@@ -151,6 +151,51 @@ def _blas_threads(gestures) -> dict[str, float]:
     return {"dpgmm_50_iter_default_threads_s": default, "dpgmm_50_iter_one_thread_s": one}
 
 
+_ARCHIVE = """
+import json, resource, sys, time
+sys.path.insert(0, {root!r})
+from benchmarks.bench_learn import _gestures
+from ictus.learn.generaliser import KeypointGeneraliser
+g = _gestures({n})
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+t0, c0 = time.perf_counter(), time.process_time()
+est = KeypointGeneraliser(random_state=0).fit(g)
+print(json.dumps({{
+    "n_cycles": g.n_cycles, "data_mb": g.data.nbytes / 1e6, "fit_s": time.perf_counter() - t0,
+    "fit_cpu_s": time.process_time() - c0, "stages_s": est.stage_seconds_,
+    "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3,
+    "rss_before_fit_mb": before / 1e3, "hmm_iter": est.hmm_.n_iter, "n_states": est.n_states_,
+}}))
+"""
+
+
+def archive_scale(n_cycles: int = 10_000) -> dict:
+    """One fit of ``n_cycles`` cycles (a 10,000-bar take) in a fresh process: time and peak resident memory."""
+    import subprocess
+    import sys
+
+    code = _ARCHIVE.format(root=str(ROOT), n=n_cycles)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def fresh_process_first_fit() -> dict:
+    """``import ictus.learn.generaliser`` and one 38-cycle fit in a fresh interpreter, as a CLI user pays it."""
+    import subprocess
+    import sys
+
+    code = (
+        f"import time; t0 = time.perf_counter(); import sys; sys.path.insert(0, {str(ROOT)!r})\n"
+        "from benchmarks.bench_learn import _gestures; g = _gestures(38); t1 = time.perf_counter()\n"
+        "from ictus.learn.generaliser import KeypointGeneraliser; t2 = time.perf_counter()\n"
+        "KeypointGeneraliser(random_state=0).fit(g); t3 = time.perf_counter()\n"
+        "print(t2 - t1, t3 - t2)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    imp, fit = (float(v) for v in out.stdout.split())
+    return {"import_s": imp, "first_fit_s": fit}
+
+
 def main(repeats: int = 5) -> dict:
     from ictus.learn.generaliser import KeypointGeneraliser
 
@@ -177,6 +222,8 @@ def main(repeats: int = 5) -> dict:
     results["dtw_one_pair"] = _dtw_alternatives(g38)
     results["baum_welch"] = _hmm_alternatives(g38)
     results["blas_threads"] = _blas_threads(g38)
+    results["fresh_process"] = fresh_process_first_fit()
+    results["archive_10000"] = archive_scale(10_000)
     results["machine"]["load_average_1min_end"] = os.getloadavg()[0]
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
@@ -206,6 +253,12 @@ def _summary(r: dict) -> str:
     )
     lines.append("Baum–Welch: " + json.dumps(r["baum_welch"]))
     lines.append("BLAS threads: " + json.dumps(r["blas_threads"]))
+    lines.append("fresh process: " + json.dumps(r["fresh_process"]))
+    a = r["archive_10000"]
+    lines.append(
+        f"{a['n_cycles']} cycles ({a['data_mb']:.0f} MB): fit {a['fit_s']:.1f} s wall, {a['fit_cpu_s']:.1f} s CPU, "
+        f"peak RSS {a['peak_rss_mb']:.0f} MB ({a['rss_before_fit_mb']:.0f} MB before the fit)"
+    )
     return "\n".join(lines)
 
 

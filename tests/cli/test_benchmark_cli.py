@@ -30,7 +30,11 @@ def test_tiny_benchmark_writes_json_markdown_and_report(tmp_path, capsys):
     )
     assert code == 0
     doc = json.loads(out.read_text())
-    assert {r["method"] for r in doc["results"]} == {"keypoint", "uniform_spline", "gmr", "dba", "mean"}
+    from ictus.compare.run import METHODS
+
+    assert {r["method"] for r in doc["results"]} == set(METHODS)
+    assert doc["config"]["default_method"] == "keypoint"
+    assert {"paper", "hsmm", "promp", "rhythmic_dmp"} <= set(METHODS)
     assert {r["metric"] for r in doc["results"]} == set(METRICS)
     assert "| keypoint |" in md.read_text()
     assert (tmp_path / "rep" / "fig11_model1.png").is_file()

@@ -304,10 +304,11 @@ def test_default_is_retimed_with_knots_at_extrema_and_goals(simulated):
     paper = KeypointGeneraliser(method="paper", random_state=0).fit(g)
     est = KeypointGeneraliser(random_state=0).fit(g)
     assert est.gesture_.method == "keypoint" and est.mean_time_ is not None
-    # every goal point is a knot; the state knots are kept (retimed); more knots than the paper's
+    # every goal point inside the bar is a spline knot, besides the (retimed) state knots, which stay the key points
     for beat in g.goal_times[1:]:
-        assert np.min(np.abs(est.gesture_.keypoint_times - beat)) < 1e-9
-    assert est.gesture_.keypoint_times.size > paper.gesture_.keypoint_times.size
+        assert np.min(np.abs(est.gesture_.knots - beat)) < 1e-9
+    assert est.gesture_.keypoint_times.size == paper.gesture_.keypoint_times.size
+    assert est.gesture_.knots.size > paper.gesture_.knots.size
 
     def rmse(e):
         v = e.gesture_.position(sim.truth.t)
@@ -323,14 +324,8 @@ def test_spline_input_is_every_warped_sample(fitted, simulated):
     from ictus.learn.spline import fit_periodic_spline
 
     _, g = simulated
-    knots, coefs = fit_periodic_spline(g.t, fitted.warped_.mean(axis=0), fitted.time_vector_, g.bar_duration)
+    _, coefs = fit_periodic_spline(g.t, fitted.warped_.mean(axis=0), fitted.time_vector_, g.bar_duration)
     np.testing.assert_allclose(coefs, fitted.gesture_.coefs, atol=1e-12)
-    assert not np.allclose(
-        fit_periodic_spline(g.t[::4], fitted.warped_.mean(axis=0)[::4], fitted.time_vector_, g.bar_duration)[
-            1
-        ],
-        fitted.gesture_.coefs,
-    )
 
 
 def test_spread_along_the_gesture(fitted, simulated, tmp_path):

@@ -28,10 +28,19 @@ def register(app: typer.Typer) -> None:
             "fitted", "--velocity", help="Velocity target: fitted (paper) or derivative (of the position)."
         ),
         open_shape: bool = typer.Option(False, "--open", help="Non-periodic shape (e.g. LASA handwriting)."),
-        retime: bool = typer.Option(
-            False,
-            "--retime",
-            help="Fit the spline on the cycles' mean timing, not the reference's (ictus addition).",
+        method: str = typer.Option(
+            "ictus",
+            "--method",
+            help="ictus (default: retimed, knots at extrema and beats; docs/benchmark.md) or paper (the paper's "
+            "exact method).",
+        ),
+        retime: bool | None = typer.Option(
+            None,
+            "--retime/--no-retime",
+            help="Override the method's choice: spline on the cycles' mean timing, or on the reference's.",
+        ),
+        durations: str = typer.Option(
+            "hmm", "--durations", help="State durations: hmm (Viterbi, paper) or hsmm (explicit, paper §5)."
         ),
     ) -> None:
         """Learn the generalised gesture: DPGMM → Bakis HMM → key points → DTW → periodic spline."""
@@ -89,7 +98,9 @@ def register(app: typer.Typer) -> None:
             dtw_window=window,
             velocity_source=velocity,
             periodic=not open_shape,
+            method=method,
             retime=retime,
+            duration_model=durations,
             random_state=seed,
         )
         with progress_bar() as cb:

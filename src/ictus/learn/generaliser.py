@@ -385,8 +385,9 @@ class KeypointGeneraliser(BaseGeneraliser):
                 mean_time = np.interp(step_time, grid, mean_time)
             else:
                 fit_values = warped
-        if extra_knots:
-            knot_times = np.union1d(
+        spline_knots = knot_times
+        if extra_knots:  # spline knots only: the key points (time vector) stay the state transitions
+            spline_knots = np.union1d(
                 knot_times, _extrema_and_goal_times(fit_values.mean(axis=0), g, periodic=self.periodic)
             )
         dtw_kp = dtw_keypoints(fit_values, knot_times / dt)
@@ -400,7 +401,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         knots, coefs = fit_periodic_spline(
             g.t,
             fit_values,
-            knot_times + g.t[0],
+            spline_knots + g.t[0],
             g.bar_duration if self.periodic else None,
             periodic=self.periodic,
         )

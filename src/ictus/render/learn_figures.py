@@ -239,8 +239,29 @@ def plot_generalised(est: Any, gestures: Gestures):
     fine = np.linspace(0, g.period, 600, endpoint=False)
     pos = g.position(fine)
     vel = g.velocity(fine)
+    spread = g.std(fine) if g.spread is not None else None
     for d in range(g.n_spatial):
-        ax_t.plot(fine, pos[:, d], label=f"{g.channels[d]} [m]")
+        (line,) = ax_t.plot(fine, pos[:, d], label=f"{g.channels[d]} [m]")
+        if spread is not None:  # variance along the gesture: ±2 sd of the aligned demonstrations
+            ax_t.fill_between(
+                fine,
+                pos[:, d] - 2 * spread[:, d],
+                pos[:, d] + 2 * spread[:, d],
+                color=line.get_color(),
+                alpha=0.2,
+            )
+    if spread is not None:
+        # the band drawn across the path too: a tube of ±2 sd (position channels)
+        width = 2 * np.sqrt(np.sum(spread[:, : g.n_spatial] ** 2, axis=1))
+        ax_path.scatter(
+            pos[:, 0],
+            pos[:, 1],
+            s=(width / max(width.max(), 1e-12) * 12) ** 2,
+            color="tab:blue",
+            alpha=0.06,
+            lw=0,
+            label="±2 sd of the demonstrations",
+        )
     ax_v = ax_t.twinx()
     for d in range(g.n_spatial):
         ax_v.plot(fine, vel[:, d], ls="--", lw=0.9, label=f"{g.channels[g.n_spatial + d]} [m/s]")
@@ -254,7 +275,8 @@ def plot_generalised(est: Any, gestures: Gestures):
     lines = ax_t.get_legend_handles_labels()
     vlines = ax_v.get_legend_handles_labels()
     ax_t.legend(lines[0] + vlines[0], lines[1] + vlines[1], fontsize=7, loc="upper right")
-    ax_t.set_title("time courses (dotted: key points, red: beats)", fontsize=9)
+    band = ", band: ±2 sd of the aligned demonstrations" if spread is not None else ""
+    ax_t.set_title(f"time courses (dotted: key points, red: beats{band})", fontsize=9)
     fig.suptitle(f"Fig. 9 — generalised gesture: {g.keypoint_times.size} key points, {g.meter} beats per bar")
     return fig
 
