@@ -69,3 +69,18 @@ def test_load_json_errors(tmp_path):
     empty.write_text(json.dumps({"results": []}))
     with pytest.raises(FormatError, match="no 'results'"):
         markdown_table(load_json(empty))
+
+
+def test_win_table_marks_best_within_one_sd_and_the_gap():
+    from ictus.compare.summary import win_table
+
+    rows = [
+        {"model": 1, "method": "keypoint", "metric": "shape_rmse", "mean": 0.004, "std": 0.001, "n": 3},
+        {"model": 1, "method": "mean", "metric": "shape_rmse", "mean": 0.0045, "std": 0.001, "n": 3},
+        {"model": 2, "method": "keypoint", "metric": "shape_rmse", "mean": 0.0050, "std": 0.0005, "n": 3},
+        {"model": 2, "method": "mean", "metric": "shape_rmse", "mean": 0.0046, "std": 0.001, "n": 3},
+        {"model": 3, "method": "keypoint", "metric": "shape_rmse", "mean": 0.0060, "std": 0.0005, "n": 3},
+        {"model": 3, "method": "mean", "metric": "shape_rmse", "mean": 0.0040, "std": 0.001, "n": 3},
+    ]
+    text = win_table({"results": rows, "config": {"default_method": "keypoint"}})
+    assert text.splitlines()[2] == "| shape RMSE [mm] | best | ≤1 sd | +2.00 (mean) |"

@@ -44,7 +44,7 @@ def _print_table(doc: dict, group: str) -> None:
     spread = "folds" if group == "shape" else "seeds"
     over = "mean over shapes" if group == "shape" else "mean over models"
     table = Table(title=f"ictus benchmark: {over}, ± std over {spread}")
-    table.add_column("metric")
+    table.add_column("metric", no_wrap=True)  # ten methods wide: let the numbers wrap, not the metric names
     for method in methods:
         table.add_column(method, justify="right")
     for metric, (name, unit, scale, dec, _) in display.items():

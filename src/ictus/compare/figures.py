@@ -22,6 +22,11 @@ COLOURS = {
     "gmr": "tab:green",
     "dba": "tab:purple",
     "mean": "tab:orange",
+    "paper": "tab:pink",
+    "hsmm": "tab:brown",
+    "keypoint_retimed": "tab:olive",
+    "promp": "tab:cyan",
+    "rhythmic_dmp": "tab:gray",
 }
 
 

@@ -124,6 +124,43 @@ def per_group_table(doc: dict[str, Any], metric: str, *, group: str = "model") -
     return "\n".join(lines)
 
 
+def win_table(doc: dict[str, Any], method: str | None = None, *, group: str = "model") -> str:
+    """Where ``method`` (default: the JSON's ``config.default_method``) is best or within one std of the best.
+
+    One row per metric (fit time left out), one column per group. A cell is ``best``, ``≤1 sd`` (its mean is within
+    its own standard deviation over seeds/folds of the best mean; closest-to-1 for the ratio), or the gap to the
+    best as ``+x.y`` in the table's display unit with the best method's name.
+    """
+    method = method or doc.get("config", {}).get("default_method", "keypoint")
+    rows = [r for r in doc.get("results", []) if r.get("mean") is not None]
+    groups = list(dict.fromkeys(r[group] for r in rows))
+    by = {(r["method"], r["metric"], r[group]): (float(r["mean"]), float(r["std"] or 0.0)) for r in rows}
+    metrics = [m for m in DISPLAY if m != "fit_seconds" and any(k[1] == m for k in by)]
+    lines = [
+        f"| {method} vs best | " + " | ".join(f"{group} {g}" for g in groups) + " |",
+        "|---|" + "---:|" * len(groups),
+    ]
+    for metric in metrics:
+        name, unit, scale, dec, direction = DISPLAY[metric]
+        cells = []
+        for g in groups:
+            vals = {m: v for (m, mt, gg), v in by.items() if mt == metric and gg == g}
+            if method not in vals:
+                cells.append("–")
+                continue
+            score = {m: (abs(v[0] - 1.0) if direction == 0 else v[0]) for m, v in vals.items()}
+            best = min(score, key=score.get)
+            mine, sd = score[method], vals[method][1]
+            if np.isclose(mine, score[best], rtol=1e-9, atol=0):
+                cells.append("best")
+            elif mine - score[best] <= sd:
+                cells.append("≤1 sd")
+            else:
+                cells.append(f"+{(mine - score[best]) * scale:.{dec}f} ({best})")
+        lines.append(f"| {name} [{unit}] | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def render_summary(doc: dict[str, Any]) -> str:
     """The "How ictus compares" markdown: config line, the overall table and the per-model extrema table."""
     config = doc.get("config", {})
@@ -159,8 +196,12 @@ def render_summary(doc: dict[str, Any]) -> str:
     ratio = per_group_table(doc, "extrema_amplitude_ratio", group="model")
     error = per_group_table(doc, "extrema_amplitude_error", group="model")
     shape = per_group_table(doc, "shape_rmse", group="model")
+    wins = win_table(doc, group="model")
+    default = config.get("default_method", "keypoint")
     return (
         f"{head}\n\n{overall}\n\n"
+        f"Where the default (`{default}`) is best or within one standard deviation (over seeds) of the best, per "
+        f"model; otherwise its gap to the best method:\n\n{wins}\n\n"
         f"Extrema amplitude ratio per model (1 = extrema kept exactly; below 1 = flattened):\n\n{ratio}\n\n"
         f"Extrema amplitude error per model (mean |ratio - 1|; over- and undershoots do not cancel):\n\n{error}\n\n"
         f"Shape RMSE per model:\n\n{shape}\n"
