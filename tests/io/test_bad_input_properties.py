@@ -20,6 +20,7 @@ from ictus.data import Gestures, Recording
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.readers import read_recording, read_take, write_take
 from ictus.io.take import Take
+from ictus.learn.gesture import SCHEMA_VERSION
 from ictus.simulate import simulate
 
 # capsys is function-scoped, but every example reads it out before it checks anything
@@ -289,7 +290,7 @@ def test_gesture_json_corrupt_tampered_or_newer(gesture_json, folder, capsys, da
     else:
         doc = json.loads(text)
         if damage == "newer":
-            doc["version"] = 2 + int(where * 5)
+            doc["version"] = SCHEMA_VERSION + 1 + int(where * 5)
         elif damage == "number":
             doc["gesture"]["period"] = 2.0 + where + 1e-3  # tampered with: the checksum no longer matches
         else:
