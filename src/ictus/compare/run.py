@@ -6,6 +6,7 @@ with :mod:`ictus.metrics`; :func:`aggregate` turns the runs into ``mean ± std``
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import platform
@@ -35,6 +36,8 @@ TEMPLATE_METRICS = tuple(m for m in metrics.METRICS if m != "fit_seconds")
 BETTER = {m: -1 for m in metrics.METRICS} | {"extrema_amplitude_ratio": 0}
 
 Progress = Callable[[str, int, int], None] | None
+#: maps ``fn`` over keyword-argument dicts, yielding the results in order (serial ``map`` by default)
+Executor = Callable[[Callable[..., Any], list[dict[str, Any]]], Iterable[Any]]
 
 
 @dataclass(frozen=True)
@@ -258,13 +261,122 @@ def _check_list(values: Iterable[int], name: str, allowed: range | None = None) 
     return out
 
 
+def run_benchmark(
+    *,
+    models: Sequence[int] = (1, 2, 3, 4, 5),
+    subjects: Sequence[int] = (1,),
+    seeds: int = 3,
+    n_bars: int = 40,
+    methods: Sequence[str] = METHODS,
+    realism: dict[str, Any] | None = None,
+    threads: int | None = 1,
+    progress: Progress = None,
+    executor: Executor | None = None,
+) -> BenchmarkResult:
+    """Run every method on simulated takes with known templates (issue 4 §3).
+
+    For each model, subject and seed ``0..seeds-1``: :func:`ictus.simulate.simulate` → :func:`ictus.preprocess.
+    preprocess` → :func:`fit_all` → :func:`score_trajectory` of each method's position trajectory
+    (``gesture.position`` at the truth's sample times) against ``truth.template``'s positions.
+
+    Parameters
+    ----------
+    models : sequence of int
+        Conducting models: 1–5 the 4/4 patterns, 6 the 3/4 and 7 the 2/4 pattern.
+    subjects : sequence of int
+        Simulated subjects (>= 1).
+    seeds : int
+        Number of random takes per model and subject.
+    n_bars : int
+        Bars per take (the paper: 40, 38 kept).
+    methods : sequence of str
+        Subset of :data:`ALL_METHODS`; ``keypoint`` is always fitted (the baselines take their sizes from it).
+    realism : dict, optional
+        Overrides of the simulator's realism parameters (e.g. ``{"warp": 0.3}`` for more temporal variation).
+    threads : int or None
+        BLAS/OpenMP threads while fitting (:func:`thread_limit`; default 1, ``None`` = library default).
+    progress : callable, optional
+        ``progress("benchmark", done, total)`` after each take.
+    executor : callable, optional
+        ``executor(fn, cells)`` → the results of ``fn(**cell)`` for each cell, in order (an iterator is fine);
+        ``None`` runs the cells here, one after the other. ``ictus benchmark --workers N`` passes a Dask map
+        (:func:`ictus.batch.engine.dask_executor`); the results do not depend on it (only ``fit_seconds``).
+
+    Returns
+    -------
+    BenchmarkResult
+    """
+    models = _check_list(models, "models", range(1, 8))
+    subjects = _check_list(subjects, "subjects", range(1, 1000))
+    if isinstance(seeds, bool) or not isinstance(seeds, int | np.integer) or seeds < 1:
+        raise ParameterError(f"seeds must be a positive number of takes, got {seeds!r}")
+    methods = check_methods(methods)
+    cells = [
+        {"model": model, "subject": subject, "seed": seed}
+        for model in models
+        for subject in subjects
+        for seed in range(seeds)
+    ]
+    run = functools.partial(run_cell, n_bars=n_bars, methods=methods, realism=realism, threads=threads)
+    results = map(lambda cell: run(**cell), cells) if executor is None else executor(run, cells)
+    records: list[dict[str, Any]] = []
+    reference: list[dict[str, Any]] = []
+    examples: dict[int, Example] = {}
+    for done, cell in enumerate(results, 1):  # in the order of ``cells``, whatever ran them
+        records.extend(cell.records)
+        reference.extend(cell.reference)
+        examples.setdefault(cell.example.model, cell.example)
+        logger.debug(
+            "model %d subject %d seed %d done", cell.example.model, cell.example.subject, cell.example.seed
+        )
+        if progress is not None:
+            progress("benchmark", done, len(cells))
+    config = benchmark_config(
+        models=models,
+        subjects=subjects,
+        seeds=seeds,
+        n_bars=n_bars,
+        methods=methods,
+        realism=realism,
+        threads=threads,
+    )
+    return BenchmarkResult(records=records, reference=reference, config=config, examples=examples)
+
+
+def benchmark_config(
+    *,
+    models: Sequence[int],
+    subjects: Sequence[int],
+    seeds: int,
+    n_bars: int,
+    methods: Sequence[str],
+    realism: dict[str, Any] | None,
+    threads: int | None,
+) -> dict[str, Any]:
+    """The ``config`` block of the report (what was run), for :func:`run_benchmark` and batch runs alike."""
+    return {
+        "kind": "simulated",
+        "models": list(models),
+        "subjects": list(subjects),
+        "seeds": int(seeds),
+        "n_bars": int(n_bars),
+        "realism": dict(realism or {}),
+        "threads": threads,
+        "methods": list(methods),
+        "default_method": DEFAULT_METHOD,
+        "metrics": list(metrics.METRICS),
+        "channels": "position",
+        "evaluation": "gesture.position at the truth's sample times (recording rate) vs truth.template",
+    }
+
+
 @dataclass(frozen=True)
-class Cell:
-    """What one (model, subject, seed) take contributes: its score records, the truth's jerk, maybe an example."""
+class CellResult:
+    """What one benchmark cell produced: its score records, the truth's own scores and the fitted example."""
 
     records: list[dict[str, Any]]
     reference: list[dict[str, Any]]
-    example: Example | None = None
+    example: Example
 
 
 def run_cell(
@@ -272,16 +384,16 @@ def run_cell(
     model: int,
     subject: int,
     seed: int,
-    methods: Sequence[str],
     n_bars: int = 40,
+    methods: Sequence[str] = METHODS,
     realism: dict[str, Any] | None = None,
     threads: int | None = 1,
-    keep_example: bool = False,
-) -> Cell:
-    """One cell of the simulated benchmark: a pure function of (model, subject, seed, methods, config).
+) -> CellResult:
+    """One cell of the benchmark, a pure function of its arguments: simulate → preprocess → fit → score.
 
-    Simulates the take with ``random_state=seed`` (every random step of the fit is seeded by ``seed`` too), fits
-    every method and scores it, so cells can run in any order or in other processes with identical results.
+    Every method in ``methods`` (already checked by :func:`check_methods`) is scored on the take of ``model``,
+    ``subject`` and ``seed``; only the ``fit_seconds`` records depend on the machine. Cells are independent, so
+    :func:`run_benchmark` may run them anywhere (``executor``) and still produce the same report.
     """
     from ictus.preprocess import preprocess
     from ictus.simulate import simulate
@@ -312,107 +424,17 @@ def run_cell(
         scores["fit_seconds"] = seconds[method]
         for metric in metrics.METRICS:
             records.append({**key, "method": method, "metric": metric, "value": float(scores[metric])})
-    example = None
-    if keep_example:
-        example = Example(
-            model=model,
-            subject=subject,
-            seed=seed,
-            truth_t=np.asarray(truth.t),
-            truth=truth_pos,
-            goal_times=np.asarray(truth.goal_times),
-            period=float(truth.bar_duration),
-            gestures=fitted,
-        )
-    return Cell(records=records, reference=reference, example=example)
-
-
-def run_benchmark(
-    *,
-    models: Sequence[int] = (1, 2, 3, 4, 5),
-    subjects: Sequence[int] = (1,),
-    seeds: int = 3,
-    n_bars: int = 40,
-    methods: Sequence[str] = METHODS,
-    realism: dict[str, Any] | None = None,
-    threads: int | None = 1,
-    progress: Progress = None,
-) -> BenchmarkResult:
-    """Run every method on simulated takes with known templates (issue 4 §3).
-
-    For each model, subject and seed ``0..seeds-1``: :func:`ictus.simulate.simulate` → :func:`ictus.preprocess.
-    preprocess` → :func:`fit_all` → :func:`score_trajectory` of each method's position trajectory
-    (``gesture.position`` at the truth's sample times) against ``truth.template``'s positions.
-
-    Parameters
-    ----------
-    models : sequence of int
-        Conducting models: 1–5 the 4/4 patterns, 6 the 3/4 and 7 the 2/4 pattern.
-    subjects : sequence of int
-        Simulated subjects (>= 1).
-    seeds : int
-        Number of random takes per model and subject.
-    n_bars : int
-        Bars per take (the paper: 40, 38 kept).
-    methods : sequence of str
-        Subset of :data:`ALL_METHODS`; ``keypoint`` is always fitted (the baselines take their sizes from it).
-    realism : dict, optional
-        Overrides of the simulator's realism parameters (e.g. ``{"warp": 0.3}`` for more temporal variation).
-    threads : int or None
-        BLAS/OpenMP threads while fitting (:func:`thread_limit`; default 1, ``None`` = library default).
-    progress : callable, optional
-        ``progress("benchmark", done, total)`` after each take.
-
-    Returns
-    -------
-    BenchmarkResult
-    """
-    models = _check_list(models, "models", range(1, 8))
-    subjects = _check_list(subjects, "subjects", range(1, 1000))
-    if isinstance(seeds, bool) or not isinstance(seeds, int | np.integer) or seeds < 1:
-        raise ParameterError(f"seeds must be a positive number of takes, got {seeds!r}")
-    methods = check_methods(methods)
-    total = len(models) * len(subjects) * seeds
-    records: list[dict[str, Any]] = []
-    reference: list[dict[str, Any]] = []
-    examples: dict[int, Example] = {}
-    done = 0
-    for model in models:
-        for subject in subjects:
-            for seed in range(seeds):
-                cell = run_cell(
-                    model=model,
-                    subject=subject,
-                    seed=seed,
-                    methods=methods,
-                    n_bars=n_bars,
-                    realism=realism,
-                    threads=threads,
-                    keep_example=model not in examples,
-                )
-                records.extend(cell.records)
-                reference.extend(cell.reference)
-                if cell.example is not None:
-                    examples[model] = cell.example
-                done += 1
-                logger.debug("model %d subject %d seed %d done", model, subject, seed)
-                if progress is not None:
-                    progress("benchmark", done, total)
-    config = {
-        "kind": "simulated",
-        "models": models,
-        "subjects": subjects,
-        "seeds": int(seeds),
-        "n_bars": int(n_bars),
-        "realism": dict(realism or {}),
-        "threads": threads,
-        "methods": methods,
-        "default_method": DEFAULT_METHOD,
-        "metrics": list(metrics.METRICS),
-        "channels": "position",
-        "evaluation": "gesture.position at the truth's sample times (recording rate) vs truth.template",
-    }
-    return BenchmarkResult(records=records, reference=reference, config=config, examples=examples)
+    example = Example(
+        model=model,
+        subject=subject,
+        seed=seed,
+        truth_t=np.asarray(truth.t),
+        truth=truth_pos,
+        goal_times=np.asarray(truth.goal_times),
+        period=float(truth.bar_duration),
+        gestures=fitted,
+    )
+    return CellResult(records=records, reference=reference, example=example)
 
 
 def aggregate(records: Iterable[dict[str, Any]], *, group: str = "model") -> list[dict[str, Any]]:
