@@ -29,7 +29,7 @@ lint: $(STAMP)
 
 # speed and quality benchmarks (minutes; results in benchmarks/results/)
 bench: $(STAMP)
-	for b in bench_learn bench_baselines bench_beats bench_conduct bench_video bench_batch; do \
+	for b in bench_learn bench_baselines bench_beats bench_conduct bench_video bench_batch bench_robot; do \
 	  $(BIN)/python -m benchmarks.$$b || exit 1; done
 	$(BIN)/ictus benchmark --models 1,2,3,4,5 --seeds 3 --json benchmarks/results/benchmark_simulated.json
 

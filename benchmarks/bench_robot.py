@@ -26,7 +26,8 @@ RESULTS = Path(__file__).resolve().parent / "results" / "bench_robot.json"
 FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
 KEYS = ("tracking_rmse_mm", "tracking_max_mm", "goal_error_ms_median", "goal_error_ms_p95",
         "goal_error_ms_mean_signed", "joint_speed_peak_ratio", "joint_speed_peak_joint", "limit_violations",
-        "effort_saturated_ticks", "amplitude_scale", "limit_note", "realtime_factor", "simulation_seconds",
+        "effort_saturated_ticks", "amplitude_scale", "limit_note", "realtime_factor", "realtime_factor_cpu",
+        "simulation_seconds", "simulation_cpu_seconds",
         "plan_seconds", "robot", "engine", "controller", "placement")  # fmt: skip
 
 

@@ -60,7 +60,7 @@ def plot_joint_speeds(
     ax.set_xlim(t[0], t[-1])
     ax.set_ylim(0, max(110, 105 * ratio.max()))
     ax.legend(fontsize=7, ncol=2, loc="upper right")
-    ax.set_title(title, fontsize=10)
+    fig.suptitle(title, fontsize=9)
     peaks = 100 * ratio.max(axis=0)
     idx = np.arange(nj)
     bar.bar(idx, peaks, color=[colours(j) for j in range(nj)], label="simulated")
@@ -73,7 +73,7 @@ def plot_joint_speeds(
     bar.set_xticks(idx, [f"{j + 1}\n{v:.2f}" for j, v in enumerate(vmax)], fontsize=7)
     bar.set_xlabel("joint / limit (rad/s)", fontsize=8)
     bar.set_ylabel("peak (%)")
-    bar.set_ylim(0, max(110, 105 * peaks.max()))
+    bar.set_ylim(0, max(110, 1.05 * peaks.max()))
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp)
     return Path(path)

@@ -73,7 +73,7 @@ def _beat_label(beats: Beats, t: float) -> str:
     """'beat 23 (bar 6, beat 3) at 12.34 s' for the beat at or just before ``t`` (s)."""
     i = int(np.searchsorted(beats.times, t, side="right")) - 1
     if i < 0:
-        return f"{t:.2f} s, before the first beat"
+        return f"{t:.2f} s, before beat 1 (in the lead-in to the first beat)"
     bar = int(np.sum(beats.beat_in_bar[: i + 1] == 1)) or 1
     return f"beat {i + 1} (bar {bar}, beat {int(beats.beat_in_bar[i])}) at {t:.2f} s"
 

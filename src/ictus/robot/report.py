@@ -102,7 +102,9 @@ def robot_report(run, limited, arm, beats: Beats, *, engine: str) -> dict[str, A
         "limit_note": limited.note,
         "placement": {"centre": list(pl.centre), "scale": pl.scale, "plane": pl.plane},
         "realtime_factor": run.realtime_factor,
+        "realtime_factor_cpu": run.realtime_factor_cpu,
         "simulation_seconds": run.wall_seconds,
+        "simulation_cpu_seconds": run.cpu_seconds,
         "joint_names": arm.joint_names,
         "limits": {
             "lower": lim.lower.tolist(), "upper": lim.upper.tolist(), "velocity": lim.velocity.tolist(),

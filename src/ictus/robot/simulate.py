@@ -48,8 +48,9 @@ class RobotRun:
         Where the commanded torque hit the effort limit.
     hand : array, shape (n, 3)
         Hand position (m, base frame).
-    wall_seconds : float
-        Wall-clock time of the simulation loop (physics and control, nothing else).
+    wall_seconds, cpu_seconds : float
+        Wall-clock and process CPU time of the simulation loop (physics and control, nothing else); on a
+        shared machine the CPU time is what the loop costs, the wall time also holds the waiting.
     """
 
     t: np.ndarray
@@ -59,6 +60,7 @@ class RobotRun:
     saturated: np.ndarray
     hand: np.ndarray
     wall_seconds: float
+    cpu_seconds: float
     controller: str
     kappa_p: float
     kappa_v: float
@@ -68,6 +70,12 @@ class RobotRun:
         """Simulated seconds per wall-clock second."""
         span = float(self.t[-1] - self.t[0]) + float(self.t[1] - self.t[0])
         return span / self.wall_seconds if self.wall_seconds > 0 else float("inf")
+
+    @property
+    def realtime_factor_cpu(self) -> float:
+        """Simulated seconds per CPU second of the loop (independent of other jobs on the machine)."""
+        span = float(self.t[-1] - self.t[0]) + float(self.t[1] - self.t[0])
+        return span / self.cpu_seconds if self.cpu_seconds > 0 else float("inf")
 
 
 def simulate_robot(
@@ -131,7 +139,7 @@ def simulate_robot(
     jac_prev = None
     get_states, inv_dyn = pb.getJointStates, pb.calculateInverseDynamics
     set_motors, step, torque_mode = pb.setJointMotorControlArray, pb.stepSimulation, pb.TORQUE_CONTROL
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k in range(n):
         states = get_states(body, movable, physicsClientId=cid)
         q_all = np.array([s[0] for s in states])
@@ -156,9 +164,9 @@ def simulate_robot(
         qs[k], qds[k], hand[k] = q, qd, x
         taus[k] = clipped[:nj]
         sat[k] = np.abs(tau[:nj]) > effort[:nj]
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     run = RobotRun(
-        t=t, q=qs, qd=qds, torque=taus, saturated=sat, hand=hand, wall_seconds=wall,
+        t=t, q=qs, qd=qds, torque=taus, saturated=sat, hand=hand, wall_seconds=wall, cpu_seconds=cpu,
         controller=controller, kappa_p=kp, kappa_v=kv,
     )  # fmt: skip
     logger.info("simulated %d ticks in %.2f s (%.1f× real time)", n, wall, run.realtime_factor)
