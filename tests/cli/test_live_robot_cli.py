@@ -27,6 +27,7 @@ def song(tmp_path_factory):
     return {"song": folder / "song.wav", "gesture": _gesture(folder / "g.json")}
 
 
+@pytest.mark.slow
 def test_live_robot_streams_joints_over_osc_and_writes_the_bag(song, tmp_path, capsys):
     from pythonosc.osc_packet import OscPacket
 

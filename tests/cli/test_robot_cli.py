@@ -62,6 +62,7 @@ def test_bad_input_one_line_exit_2_nothing_written(perf, tmp_path, capsys, case,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["perf"]  # no temporary folder left behind
 
 
+@pytest.mark.slow
 def test_robot_writes_every_output(perf, tmp_path, capsys):
     from ictus.robot.rosbag import JOINT_TOPIC, read_bag
 
@@ -81,6 +82,7 @@ def test_robot_writes_every_output(perf, tmp_path, capsys):
     assert "tracking RMSE" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_binding_case_is_scaled_or_refused(tmp_path, beat_circle, capsys):
     folder = tmp_path / "fast"
     write_targets_json(folder / "targets.json", beat_circle(seconds=1.5, bpm=180, radius=0.1, turns=4))
