@@ -92,3 +92,38 @@ def check_random_state(seed: Any) -> np.random.Generator:
 def seed_int(rng: np.random.Generator) -> int:
     """Draw an int seed from ``rng`` for libraries that want an int (scikit-learn, hmmlearn)."""
     return int(rng.integers(0, 2**31 - 1))
+
+
+#: The time signatures ictus conducts, and the beats per bar each is conducted in (6/8: compound duple, in 2).
+METERS = {"2/4": 2, "3/4": 3, "4/4": 4, "6/8": 2}
+
+
+def parse_meter(value: Any, name: str = "meter") -> int:
+    """Beats per bar of a time signature: ``"3/4"`` → 3, ``"6/8"`` → 2 (conducted in two), an int N as N/4.
+
+    Accepted: 2/4, 3/4, 4/4, 6/8 (or 2, 3, 4). Anything else raises :class:`ParameterError` naming ``name``.
+
+    Examples
+    --------
+    >>> parse_meter("3/4"), parse_meter("6/8"), parse_meter(4), parse_meter(" 2 ")
+    (3, 2, 4, 2)
+    >>> parse_meter("5/4", "--meter")
+    Traceback (most recent call last):
+    ...
+    ictus.errors.ParameterError: --meter must be 2/4, 3/4, 4/4 or 6/8 (an integer N means N/4), got '5/4'
+    """
+    if isinstance(value, bool):
+        text = None
+    elif isinstance(value, int | np.integer):
+        text = f"{int(value)}/4"
+    elif isinstance(value, str):
+        text = value.strip().replace(" ", "")
+        text = f"{text}/4" if text.isdigit() else text
+    else:
+        text = None
+    if text not in METERS:
+        raise ParameterError(
+            f"{name} must be {', '.join(list(METERS)[:-1])} or {list(METERS)[-1]} (an integer N means N/4), "
+            f"got {value!r}"
+        )
+    return METERS[text]

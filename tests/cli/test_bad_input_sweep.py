@@ -185,7 +185,11 @@ def test_first_downbeat_after_the_end_is_refused(capsys, tmp_path):
 
 def test_simulate_refuses_a_take_too_long_to_hold(capsys, tmp_path):
     _fails(capsys, ["simulate", "--out", tmp_path / "o.npz", "--bars", "1000000"], "use fewer bars")
-    _fails(capsys, ["simulate", "--out", tmp_path / "o.npz", "--rate", "1e12", "--bars", "3"], "lower --rate")
+    _fails(
+        capsys,
+        ["simulate", "--out", tmp_path / "o.npz", "--sample-rate", "1e12", "--bars", "3"],
+        "lower --sample-rate",
+    )
     assert not (tmp_path / "o.npz").exists()
 
 
@@ -254,3 +258,9 @@ def test_rich_markup_in_names_is_shown_literally(capsys, tmp_path):
     assert f"wrote {out}" in capsys.readouterr().out
     assert main(["info", str(out)]) == 0
     assert str(out) in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("meter", ["5/4", "7/8", "3/0", "4/4/4", "1"])
+def test_beats_meter_and_limit_are_checked(capsys, tmp_path, meter):
+    _fails(capsys, ["beats", tmp_path / "song.wav", "--meter", meter], "--meter must be 2/4, 3/4, 4/4 or 6/8")
+    _fails(capsys, ["beats", tmp_path / "song.wav", "--limit", "-1"], "--limit must be 0")

@@ -143,7 +143,8 @@ def test_refuses_to_overwrite_its_beat_file(song, gesture_file: Path, tmp_path: 
     ("extra", "match"),
     [
         (["--meter", "3/4"], "gesture beats 4 per bar but meter is 3"),
-        (["--meter", "four"], "--meter must look like 4/4"),
+        (["--meter", "four"], "--meter must be 2/4, 3/4, 4/4 or 6/8"),
+        (["--meter", "5/4"], "--meter must be 2/4, 3/4, 4/4 or 6/8"),
         (["--timing", "cubic"], "--timing must be linear or smooth"),
         (["--rate", "0"], "--rate must be a positive"),
     ],

@@ -45,7 +45,8 @@ def test_preprocess_options(rec_path, tmp_path):
 def test_simulate_options_and_params(tmp_path):
     out = tmp_path / "r.npz"
     assert (
-        main(["simulate", "--out", str(out), "--bars", "5", "--ideal", "-p", "sway=0", "--tempo", "90"]) == 0
+        main(["simulate", "--out", str(out), "--bars", "5", "--ideal", "--param", "sway=0", "--bpm", "90"])
+        == 0
     )
     rec = load_recording(out)
     assert rec.metadata["params"]["noise"] == 0.0 and rec.metadata["params"]["sway"] == 0.0
@@ -162,7 +163,7 @@ def test_plot_heatmap(rec_path, tmp_path, capsys):
         (["preprocess", "{rec}", "--out", "{out}", "--up", "w"], "up must be one of x, y, z"),
         (["plot", "--subjects", "1,a", "--out", "{png}"], "--subjects must be comma-separated integers"),
         (["plot", "--subjects", "1", "--model", "9", "--out", "{png}"], "model must be one of"),
-        (["simulate", "-p", "wobble=1", "--out", "{out}"], "unknown simulator parameter"),
+        (["simulate", "--param", "wobble=1", "--out", "{out}"], "unknown simulator parameter"),
         (["preprocess", "{missing}", "--out", "{out}"], "no such file"),
         (["preprocess", "{rec}", "--out", "{out}", "--samples", "3"], "n_samples must be >= 8"),
         (

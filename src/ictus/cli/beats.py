@@ -9,20 +9,6 @@ import typer
 BEAT_SUFFIXES = (".beats", ".txt", ".tsv", ".csv")
 
 
-def parse_meter(text: str) -> int:
-    """``"4"`` or ``"4/4"`` → 4 (beats per bar); raises :class:`~ictus.errors.ParameterError` otherwise."""
-    from ictus.errors import ParameterError
-
-    head = str(text).strip().split("/", 1)[0]
-    try:
-        meter = int(head)
-    except ValueError:
-        raise ParameterError(f"--meter must be beats per bar such as 4 or 3/4, got {text!r}") from None
-    if not 1 <= meter <= 16:
-        raise ParameterError(f"--meter must be between 1 and 16 beats per bar, got {text!r}")
-    return meter
-
-
 def register(app: typer.Typer) -> None:
     """Add the ``beats`` command to ``app``."""
 
@@ -32,7 +18,9 @@ def register(app: typer.Typer) -> None:
         reference: Path | None = typer.Option(
             None, "--reference", "-r", help="Reference beat file (one time per line, or 'time beat_in_bar')."
         ),
-        meter: str = typer.Option("4", "--meter", "-m", help="Beats per bar: 2, 3, 4 (or 2/4, 3/4, 4/4)."),
+        meter: str = typer.Option(
+            "4/4", "--meter", help="Time signature: 2/4, 3/4, 4/4 or 6/8 (conducted in 2); N means N/4."
+        ),
         first_downbeat: float | None = typer.Option(
             None, "--first-downbeat", help="Time (s) of a downbeat; overrides the estimated bar phase."
         ),
@@ -46,23 +34,25 @@ def register(app: typer.Typer) -> None:
         """Track beats (tempo-following, at the conducting level) and print them with the local tempo."""
         import numpy as np
 
+        from ictus._validate import parse_meter
         from ictus.cli._checks import check_output_file
         from ictus.cli._progress import console, esc, progress_bar
+        from ictus.errors import ParameterError
         from ictus.io.atomic import refuse_overwrite_inputs
         from ictus.music.audio import load_audio
         from ictus.music.beatfile import read_beats, write_beats
         from ictus.music.beats import track_beats
         from ictus.music.evaluate import evaluate_beats
 
-        n_meter = parse_meter(meter)
+        n_meter = parse_meter(meter, "--meter")
+        if limit < 0:
+            raise ParameterError(f"--limit must be 0 (all beats) or a positive number of beats, got {limit}")
         if out is not None:  # naming an input as the output is the more important mistake to report
             refuse_overwrite_inputs(out, [song, *([reference] if reference else [])])
         check_output_file(out, "--out", BEAT_SUFFIXES)
         ref = read_beats(reference, meter=n_meter) if reference is not None else None
         audio = load_audio(song)
         if first_downbeat is not None and first_downbeat > audio.duration:
-            from ictus.errors import ParameterError
-
             raise ParameterError(
                 f"--first-downbeat {first_downbeat:g} s is after the end of {song.name} ({audio.duration:.2f} s); "
                 "give the time of a downbeat inside the piece"

@@ -13,22 +13,13 @@ MAX_FPS = 240.0  # video frames per second
 PLAYER_FILES = ("index.html",)  # the rest of the player folder is listed by write_player itself
 
 
-def parse_meter(text: str | None) -> int | None:
-    """``"4/4"`` or ``"4"`` → 4; ``None`` stays ``None`` (use the gesture's meter)."""
-    from ictus.errors import ParameterError
-
-    if text is None:
-        return None
-    top = text.strip().split("/", 1)[0]
-    if not top.isdigit() or int(top) < 1 or ("/" in text and not text.split("/", 1)[1].strip().isdigit()):
-        raise ParameterError(f"--meter must look like 4/4, 3/4 or 2/4, got {text!r}")
-    return int(top)
-
-
 def register(app: typer.Typer) -> None:
     """Add the command(s) of this module to ``app``."""
 
-    @app.command("conduct")
+    @app.command(
+        "conduct",
+        short_help="Conduct a piece of music with a learned gesture (targets, Fig. 13, video, player).",
+    )
     def conduct_cmd(
         song: Path = typer.Argument(..., help="The music: WAV, FLAC, OGG or MP3."),
         gesture: Path = typer.Option(..., "--gesture", "-g", help="Learned gesture JSON (ictus learn)."),
@@ -37,7 +28,9 @@ def register(app: typer.Typer) -> None:
         ),
         beats: Path | None = typer.Option(None, "--beats", help="Beat file to use instead of tracking."),
         meter: str | None = typer.Option(
-            None, "--meter", help="Time signature, e.g. 4/4 (default: the gesture's)."
+            None,
+            "--meter",
+            help="Time signature: 2/4, 3/4, 4/4 or 6/8; N means N/4 (default: the gesture's).",
         ),
         first_downbeat: float | None = typer.Option(None, "--first-downbeat", help="Time (s) of a downbeat."),
         timing: str = typer.Option("linear", "--timing", help="Time mapping: linear (paper) or smooth (C¹)."),
@@ -52,7 +45,7 @@ def register(app: typer.Typer) -> None:
         """Conduct SONG with a learned gesture: trajectory.csv, beats.txt, targets.json, Fig. 13 and conduct.mp4."""
         import numpy as np
 
-        from ictus._validate import positive_float
+        from ictus._validate import parse_meter, positive_float
         from ictus.cli._progress import console, esc, progress_bar
         from ictus.conduct.offline import conduct, load_gesture
         from ictus.conduct.outputs import write_outputs
@@ -71,8 +64,7 @@ def register(app: typer.Typer) -> None:
 
         check_output_folder(out, "--out")
         g = load_gesture(gesture)
-        m = parse_meter(meter)
-        m = g.meter if m is None else m
+        m = g.meter if meter is None else parse_meter(meter, "--meter")
         if out.exists() and not out.is_dir():
             raise ParameterError(f"--out {out} exists and is not a folder; choose another output folder")
         names = [TRAJECTORY_CSV, BEATS_TXT, TARGETS_JSON, FIGURE_PNG]

@@ -23,7 +23,11 @@ def register(app: typer.Typer) -> None:
         seed: int = typer.Option(0, "--seed", help="Random seed of the DPGMM."),
         states: int | None = typer.Option(None, "--states", help="Force the number of HMM states."),
         components: int = typer.Option(10, "--components", help="Upper bound on DPGMM components."),
-        window: int | None = typer.Option(None, "--dtw-window", help="DTW band, samples (default: none)."),
+        window: float | None = typer.Option(
+            None,
+            "--dtw-window",
+            help="DTW band half-width, seconds (converted to samples of the bar; default: none).",
+        ),
         velocity: str = typer.Option(
             "fitted", "--velocity", help="Velocity target: fitted (paper) or derivative (of the position)."
         ),
@@ -82,10 +86,18 @@ def register(app: typer.Typer) -> None:
         else:
             gestures = data
             rate = float(gestures.metadata.get("preprocess", {}).get("sample_rate", gestures.sample_rate))
+        band = None
+        if window is not None:
+            from ictus._validate import positive_float
+
+            # [s] * [samples/bar] / [s/bar]: the band in samples of the resampled cycles
+            band = max(
+                1, round(positive_float(window, "--dtw-window") * gestures.n_samples / gestures.bar_duration)
+            )
         est = KeypointGeneraliser(
             max_components=components,
             n_states=states,
-            dtw_window=window,
+            dtw_window=band,
             velocity_source=velocity,
             periodic=not open_shape,
             retime=retime,

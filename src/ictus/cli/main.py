@@ -17,6 +17,7 @@ import traceback
 import typer
 
 from ictus.cli import _state
+from ictus.cli._help import tidy_help
 
 # one module per command group; each defines ``register(app)``
 COMMAND_MODULES = (
@@ -66,6 +67,7 @@ def _root(
 
 for _name in COMMAND_MODULES:
     importlib.import_module(f"ictus.cli.{_name}").register(app)
+tidy_help(app)
 
 
 class _Terminated(BaseException):

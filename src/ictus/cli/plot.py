@@ -10,7 +10,7 @@ import typer
 def register(app: typer.Typer) -> None:
     """Add ``ictus plot`` to ``app``."""
 
-    @app.command("plot")
+    @app.command("plot", short_help="Plot gestures (Fig. 4, Fig. 3) or their heat-map.")
     def plot_cmd(
         source: Path | None = typer.Argument(
             None, help="Gestures (.npz from `ictus preprocess`) or a recording (.npz); omit with --models."

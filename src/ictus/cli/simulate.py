@@ -46,14 +46,16 @@ def register(app: typer.Typer) -> None:
             "-m",
             help="Conducting model: 1–5 (4/4), 6 (3/4), 7 (2/4), or a key such as 3/4-1 (default 1).",
         ),
-        meter: int | None = typer.Option(
-            None, "--meter", help="Beats per bar (4, 3, 2): the first model of that meter unless --model."
+        meter: str | None = typer.Option(
+            None,
+            "--meter",
+            help="Time signature 4/4, 3/4 or 2/4: the first model of that meter unless --model.",
         ),
         subject: int = typer.Option(1, "--subject", "-s", help="Subject whose style is simulated."),
         bars: int = typer.Option(40, "--bars", help="Number of metronome bars (>= 3)."),
         seed: int = typer.Option(0, "--seed", help="Seed of the take's random variations."),
-        tempo: float = typer.Option(120.0, "--tempo", help="Metronome tempo, BPM."),
-        rate: float = typer.Option(100.0, "--rate", help="Frame rate, Hz."),
+        tempo: float = typer.Option(120.0, "--bpm", help="Metronome tempo, beats per minute."),
+        rate: float = typer.Option(100.0, "--sample-rate", help="Motion-capture frame rate of the take, Hz."),
         lag: float = typer.Option(0.25, "--lag", help="Seconds by which the beat points precede the beats."),
         dropouts: float = typer.Option(
             0.0, "--dropouts", help="Marker drop-outs per second per marker (0 = off)."
@@ -65,7 +67,10 @@ def register(app: typer.Typer) -> None:
             False, "--ideal", help="Switch every random variation off (noise-free take)."
         ),
         param: list[str] = typer.Option(
-            None, "--param", "-p", help="Any realism parameter as name=value (repeatable), e.g. warp=0.1."
+            None,
+            "--param",
+            metavar="NAME=VALUE",
+            help="Any realism parameter as name=value (repeatable), e.g. warp=0.1.",
         ),
         truth: Path | None = typer.Option(
             None, "--truth", help="Also write the ground-truth template (CSV: t,pos_x,pos_y,vel_x,vel_y)."
@@ -75,6 +80,7 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Simulate a conducting take to a metronome, with its ground truth."""
+        from ictus._validate import parse_meter
         from ictus.cli._checks import check_output_file, check_seed
         from ictus.cli._progress import console, esc
         from ictus.errors import ParameterError
@@ -93,7 +99,7 @@ def register(app: typer.Typer) -> None:
         if frames > MAX_FRAMES:
             raise ParameterError(
                 f"--bars {bars} at {tempo:g} BPM and {rate:g} Hz asks for about {frames:.3g} frames, more than "
-                f"{MAX_FRAMES:.0e}; use fewer bars or a lower --rate"
+                f"{MAX_FRAMES:.0e}; use fewer bars or a lower --sample-rate"
             )
         outputs = [p for p in (out, truth, csv) if p is not None]
         if len({p.resolve() for p in outputs}) != len(outputs):
@@ -111,7 +117,7 @@ def register(app: typer.Typer) -> None:
             tmp_csv = staged.file(csv) if csv is not None else None
             sim = simulate(
                 model=model_id,
-                meter=meter,
+                meter=None if meter is None else parse_meter(meter, "--meter"),
                 lab_up=lab_up,
                 subject=subject,
                 n_bars=bars,
