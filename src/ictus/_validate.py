@@ -26,9 +26,11 @@ def as_float_array(
     ``shape`` entries that are ``None`` match any length. NaN is allowed only with ``allow_nan``
     (marker drop-outs); infinities never are.
     """
+    if np.iscomplexobj(value):
+        raise DataError(f"{name} must be real numbers, got complex values")
     try:
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise DataError(f"{name} must be numeric, got {type(value).__name__}: {exc}") from None
     if shape is not None:
         ndim = len(shape)
@@ -59,13 +61,19 @@ def positive_float(value: Any, name: str) -> float:
     return out
 
 
-def positive_int(value: Any, name: str, *, minimum: int = 1) -> int:
-    """Return ``value`` as an int, requiring it to be >= ``minimum``."""
+def positive_int(value: Any, name: str, *, minimum: int = 1, maximum: int | None = None) -> int:
+    """Return ``value`` as an int, requiring ``minimum <= value`` (and ``value <= maximum`` when given)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise ParameterError(f"{name} must be an integer, got {value!r}")
     if value < minimum:
         raise ParameterError(f"{name} must be >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ParameterError(f"{name} must be at most {maximum}, got {value}")
     return int(value)
+
+
+#: Most beats in a bar any ictus object accepts (the conducted meters are 2, 3 and 4; LASA shapes use 1).
+MAX_METER = 16
 
 
 def strictly_increasing(arr: np.ndarray, name: str) -> None:

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ictus._validate import as_float_array, positive_float, positive_int, strictly_increasing
+from ictus._validate import MAX_METER, as_float_array, positive_float, positive_int, strictly_increasing
 from ictus.errors import DataError, ParameterError
 
 POSITION_2D = ("pos_x", "pos_y")
@@ -61,7 +61,7 @@ class Recording:
 
     def __post_init__(self) -> None:
         rate = positive_float(self.sample_rate, "sample_rate")
-        meter = positive_int(self.meter, "meter")
+        meter = positive_int(self.meter, "meter", maximum=MAX_METER)
         hand = as_float_array(self.hand, "hand markers", shape=(None, None, 3), allow_nan=True)
         chest = as_float_array(self.chest, "chest markers", shape=(None, None, 3), allow_nan=True)
         if hand.shape[0] != chest.shape[0]:
@@ -181,7 +181,7 @@ class Gestures:
         bars.flags.writeable = False
         object.__setattr__(self, "bars", bars)
         object.__setattr__(self, "bar_duration", duration)
-        object.__setattr__(self, "meter", positive_int(self.meter, "meter"))
+        object.__setattr__(self, "meter", positive_int(self.meter, "meter", maximum=MAX_METER))
         object.__setattr__(self, "metadata", dict(self.metadata))
 
     @property

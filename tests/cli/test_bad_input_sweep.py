@@ -264,3 +264,97 @@ def test_rich_markup_in_names_is_shown_literally(capsys, tmp_path):
 def test_beats_meter_and_limit_are_checked(capsys, tmp_path, meter):
     _fails(capsys, ["beats", tmp_path / "song.wav", "--meter", meter], "--meter must be 2/4, 3/4, 4/4 or 6/8")
     _fails(capsys, ["beats", tmp_path / "song.wav", "--limit", "-1"], "--limit must be 0")
+
+
+@pytest.fixture(scope="module")
+def motive_csv(tmp_path_factory):
+    import numpy as np
+
+    from ictus.io.readers import write_take
+    from ictus.io.take import Take
+    from ictus.simulate import simulate
+
+    rec = simulate(model=2, subject=1, n_bars=4, random_state=1).recording
+    names = [f"Hand:Marker{i}" for i in (1, 2, 3)] + [f"Chest:Marker{i}" for i in (1, 2, 3)]
+    take = Take(
+        marker_names=tuple(names),
+        positions=np.concatenate([rec.hand, rec.chest], axis=1)[:300],
+        sample_rate=rec.sample_rate,
+        rigid_bodies={"Hand": tuple(names[:3]), "Chest": tuple(names[3:])},
+    )
+    return write_take(take, tmp_path_factory.mktemp("motive") / "take.csv", format="motive")
+
+
+@pytest.mark.parametrize("where", [0.5, 0.1, 0.01])
+def test_a_bare_cr_in_a_motive_csv_names_its_line(capsys, tmp_path, motive_csv, where):
+    text = motive_csv.read_text()
+    i = int(len(text) * where)
+    damaged = tmp_path / "cr.csv"
+    damaged.write_text(text[:i] + "\r" + text[i:], newline="")
+    _fails(capsys, ["info", damaged], "a bare carriage return (CR)")
+    big = tmp_path / "big.csv"
+    big.write_text(text.replace("\n", "\n" + '"' + "x" * 200_000 + '"\n', 1), newline="")
+    _fails(capsys, ["info", big], "big.csv")
+
+
+@pytest.fixture(scope="module")
+def clicks(tmp_path_factory):
+    import numpy as np
+    import soundfile as sf
+
+    sr = 22050
+    y = np.zeros(12 * sr, dtype=np.float32)
+    for t in np.arange(0.5, 11.9, 0.5):
+        i = int(t * sr)
+        y[i : i + 300] += np.sin(np.arange(300) * 0.3) * np.exp(-np.arange(300) / 60)
+    path = tmp_path_factory.mktemp("clicks") / "click.wav"
+    sf.write(path, y, sr)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("times", "match"),
+    [
+        ([t * 1e6 for t in range(1, 12)], "give times in seconds"),
+        ([t * 500.0 for t in range(1, 23)], "are the times in milliseconds?"),
+        ([1 + k * 1e-6 for k in range(20)], "0.001 ms apart"),
+        ([100 + 0.5 * k for k in range(20)], "beat file of another piece"),
+        ([6.0], "scoring needs at least 2"),
+    ],
+)
+def test_beats_reference_in_the_wrong_unit_or_of_another_piece(capsys, tmp_path, clicks, times, match):
+    ref = tmp_path / "ref.beats"
+    ref.write_text("".join(f"{t:.7f}\n" for t in times))
+    _fails(capsys, ["beats", clicks, "--reference", ref], match)
+
+
+@pytest.mark.parametrize(
+    "doc",
+    [
+        {
+            "results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": 1, "std": 0}],
+            "config": None,
+        },
+        {
+            "results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": 1, "std": 0}],
+            "machine": "x",
+        },
+        {
+            "results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": 1, "std": 0}],
+            "reference": "x",
+        },
+        {"results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": "1", "std": 0}]},
+        {"results": [1, 2]},
+        {"results": []},
+    ],
+)
+def test_benchmark_from_json_structure(capsys, tmp_path, doc):
+    import json
+
+    path = tmp_path / "b.json"
+    path.write_text(json.dumps(doc))
+    code = main(["benchmark", "--from-json", str(path), "--markdown", str(tmp_path / "b.md")])
+    err = capsys.readouterr().err
+    assert code in (0, 2) and "Traceback" not in err
+    if code == 2:
+        assert err.startswith("error:") and err.count("\n") == 1 and not (tmp_path / "b.md").exists()

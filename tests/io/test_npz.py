@@ -84,3 +84,69 @@ def test_failed_save_leaves_no_file(tmp_path):
     with pytest.raises(Exception, match="JSON"):
         save_recording(bad, rec_path)
     assert list(tmp_path.iterdir()) == []
+
+
+def _rewrite(path, **arrays):
+    import zipfile
+
+    with np.load(path) as npz:
+        content = {k: npz[k] for k in npz.files}
+    content.update(arrays)
+    np.savez_compressed(path, **content)
+    assert zipfile.is_zipfile(path)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("sample_rate", np.array([100.0, 200.0]), "'sample_rate' must be a single value"),
+        ("meter", np.array("four"), "'meter' must be a number"),
+        ("meter", np.array(np.nan), "'meter' must be finite"),
+        ("meter", np.array(2.5), "'meter' must be an integer"),
+        ("meter", np.array(2**40), "meter must be at most 16"),
+        ("hand", np.ones((600, 3, 3)) * (1 + 1j), "must be real numbers"),
+        ("version", np.array("1"), "missing or invalid version"),
+    ],
+)
+def test_scalar_fields_of_the_wrong_shape_or_type(tmp_path, recording, field, value, match):
+    path = _rewrite(save_recording(recording, tmp_path / "rec.npz"), **{field: value})
+    with pytest.raises(FormatError, match=match):
+        load_recording(path)
+
+
+def test_gestures_bar_duration_as_a_vector(tmp_path):
+    rng = np.random.default_rng(0)
+    g = Gestures(
+        data=rng.normal(size=(5, 20, 4)),
+        t=np.arange(20) / 10,
+        channels=CHANNELS_2D,
+        bars=np.arange(5),
+        bar_duration=2.0,
+    )
+    path = _rewrite(save_gestures(g, tmp_path / "g.npz"), bar_duration=np.array([2.0, 2.0]))
+    with pytest.raises(FormatError, match="'bar_duration' must be a single value"):
+        load_gestures(path)
+
+
+def test_corrupt_deflate_stream_and_absurd_header(tmp_path, recording):
+    path = save_recording(recording, tmp_path / "rec.npz")
+    data = bytearray(path.read_bytes())
+    middle = len(data) // 2
+    data[middle : middle + 64] = bytes(64)  # zeroes inside the compressed hand array
+    path.write_bytes(bytes(data))
+    with pytest.raises(FormatError, match="not a readable .npz file"):
+        load_recording(path)
+    big = tmp_path / "big.npz"
+    import io
+    import zipfile
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (9 * 10**11,)}
+    )
+    with zipfile.ZipFile(big, "w") as zf:
+        zf.writestr("hand.npy", header.getvalue())
+        zf.writestr("format.npy", b"")
+    with pytest.raises(FormatError, match="declares 6.71e\\+03 GiB"):
+        load_recording(big)

@@ -68,3 +68,45 @@ def test_json_rejects_non_json(tmp_path):
     path.write_text("{ not json")
     with pytest.raises(FormatError, match="not valid JSON"):
         GeneralisedGesture.load(path)
+
+
+def _tampered(tmp_path, change):
+    """A saved gesture edited by ``change(payload)`` with its checksum recomputed, as a determined user would."""
+    from ictus.learn.gesture import _checksum
+
+    doc = _gesture().to_dict()
+    change(doc["gesture"])
+    doc["checksum"] = _checksum(doc["gesture"])
+    path = tmp_path / "g.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        (lambda p: p.update(keypoint_times=[0.5, 3.0]), "keypoint_times must lie within the bar"),
+        (lambda p: p.update(keypoint_times=[-1.0, 0.5]), "keypoint_times must lie within the bar"),
+        (lambda p: p.update(periodic=None), "'periodic' must be true or false"),
+        (lambda p: p.update(knots=[0.0] * len(p["knots"])), "knots must span a non-empty interval"),
+        (lambda p: p.update(meter=2**62), "meter must be at most 16"),
+        (lambda p: p.update(meter=True), "'meter' must be an integer"),
+        (lambda p: p.update(period="2"), "'period' must be a number"),
+        (lambda p: p.update(coefs=[[1, "a"]]), "'coefs' must be a list of rows"),
+        (lambda p: p.update(period=3.0), "spline must cover one bar"),
+        (lambda p: p.update(degree=40), "degree must be at most 5"),
+        (lambda p: p.update(extra=1), "unknown gesture field"),
+        (lambda p: p.pop("knots"), "'knots' is missing"),
+    ],
+)
+def test_content_is_validated_on_load_not_only_the_checksum(tmp_path, change, match):
+    with pytest.raises(FormatError, match=match):
+        GeneralisedGesture.load(_tampered(tmp_path, change))
+
+
+@pytest.mark.parametrize("text", ['{"a": NaN}', '{"a": Infinity}', '{"a": -Infinity}', '{"a": 1e400}'])
+def test_non_finite_json_numbers_are_refused_before_the_checksum(tmp_path, text):
+    path = tmp_path / "g.json"
+    path.write_text(text)
+    with pytest.raises(FormatError, match="not valid JSON"):
+        GeneralisedGesture.load(path)

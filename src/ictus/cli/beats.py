@@ -70,6 +70,9 @@ def register(app: typer.Typer) -> None:
         scores = None
         min_beat_time = 5.0
         if ref is not None:
+            from ictus.music.evaluate import check_reference
+
+            check_reference(ref.times, audio.duration, source=str(reference))
             # mir_eval ignores the first 5 s; a clip whose reference ends sooner is scored on all its beats
             if int(np.sum(ref.times >= min_beat_time)) < 2:
                 min_beat_time = 0.0

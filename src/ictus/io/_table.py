@@ -35,7 +35,28 @@ def read_text(path: str | os.PathLike, *, what: str) -> str:
         text = raw.decode("latin-1")
     if not text.strip():
         raise FormatError(f"{path}: the file is empty; expected a {what}")
+    text = text.replace("\r\n", "\n")
+    if "\r" in text:
+        if "\n" not in text:  # classic Mac line endings throughout
+            return text.replace("\r", "\n")
+        line = text.count("\n", 0, text.index("\r")) + 1
+        raise FormatError(
+            f"{path}, line {line}: a bare carriage return (CR) inside the line; the file is damaged or was "
+            "edited with mixed line endings — save it with ordinary line endings"
+        )
     return text
+
+
+def csv_rows(text: str | list[str], *, source: str | os.PathLike, delimiter: str = ",") -> list[list[str]]:
+    """``csv.reader`` over ``text`` (or a list of lines), with its errors (a huge field …) as a FormatError."""
+    import csv
+    import io
+
+    lines = text if isinstance(text, list) else io.StringIO(text)
+    try:
+        return list(csv.reader(lines, delimiter=delimiter))
+    except csv.Error as exc:
+        raise FormatError(f"{source}: not a readable CSV table ({exc})") from None
 
 
 def numeric_block(

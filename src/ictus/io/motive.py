@@ -6,7 +6,6 @@ Layout, units and what ictus keeps from the file are described in ``docs/mocap-f
 from __future__ import annotations
 
 import csv
-import io
 import logging
 import os
 from pathlib import Path
@@ -14,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ictus.errors import FormatError
-from ictus.io._table import at, check_times, check_times_match_rate, numeric_block, read_text
+from ictus.io._table import at, check_times, check_times_match_rate, csv_rows, numeric_block, read_text
 from ictus.io.atomic import atomic_open
 from ictus.io.take import Take, parse_up, unit_scale, up_metadata
 
@@ -92,7 +91,7 @@ def read_motive(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     """
     source = str(path)
     text = read_text(path, what="Motive CSV export")
-    rows = list(csv.reader(io.StringIO(text)))
+    rows = csv_rows(text, source=source)
     settings = _settings(rows[0], source)
     version = _version(settings, source)
     rate = _rate(settings, source)

@@ -11,8 +11,6 @@ The simplest way to bring any other system's data into ictus; the layout is defi
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 import re
 from pathlib import Path
@@ -20,7 +18,15 @@ from pathlib import Path
 import numpy as np
 
 from ictus.errors import FormatError
-from ictus.io._table import at, check_times, check_times_match_rate, numeric_block, rate_from_times, read_text
+from ictus.io._table import (
+    at,
+    check_times,
+    check_times_match_rate,
+    csv_rows,
+    numeric_block,
+    rate_from_times,
+    read_text,
+)
 from ictus.io.atomic import atomic_open
 from ictus.io.take import Take, canonical_unit, parse_up, unit_scale, up_metadata
 
@@ -87,7 +93,7 @@ def read_plain_csv(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     delimiter = ","
     if "," not in head:
         delimiter = ";" if ";" in head else "\t" if "\t" in head else ","
-    columns = [c.strip() for c in next(csv.reader([head], delimiter=delimiter))]
+    columns = [c.strip() for c in csv_rows([head], source=source, delimiter=delimiter)[0]]
     while columns and columns[-1] == "":
         columns.pop()
     lead = []
@@ -115,7 +121,7 @@ def read_plain_csv(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     if not names:
         hint = " (is it another delimiter?)" if len(columns) == 1 else ""
         raise FormatError(f"{at(source, header_line)}: no <marker>_x,_y,_z columns{hint}")
-    rows = list(csv.reader(io.StringIO("\n".join(lines[k + 1 :])), delimiter=delimiter))
+    rows = csv_rows("\n".join(lines[k + 1 :]), source=source, delimiter=delimiter)
     while rows and not "".join(rows[-1]).strip():
         rows.pop()
     if not rows:

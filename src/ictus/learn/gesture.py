@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import BSpline
 
-from ictus._validate import as_float_array, positive_float, positive_int, strictly_increasing
+from ictus._validate import MAX_METER, as_float_array, positive_float, positive_int, strictly_increasing
 from ictus.data import CHANNELS_2D, CHANNELS_3D
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_open
@@ -72,11 +72,16 @@ class GeneralisedGesture:
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        degree = positive_int(self.degree, "degree")
+        degree = positive_int(self.degree, "degree", maximum=5)
         knots = as_float_array(self.knots, "knots", ndim=1)
         strictly = np.diff(knots)
         if (strictly < 0).any():
             raise DataError("knots must be non-decreasing")
+        if knots.size < 2 * degree + 2 or not knots[degree] < knots[-degree - 1]:
+            raise DataError(
+                f"knots must span a non-empty interval between knots[{degree}] and knots[{-degree - 1}] "
+                f"(degree {degree}), got {knots.size} knots from {knots.min():g} to {knots.max():g}"
+            )
         coefs = as_float_array(self.coefs, "coefs", ndim=2)
         n_coef = knots.size - degree - 1
         if n_coef < degree + 1 or coefs.shape[0] != n_coef:
@@ -87,8 +92,21 @@ class GeneralisedGesture:
         if channels not in (CHANNELS_2D, CHANNELS_3D) or len(channels) != coefs.shape[1]:
             raise DataError(f"channels {channels} do not match coefs with {coefs.shape[1]} columns")
         period = positive_float(self.period, "period")
+        if not isinstance(self.periodic, bool | np.bool_):
+            raise ParameterError(f"periodic must be true or false, got {self.periodic!r}")
+        if self.periodic:
+            start, end = knots[degree], knots[-degree - 1]
+            if abs(start) > 1e-6 * period or abs(end - period) > 1e-6 * period:
+                raise DataError(
+                    f"a periodic gesture's spline must cover one bar, 0 to period = {period:g} s; "
+                    f"its knots cover {start:g} to {end:g} s"
+                )
         kp = as_float_array(self.keypoint_times, "keypoint_times", ndim=1, allow_empty=True)
         strictly_increasing(kp, "keypoint_times")
+        if kp.size and (kp[0] < -1e-9 * period or kp[-1] > period * (1 + 1e-9)):
+            raise DataError(
+                f"keypoint_times must lie within the bar, 0 to {period:g} s; got {kp[0]:g} to {kp[-1]:g} s"
+            )
         if self.velocity_source not in VELOCITY_SOURCES:
             raise ParameterError(
                 f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
@@ -102,7 +120,7 @@ class GeneralisedGesture:
         object.__setattr__(self, "degree", degree)
         object.__setattr__(self, "channels", channels)
         object.__setattr__(self, "period", period)
-        object.__setattr__(self, "meter", positive_int(self.meter, "meter"))
+        object.__setattr__(self, "meter", positive_int(self.meter, "meter", maximum=MAX_METER))
         object.__setattr__(self, "periodic", bool(self.periodic))
         object.__setattr__(self, "metadata", dict(self.metadata))
 
@@ -237,13 +255,14 @@ class GeneralisedGesture:
             raise FormatError(f"{source}: missing 'gesture' object")
         if doc.get("checksum") != _checksum(payload):
             raise FormatError(f"{source}: checksum mismatch; the file was modified or corrupted")
+        _check_payload(payload, source)
         try:
             payload = dict(payload)
             payload["channels"] = tuple(payload["channels"])
             return cls(**payload)
         except (TypeError, KeyError) as exc:
             raise FormatError(f"{source}: malformed gesture fields ({exc})") from None
-        except DataError as exc:
+        except (DataError, ParameterError) as exc:
             raise FormatError(f"{source}: invalid gesture ({exc})") from None
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -258,6 +277,54 @@ class GeneralisedGesture:
         """Read a gesture JSON written by :meth:`save`."""
         doc = read_json(path)
         return cls.from_dict(doc, source=str(path))
+
+
+#: JSON type of every field of a gesture document (a number is an int or a float, never a bool).
+_FIELDS = {
+    "knots": "numbers",
+    "coefs": "rows",
+    "period": "number",
+    "channels": "strings",
+    "meter": "int",
+    "keypoint_times": "numbers",
+    "degree": "int",
+    "periodic": "bool",
+    "velocity_source": "string",
+    "method": "string",
+    "metadata": "object",
+}
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _check_payload(payload: dict[str, Any], source: str) -> None:
+    """Refuse a gesture document whose fields have the wrong JSON types, before anything is built from it."""
+    unknown = sorted(set(payload) - set(_FIELDS))
+    if unknown:
+        raise FormatError(f"{source}: unknown gesture field(s) {', '.join(map(repr, unknown))}")
+    checks = {
+        "numbers": lambda v: isinstance(v, list) and all(_is_number(x) for x in v),
+        "rows": lambda v: (
+            isinstance(v, list) and all(isinstance(r, list) and all(_is_number(x) for x in r) for r in v)
+        ),
+        "number": _is_number,
+        "strings": lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
+        "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+        "bool": lambda v: isinstance(v, bool),
+        "string": lambda v: isinstance(v, str),
+        "object": lambda v: isinstance(v, dict),
+    }
+    for key, kind in _FIELDS.items():
+        if key in payload and not checks[kind](payload[key]):
+            want = {"rows": "a list of rows of numbers", "numbers": "a list of numbers", "strings": "a list of names",
+                    "int": "an integer", "bool": "true or false", "number": "a number", "string": "text",
+                    "object": "an object"}[kind]  # fmt: skip
+            raise FormatError(f"{source}: gesture field {key!r} must be {want}, got {payload[key]!r:.60}")
+    for key in ("knots", "coefs", "period"):
+        if key not in payload:
+            raise FormatError(f"{source}: gesture field {key!r} is missing")
 
 
 def _checksum(payload: dict[str, Any]) -> str:

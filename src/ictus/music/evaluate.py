@@ -28,6 +28,12 @@ METRIC_NAMES = {
 }
 
 
+#: Closest two beats may be in a beat list (s): 1200 BPM, 20 beats a second.
+MIN_BEAT_INTERVAL_S = 0.05
+#: Latest beat time accepted (s): mir_eval's own sanity limit, 30 000 s.
+MAX_TIME_S = 30_000.0
+
+
 def _times(value, name: str) -> np.ndarray:
     if hasattr(value, "times") and not isinstance(value, np.ndarray):
         value = value.times
@@ -36,6 +42,39 @@ def _times(value, name: str) -> np.ndarray:
         raise DataError(f"{name} must be strictly increasing beat times in seconds")
     if (arr < 0).any():
         raise DataError(f"{name} contains negative times; beat times are seconds from the start")
+    if arr.size > 1 and np.diff(arr).min() < MIN_BEAT_INTERVAL_S:
+        i = int(np.argmin(np.diff(arr)))
+        raise DataError(
+            f"{name}: beats {i + 1} and {i + 2} are {np.diff(arr)[i] * 1e3:.3g} ms apart (at most 1200 BPM is "
+            f"plausible, {MIN_BEAT_INTERVAL_S * 1e3:g} ms); are the times in seconds?"
+        )
+    if arr.size and arr[-1] > MAX_TIME_S:
+        raise DataError(
+            f"{name} reach {arr[-1]:.6g} s, beyond {MAX_TIME_S:g} s; give times in seconds (not ms or µs)"
+        )
+    return arr
+
+
+def check_reference(times, duration: float, *, source: str = "reference") -> np.ndarray:
+    """Reference beat times (s) that belong to a piece of ``duration`` seconds, or a DataError saying why not.
+
+    Refused: beats closer than :data:`MIN_BEAT_INTERVAL_S`, any beat more than 1 s after the end (a file of
+    another piece, or in milliseconds), fewer than 2 beats inside the piece.
+    """
+    arr = _times(times, source)
+    if arr.size and arr[-1] > duration + 1.0:
+        step = float(np.median(np.diff(arr))) / 1000.0 if arr.size > 1 else 0.0
+        hint = (
+            "; are the times in milliseconds?"
+            if 0.15 <= step <= 2.0
+            else "; is it the beat file of another piece?"
+        )
+        where = "all lie" if arr[0] > duration else "reach"
+        raise DataError(
+            f"{source}: the beats {where} beyond the end of the audio ({arr[-1]:.6g} s > {duration:.2f} s){hint}"
+        )
+    if arr.size < 2:
+        raise DataError(f"{source} holds {arr.size} beat(s); scoring needs at least 2")
     return arr
 
 
