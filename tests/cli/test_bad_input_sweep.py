@@ -90,7 +90,7 @@ def test_plot_and_beats_outputs(capsys, inputs, tmp_path):
 
 def test_conduct_refuses_absurd_rates(capsys, inputs, tmp_path):
     args = ["conduct", inputs / "rec.npz", "-g", inputs / "afile.json", "--out", tmp_path / "c", "--no-video"]
-    _fails(capsys, [*args, "--rate", "1e9"], "--rate must be at most")
+    _fails(capsys, [*args, "--rate", "1e9"], "--rate must be between 1 and 10000 Hz")
     _fails(capsys, [*args, "--fps", "1e6"], "--fps must be at most")
     _fails(capsys, [*args[:4], "--out", inputs / "afile.json" / "c"], "is a file, not a folder")
     assert not (tmp_path / "c").exists()
@@ -184,11 +184,11 @@ def test_first_downbeat_after_the_end_is_refused(capsys, tmp_path):
 
 
 def test_simulate_refuses_a_take_too_long_to_hold(capsys, tmp_path):
-    _fails(capsys, ["simulate", "--out", tmp_path / "o.npz", "--bars", "1000000"], "use fewer bars")
+    _fails(capsys, ["simulate", "--out", tmp_path / "o.npz", "--bars", "900000"], "use fewer bars")
     _fails(
         capsys,
         ["simulate", "--out", tmp_path / "o.npz", "--sample-rate", "1e12", "--bars", "3"],
-        "lower --sample-rate",
+        "sample_rate must be at most",
     )
     assert not (tmp_path / "o.npz").exists()
 
@@ -358,3 +358,35 @@ def test_benchmark_from_json_structure(capsys, tmp_path, doc):
     assert code in (0, 2) and "Traceback" not in err
     if code == 2:
         assert err.startswith("error:") and err.count("\n") == 1 and not (tmp_path / "b.md").exists()
+
+
+def test_conduct_library_limits_and_named_parameters(tmp_path):
+    import numpy as np
+    import soundfile as sf
+
+    from ictus.conduct import conduct
+    from ictus.errors import FormatError
+    from ictus.learn.gesture import GeneralisedGesture
+
+    t = np.linspace(0.0, 2.0, 41)
+    from scipy.interpolate import splrep
+
+    reps = [splrep(t, ch, per=True, k=3, s=0) for ch in (np.sin(np.pi * t), np.cos(np.pi * t)) * 2]
+    coefs = np.column_stack([c[: reps[0][0].size - 4] for _, c, _ in reps])
+    gesture = GeneralisedGesture(knots=reps[0][0], coefs=coefs, period=2.0, meter=3)
+    wav = tmp_path / "click.wav"
+    y = np.zeros(3 * 22050)
+    y[::11025] = 1.0
+    sf.write(wav, y, 22050)
+    for kwargs, match in [
+        ({"rate": 1e9}, "rate must be between 1 and 10000 Hz"),
+        ({"rate": 0.001}, "rate must be between"),
+        ({"first_downbeat": "x"}, "first_downbeat must be a time in seconds"),
+        ({"meter": "4/4"}, "the gesture beats 3 per bar but meter is 4"),
+        ({"meter": "7/8"}, "meter must be 2/4"),
+        ({"loudness": "yes"}, "loudness must be True or False"),
+    ]:
+        with pytest.raises(ParameterError, match=match):
+            conduct(wav, gesture, **kwargs)
+    with pytest.raises(FormatError, match="is a folder"):
+        conduct(tmp_path, gesture)

@@ -8,7 +8,6 @@ import typer
 
 from ictus.conduct.outputs import BEATS_TXT, FIGURE_PNG, TARGETS_JSON, TRAJECTORY_CSV, VIDEO_MP4
 
-MAX_RATE = 10_000.0  # Hz: far above any motion-capture or robot controller rate
 MAX_FPS = 240.0  # video frames per second
 PLAYER_FILES = ("index.html",)  # the rest of the player folder is listed by write_player itself
 
@@ -47,7 +46,7 @@ def register(app: typer.Typer) -> None:
 
         from ictus._validate import parse_meter, positive_float
         from ictus.cli._progress import console, esc, progress_bar
-        from ictus.conduct.offline import conduct, load_gesture
+        from ictus.conduct.offline import MAX_RATE, MIN_RATE, conduct, load_gesture
         from ictus.conduct.outputs import write_outputs
         from ictus.errors import ParameterError
         from ictus.io.atomic import atomic_folder, refuse_overwrite_inputs
@@ -56,8 +55,8 @@ def register(app: typer.Typer) -> None:
         # -- validate everything before anything is written ------------------------------------------------
         if timing not in ("linear", "smooth"):
             raise ParameterError(f"--timing must be linear or smooth, got {timing!r}")
-        if positive_float(rate, "--rate") > MAX_RATE:
-            raise ParameterError(f"--rate must be at most {MAX_RATE:g} Hz, got {rate:g}")
+        if not MIN_RATE <= positive_float(rate, "--rate") <= MAX_RATE:
+            raise ParameterError(f"--rate must be between {MIN_RATE:g} and {MAX_RATE:g} Hz, got {rate:g}")
         if positive_float(fps, "--fps") > MAX_FPS:
             raise ParameterError(f"--fps must be at most {MAX_FPS:g} frames per second, got {fps:g}")
         from ictus.cli._checks import check_output_folder

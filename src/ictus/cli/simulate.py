@@ -6,8 +6,6 @@ from pathlib import Path
 
 import typer
 
-MAX_FRAMES = 10_000_000  # about 28 h at 100 Hz; more would not fit in memory
-
 
 def _parse_params(items: list[str] | None) -> dict:
     """``["warp=0.1", "warm_up=false"]`` → ``{"warp": 0.1, "warm_up": False}``."""
@@ -95,12 +93,6 @@ def register(app: typer.Typer) -> None:
         check_output_file(truth, "--truth", (".csv",))
         check_output_file(csv, "--csv", (".csv",))
         check_seed(seed)
-        frames = bars * 4 * 60.0 / tempo * rate if tempo > 0 and rate > 0 else 0.0  # at most 4 beats a bar
-        if frames > MAX_FRAMES:
-            raise ParameterError(
-                f"--bars {bars} at {tempo:g} BPM and {rate:g} Hz asks for about {frames:.3g} frames, more than "
-                f"{MAX_FRAMES:.0e}; use fewer bars or a lower --sample-rate"
-            )
         outputs = [p for p in (out, truth, csv) if p is not None]
         if len({p.resolve() for p in outputs}) != len(outputs):
             raise ParameterError("--out, --truth and --csv must be different files")

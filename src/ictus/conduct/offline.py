@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ictus._validate import positive_float, positive_int
+from ictus._validate import parse_meter, positive_float
 from ictus.conduct.adapt import TIMINGS, adapt, goal_errors, pattern_centre
 from ictus.errors import DataError, ParameterError
 from ictus.learn.gesture import GeneralisedGesture
@@ -25,6 +25,8 @@ logger = logging.getLogger(__name__)
 
 Progress = Callable[[str, int, int], None] | None
 
+#: Trajectory sampling rates conduct() accepts (Hz): from a slow plotter to a fast robot controller.
+MIN_RATE, MAX_RATE = 1.0, 10_000.0
 #: Amplitude gain at the quietest and loudest passages (fraction of the learned amplitude).
 MIN_GAIN, MAX_GAIN = 0.6, 1.0
 #: Loudness smoothing (s): about a bar, so the amplitude swells with the phrase instead of twitching per beat.
@@ -125,7 +127,7 @@ def conduct(
     gesture: GeneralisedGesture | str | os.PathLike,
     *,
     beats: Beats | str | os.PathLike | None = None,
-    meter: int = 4,
+    meter: int | str | None = None,
     first_downbeat: float | None = None,
     timing: str = "linear",
     rate: float = 100.0,
@@ -143,8 +145,8 @@ def conduct(
     beats : Beats, path-like or None
         Beats to use as they are (a :class:`Beats` or a beat file: one time per line, optionally
         ``time beat_in_bar``); ``None`` tracks them with :func:`ictus.music.beats.track_beats`.
-    meter : int
-        Beats per bar.
+    meter : int or str, optional
+        Time signature ("3/4", "6/8" or beats per bar); default: the gesture's own meter.
     first_downbeat : float, optional
         Time (s) of a downbeat; overrides the estimated (or file's) bar phase.
     timing : {"linear", "smooth"}
@@ -179,11 +181,22 @@ def conduct(
     if timing not in TIMINGS:
         raise ParameterError(f"timing must be one of {TIMINGS}, got {timing!r}")
     rate = positive_float(rate, "rate")
-    meter = positive_int(meter, "meter")
-    if first_downbeat is not None and (not np.isfinite(first_downbeat) or first_downbeat < 0):
-        raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
+    if not MIN_RATE <= rate <= MAX_RATE:
+        raise ParameterError(f"rate must be between {MIN_RATE:g} and {MAX_RATE:g} Hz, got {rate:g}")
+    if first_downbeat is not None:
+        try:
+            first_downbeat = float(first_downbeat)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"first_downbeat must be a time in seconds, got {first_downbeat!r}"
+            ) from None
+        if not np.isfinite(first_downbeat) or first_downbeat < 0:
+            raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
+    if not isinstance(loudness, bool | np.bool_):
+        raise ParameterError(f"loudness must be True or False, got {loudness!r}")
     source = gesture
     gesture = load_gesture(gesture)
+    meter = gesture.meter if meter is None else parse_meter(meter, "meter")
     if gesture.meter != meter:
         raise ParameterError(
             f"the gesture beats {gesture.meter} per bar but meter is {meter}; pass meter={gesture.meter} "

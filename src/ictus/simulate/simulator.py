@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ictus._validate import check_random_state, positive_float, positive_int
+from ictus._validate import check_random_state, parse_meter, positive_float, positive_int
 from ictus.data import CHANNELS_2D, Recording
 from ictus.errors import ParameterError
 from ictus.simulate import body, variability
@@ -174,6 +174,13 @@ def _plane_curve(
     return pos, vel
 
 
+#: Limits that keep a simulated take in memory: 10⁷ frames (about 28 h at 100 Hz, 1.4 GB of markers).
+MAX_FRAMES = 10_000_000
+MAX_BARS = 1_000_000
+MAX_SAMPLE_RATE = 10_000.0  # Hz
+MIN_BPM, MAX_BPM = 20.0, 400.0
+
+
 def simulate(
     model: int | str | None = None,
     subject: int = 1,
@@ -246,7 +253,8 @@ def simulate(
     Raises
     ------
     ParameterError
-        Unknown model or realism parameter, non-positive tempo, rate or bar count, negative lag.
+        Unknown model or realism parameter; tempo outside 20–400 BPM, rate above 10 kHz, more than 10⁷ frames;
+        fewer than 3 bars; negative lag.
 
     Examples
     --------
@@ -255,7 +263,7 @@ def simulate(
     ((3, 3), (200, 4))
     """
     if meter is not None:
-        meter = positive_int(meter, "meter")
+        meter = parse_meter(meter, "meter")
     if model is None:
         from ictus.simulate.models import models_for_meter
 
@@ -268,9 +276,13 @@ def simulate(
         raise ParameterError(f"lab_up must be 'z' or 'y', got {lab_up!r}")
     n_beats = mdl.meter
     subject = positive_int(subject, "subject", minimum=0)
-    n_bars = positive_int(n_bars, "n_bars", minimum=3)
+    n_bars = positive_int(n_bars, "n_bars", minimum=3, maximum=MAX_BARS)
     tempo = positive_float(tempo_bpm, "tempo_bpm")
+    if not MIN_BPM <= tempo <= MAX_BPM:
+        raise ParameterError(f"tempo_bpm must be between {MIN_BPM:g} and {MAX_BPM:g} BPM, got {tempo_bpm!r}")
     fs = positive_float(sample_rate, "sample_rate")
+    if fs > MAX_SAMPLE_RATE:
+        raise ParameterError(f"sample_rate must be at most {MAX_SAMPLE_RATE:g} Hz, got {sample_rate!r}")
     lag = float(lag)
     if not np.isfinite(lag) or lag < 0:
         raise ParameterError(f"lag must be a finite number of seconds >= 0, got {lag!r}")
@@ -284,6 +296,11 @@ def simulate(
     style = variability.subject_style(subject, mdl.number, strength=p["style"])
     lead = p["lead_in"]
     n_frames = round((n_bars * bar_t + 2 * lead) * fs) + 1
+    if n_frames > MAX_FRAMES:
+        raise ParameterError(
+            f"n_bars={n_bars} at {tempo:g} BPM and {fs:g} Hz asks for {n_frames:.3g} frames, more than "
+            f"{MAX_FRAMES:.0e}; use fewer bars or a lower sample_rate"
+        )
     frame_t = np.arange(n_frames) / fs
     beat_times = lead + np.arange(n_bars * n_beats + 1) * bar_t / n_beats
 
