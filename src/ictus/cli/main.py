@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "plot",
     "learn",
     "benchmark",
+    "batch",
     "beats",
     "conduct",
     "info",
