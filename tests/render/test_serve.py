@@ -231,3 +231,55 @@ def test_ictus_serve_prints_the_url_and_serves(site):
         proc.stdout.close()
         proc.stderr.close()
     assert Path(site).is_dir()
+
+
+def _raw(server, request: bytes) -> bytes:
+    import socket
+
+    with socket.create_connection(("127.0.0.1", server.port), timeout=5) as sock:
+        sock.sendall(request)
+        chunks = []
+        while chunk := sock.recv(65536):
+            chunks.append(chunk)
+    return b"".join(chunks)
+
+
+def test_two_host_headers_are_a_bad_request(server):
+    good = f"127.0.0.1:{server.port}".encode()
+    for hosts in ([good, b"evil.example"], [good, good]):
+        request = b"GET /index.html HTTP/1.1\r\n" + b"".join(b"Host: " + h + b"\r\n" for h in hosts)
+        answer = _raw(server, request + b"Connection: close\r\n\r\n")
+        assert answer.startswith(b"HTTP/1.1 400"), answer[:40]
+
+
+def test_many_concurrent_clients_are_all_answered(server):
+    from concurrent.futures import ThreadPoolExecutor
+
+    assert server.request_queue_size >= 128
+    with ThreadPoolExecutor(max_workers=100) as pool:
+        statuses = list(pool.map(lambda _: _get(server, "/audio.wav")[0], range(200)))
+    assert statuses == [200] * 200
+
+
+def test_a_client_that_disconnects_early_leaves_no_traceback(site):
+    import socket
+
+    code = (
+        "import sys, time\n"
+        "from ictus.render.serve import PlayerServer\n"
+        f"srv = PlayerServer({str(site)!r}, port=0)\n"
+        "srv.start_background()\n"
+        "print(srv.port, flush=True)\n"
+        "time.sleep(3)\n"
+        "srv.stop()\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    port = int(proc.stdout.readline())
+    for _ in range(20):  # ask for the audio and hang up at once, as a seeking browser does
+        with socket.create_connection(("127.0.0.1", port), timeout=5) as sock:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, b"\x01\x00\x00\x00\x00\x00\x00\x00")
+            sock.sendall(f"GET /audio.wav HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n\r\n".encode())
+    _, err = proc.communicate(timeout=30)
+    assert "Traceback" not in err and len(err.splitlines()) <= 20, err

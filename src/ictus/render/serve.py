@@ -10,6 +10,8 @@ import logging
 import mimetypes
 import os
 import re
+import socket
+import sys
 import threading
 from collections.abc import Callable
 from http import HTTPStatus
@@ -144,7 +146,11 @@ class _Handler(BaseHTTPRequestHandler):
             self.wfile.write(body)
 
     def _send(self, *, body: bool) -> None:
-        host = (self.headers.get("Host") or "").lower()
+        hosts = self.headers.get_all("Host") or []
+        if len(hosts) != 1:  # RFC 9112 §3.2: exactly one Host header, else 400
+            self._refuse(HTTPStatus.BAD_REQUEST)
+            return
+        host = hosts[0].strip().lower()
         if host not in self.server.allowed_hosts:  # DNS rebinding: only loopback names reach the files
             self._refuse(HTTPStatus.MISDIRECTED_REQUEST)
             return
@@ -198,10 +204,21 @@ class _Handler(BaseHTTPRequestHandler):
 
 
 class PlayerServer(ThreadingHTTPServer):
-    """HTTP server for one folder on 127.0.0.1; ``url`` is its address once bound."""
+    """HTTP server for one folder on 127.0.0.1, one thread per connection; ``url`` is its address once bound."""
 
     daemon_threads = True
     allow_reuse_address = False
+    request_queue_size = min(
+        socket.SOMAXCONN, 1024
+    )  # listen backlog: a page load opens many connections at once
+
+    def handle_error(self, request, client_address) -> None:
+        """One log line per failed connection (a browser that drops a media request is normal), no traceback."""
+        exc = sys.exc_info()[1]
+        if isinstance(exc, ConnectionError | TimeoutError):
+            logger.debug("%s:%s disconnected early (%s)", *client_address[:2], type(exc).__name__)
+        else:
+            logger.warning("%s:%s request failed: %s: %s", *client_address[:2], type(exc).__name__, exc)
 
     def __init__(self, directory: str | os.PathLike, *, port: int = 0) -> None:
         root = Path(directory)
