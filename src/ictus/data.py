@@ -19,6 +19,19 @@ CHANNELS_2D = (*POSITION_2D, *VELOCITY_2D)
 CHANNELS_3D = ("pos_x", "pos_y", "pos_z", "vel_x", "vel_y", "vel_z")
 
 
+#: Largest marker coordinate accepted (m): a lab is metres wide; beyond this the unit (or the file) is wrong.
+MAX_POSITION_M = 1e4
+
+
+def _plausible_positions(arr: np.ndarray, name: str) -> None:
+    peak = float(np.nanmax(np.abs(arr))) if np.isfinite(arr).any() else 0.0
+    if peak > MAX_POSITION_M:
+        raise DataError(
+            f"{name} reach {peak:.3g} m from the origin, more than {MAX_POSITION_M:g} m; is the length unit "
+            "wrong (--unit mm|cm|m)?"
+        )
+
+
 def _readonly(arr: np.ndarray) -> np.ndarray:
     arr = np.array(arr, dtype=np.float64, copy=True)
     arr.flags.writeable = False
@@ -74,6 +87,8 @@ class Recording:
             )
         if hand.shape[0] < 2:
             raise DataError(f"a recording needs at least 2 frames, got {hand.shape[0]}")
+        for name, arr in (("hand", hand), ("chest", chest)):
+            _plausible_positions(arr, f"{name} markers")
         beats = as_float_array(self.beat_times, "beat_times", ndim=1)
         strictly_increasing(beats, "beat_times")
         n_bars = (beats.size - 1) // meter
@@ -90,6 +105,12 @@ class Recording:
         object.__setattr__(self, "chest", _readonly(chest))
         object.__setattr__(self, "beat_times", _readonly(beats))
         object.__setattr__(self, "metadata", dict(self.metadata))
+
+    def __repr__(self) -> str:
+        return (
+            f"Recording({self.n_frames} frames at {self.sample_rate:g} Hz ({self.duration:.1f} s), "
+            f"hand {self.hand.shape[1]} + chest {self.chest.shape[1]} markers, {self.n_bars} bars of {self.meter})"
+        )
 
     @property
     def n_frames(self) -> int:
@@ -152,6 +173,11 @@ class Gestures:
 
     def __post_init__(self) -> None:
         data = as_float_array(self.data, "gestures", ndim=3)
+        if data.size and float(np.abs(data).max()) > 1e6:
+            raise DataError(
+                f"gestures reach {float(np.abs(data).max()):.3g} (m or m/s); more than 1e6 is no conducting "
+                "gesture (wrong unit?)"
+            )
         n_cycles, n_samples, n_dims = data.shape
         channels = tuple(str(c) for c in self.channels)
         if channels not in (CHANNELS_2D, CHANNELS_3D):
@@ -183,6 +209,12 @@ class Gestures:
         object.__setattr__(self, "bar_duration", duration)
         object.__setattr__(self, "meter", positive_int(self.meter, "meter", maximum=MAX_METER))
         object.__setattr__(self, "metadata", dict(self.metadata))
+
+    def __repr__(self) -> str:
+        return (
+            f"Gestures({self.n_cycles} cycles x {self.n_samples} samples x {self.n_dims} channels, "
+            f"bar {self.bar_duration:.3f} s in {self.meter}, {self.normalisation})"
+        )
 
     @property
     def n_cycles(self) -> int:

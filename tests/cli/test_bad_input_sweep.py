@@ -5,7 +5,7 @@ import hashlib
 import pytest
 
 from ictus.cli.main import main
-from ictus.errors import ParameterError
+from ictus.errors import DataError, ParameterError
 from ictus.io.atomic import atomic_path
 
 
@@ -390,3 +390,55 @@ def test_conduct_library_limits_and_named_parameters(tmp_path):
             conduct(wav, gesture, **kwargs)
     with pytest.raises(FormatError, match="is a folder"):
         conduct(tmp_path, gesture)
+
+
+def test_absurd_magnitudes_are_refused_without_numerical_warnings(capsys, tmp_path, clicks):
+    import dataclasses
+
+    import numpy as np
+    import soundfile as sf
+
+    from ictus.io.npz import load_recording, save_recording
+
+    y, sr = sf.read(clicks, dtype="float32")
+    sf.write(tmp_path / "loud.wav", y * np.float32(1e30), sr, subtype="FLOAT")
+    _fails(capsys, ["beats", tmp_path / "loud.wav"], "dB over full scale")
+    assert main(["simulate", "--out", str(tmp_path / "rec.npz"), "--bars", "6"]) == 0
+    rec = load_recording(tmp_path / "rec.npz")
+    with pytest.raises(DataError, match="is the length unit wrong"):
+        dataclasses.replace(rec, hand=rec.hand * 1e300)
+    with pytest.raises(DataError, match="more than 1e6 is no conducting gesture"):
+        from ictus.preprocess import preprocess
+
+        g = preprocess(rec)
+        dataclasses.replace(g, data=g.data * 1e300)
+    del save_recording
+
+
+def test_warnings_are_one_line_and_decoder_chatter_is_silenced(tmp_path):
+    import subprocess
+    import sys
+
+    junk = tmp_path / "garbage.mp3"
+    junk.write_bytes(b"\xff\xfb\x90\x00" + bytes(range(256)) * 800)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ictus.cli.main", "beats", str(junk)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith("error:") and "possibly a pipe" not in proc.stderr
+    code = (
+        "import warnings, sys\n"
+        "import ictus.simulate\n"
+        "from ictus.errors import QualityWarning\n"
+        "def s(**_):\n"
+        "    warnings.warn('a long gap in marker [b]Hand[/b]', QualityWarning)\n"
+        "    raise SystemExit(0)\n"
+        "ictus.simulate.simulate = s\n"
+        "from ictus.cli.main import main\n"
+        f"main(['simulate', '--out', {str(tmp_path / 'o.npz')!r}])\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stderr == "warning: a long gap in marker [b]Hand[/b]\n", proc.stderr

@@ -67,7 +67,19 @@ def describe_take(take, *, beats=None) -> list[str]:
 
 
 def describe_file(path: Path, *, unit: str | None = None) -> list[str]:
-    """Lines describing any file ``ictus`` reads."""
+    """Lines describing any file ``ictus`` reads, ending with what the file is for."""
+    from ictus.io.kinds import KINDS, sniff
+
+    lines = _describe(path, unit=unit)
+    kind = sniff(path)
+    if kind in KINDS:
+        first = lines[0]
+        width = len(first) - len(first[first.index(":") + 1 :].lstrip())
+        lines.append(f"{'used by:':<{width}}{KINDS[kind][1]}")
+    return lines
+
+
+def _describe(path: Path, *, unit: str | None = None) -> list[str]:
     from ictus.io.inputs import require_file
 
     require_file(path)
@@ -84,8 +96,18 @@ def describe_file(path: Path, *, unit: str | None = None) -> list[str]:
             f"key points:   {g.keypoint_times.size} at {', '.join(f'{t:.3f}' for t in g.keypoint_times)} s",
             f"periodic:     {'yes' if g.periodic else 'no'}; velocity target: {g.velocity_source}",
         ]
+    from ictus.io.kinds import sniff
     from ictus.io.readers import detect_format, read_take
 
+    if sniff(path) == "audio":
+        from ictus.music.audio import load_audio
+
+        audio = load_audio(path, mono=False, min_duration=0.0)
+        return [
+            f"file:         {path}",
+            "format:       audio",
+            f"duration:     {audio.duration:.2f} s at {audio.sr} Hz, {audio.y.shape[0]} channel(s)",
+        ]
     fmt = detect_format(path)
     if fmt == "npz":
         from ictus.io.npz import GESTURES_FORMAT, read_npz

@@ -13,6 +13,8 @@ import signal
 import sys
 import threading
 import traceback
+import warnings
+from pathlib import Path
 
 import typer
 
@@ -84,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         try:
             return _main(argv)
@@ -92,8 +96,22 @@ def main(argv: list[str] | None = None) -> int:
         except _Terminated as exc:
             return _interrupted(int(exc.args[0]))
     finally:
+        warnings.showwarning = shown
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one yellow ``warning:`` line on stderr (no source line; the traceback is for --verbose)."""
+    from rich.console import Console
+    from rich.text import Text
+
+    text = " ".join(str(message).split())
+    if not issubclass(category, UserWarning):  # numerical warnings from a library: say where, briefly
+        text = f"{text} ({category.__name__} in {Path(filename).name}:{lineno})"
+    Console(stderr=True, highlight=False, soft_wrap=True).print(
+        Text.assemble(("warning:", "bold yellow"), " ", text)
+    )
 
 
 def _main(argv: list[str] | None) -> int:

@@ -78,6 +78,13 @@ def register(app: typer.Typer) -> None:
             return
         if source is None:
             raise ParameterError("give a gestures or recording .npz to plot (or --models)")
+        from ictus.io.kinds import sniff
+
+        if sniff(source) == "take":
+            raise ParameterError(
+                f"{source} is a motion-capture take; run `ictus preprocess {source} --out gestures.npz` first and "
+                "plot gestures.npz"
+            )
         inputs = [source] + ([gesture] if gesture is not None else [])
         targets = [] if out is None else [out, figs.normalisation_path(out)]
         for target in targets[1:]:

@@ -25,13 +25,29 @@ COLOURS = {
 }
 
 
+class _Figures:
+    """The two pyplot calls used here, on Figures of their own (the caller's matplotlib backend is never switched)."""
+
+    @staticmethod
+    def subplots(*args, figsize, **kwargs):
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize)
+        return fig, fig.subplots(*args, **kwargs)
+
+    @staticmethod
+    def Rectangle(*args, **kwargs):
+        from matplotlib.patches import Rectangle
+
+        return Rectangle(*args, **kwargs)
+
+    @staticmethod
+    def close(fig) -> None:
+        """Nothing to release: the Figure is not registered with pyplot."""
+
+
 def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return _Figures
 
 
 def _save(fig: Any, path: str | os.PathLike) -> Path:

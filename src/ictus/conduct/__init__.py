@@ -30,3 +30,10 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(__all__)
+
+
+from ictus._callable import make_callable  # noqa: E402
+
+make_callable(
+    __name__, "ictus.conduct.offline", "conduct"
+)  # ictus.conduct(...) is ictus.conduct.conduct(...)

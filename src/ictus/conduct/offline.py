@@ -69,6 +69,12 @@ class Performance:
     model: str
     metadata: dict[str, Any] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return (
+            f"Performance({self.model}, {self.duration:.1f} s of music, {self.beats.times.size} beats, "
+            f"timing {self.timing}, {self.trajectory.t.size} samples at {self.trajectory.rate:g} Hz)"
+        )
+
     @property
     def duration(self) -> float:
         """Length of the music in seconds."""

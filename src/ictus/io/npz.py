@@ -21,6 +21,7 @@ from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_path
 from ictus.io.inputs import require_file
 from ictus.io.jsonfile import json_default
+from ictus.io.kinds import wrong_kind
 
 RECORDING_FORMAT = "ictus.recording"
 GESTURES_FORMAT = "ictus.gestures"
@@ -55,7 +56,9 @@ def read_npz(
     """
     path = require_file(path)
     if not zipfile.is_zipfile(path):
-        raise FormatError(f"{path}: not a readable .npz file (not a zip archive)")
+        raise FormatError(
+            f"{path}: not a readable .npz file (not a zip archive){wrong_kind(path, 'recording')}"
+        )
     _check_headers(path)
     try:
         with np.load(path, allow_pickle=False) as npz:
@@ -70,7 +73,9 @@ def read_npz(
     if fmt not in (RECORDING_FORMAT, GESTURES_FORMAT):
         raise FormatError(f"{path}: not an ictus recording or gestures file (format tag {fmt!r})")
     if expected_format is not None and fmt != expected_format:
-        raise FormatError(f"{path}: holds {fmt}, expected {expected_format}")
+        raise FormatError(
+            f"{path}: holds {fmt}, expected {expected_format}{wrong_kind(path, expected_format[6:])}"
+        )
     version = arrays.get("version", np.array(-1))
     version = int(version.item()) if version.size == 1 and version.dtype.kind in "iu" else -1
     if version > VERSION:

@@ -18,6 +18,7 @@ import numpy as np
 from ictus.data import Recording
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.inputs import require_file
+from ictus.io.kinds import wrong_kind
 from ictus.io.npz import load_recording, read_npz, recording_from_arrays
 from ictus.io.take import Take
 
@@ -62,7 +63,7 @@ def detect_format(path: str | os.PathLike) -> str:
         return _EXTENSIONS[suffix]
     raise FormatError(
         f"{path}: unrecognised recording format {suffix or '(no extension)'!r}; expected .npz, a Motive .csv, "
-        "a Qualisys .tsv, .c3d or a plain .csv"
+        f"a Qualisys .tsv, .c3d or a plain .csv{wrong_kind(path, 'take')}"
     )
 
 

@@ -22,10 +22,13 @@ from ictus.data import CHANNELS_2D, CHANNELS_3D
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_open
 from ictus.io.jsonfile import read_json
+from ictus.io.kinds import wrong_kind
 
 SCHEMA = "ictus.gesture"
 SCHEMA_VERSION = 1
 VELOCITY_SOURCES = ("fitted", "derivative")
+#: The one default everywhere (gesture, spline wrapper, generaliser, CLI): the fitted velocity channels (paper).
+DEFAULT_VELOCITY_SOURCE = "fitted"
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,7 +54,7 @@ class GeneralisedGesture:
     periodic : bool
         Whether the trajectory joins itself at the bar line (value, slope and curvature).
     velocity_source : {"fitted", "derivative"}
-        Which velocity :meth:`velocity` returns: the separately fitted velocity channels (paper) or the
+        Which velocity :meth:`velocity` returns (default fitted, everywhere): the separately fitted velocity channels (paper) or the
         time derivative of the position spline (consistent with the position by construction).
     method : str
         Name of the generaliser that produced it (``keypoint``, ``uniform_spline`` …).
@@ -67,7 +70,7 @@ class GeneralisedGesture:
     keypoint_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     degree: int = 3
     periodic: bool = True
-    velocity_source: str = "derivative"
+    velocity_source: str = DEFAULT_VELOCITY_SOURCE
     method: str = "keypoint"
     metadata: dict[str, Any] = field(default_factory=dict)
 
@@ -131,6 +134,13 @@ class GeneralisedGesture:
             self.knots, self.coefs, self.degree, extrapolate="periodic" if self.periodic else False
         )
 
+    def __repr__(self) -> str:
+        return (
+            f"GeneralisedGesture({self.method}, period {self.period:.3f} s in {self.meter}, {self.n_dims} channels, "
+            f"{self.coefs.shape[0]} spline coefficients, {self.keypoint_times.size} key points, "
+            f"{'periodic' if self.periodic else 'open'}, velocity {self.velocity_source})"
+        )
+
     @property
     def n_dims(self) -> int:
         return len(self.channels)
@@ -173,11 +183,6 @@ class GeneralisedGesture:
             return self.fitted_velocity(t)
         return self.derivative_velocity(t)
 
-    def at_phase(self, phase: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Position and velocity at bar phase(s) in [0, 1) (wrapped when periodic)."""
-        t = as_float_array(phase, "phase", allow_empty=True) * self.period
-        return self.position(t), self.velocity(t)
-
     def sample(
         self, n_samples: int | None = None, *, rate: float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -196,10 +201,6 @@ class GeneralisedGesture:
     def keypoints(self) -> np.ndarray:
         """Values of every channel at the key-point times, shape (n_keypoints, n_dims)."""
         return self.evaluate(self.keypoint_times)
-
-    def with_velocity_source(self, source: str) -> GeneralisedGesture:
-        """A copy that returns the other kind of velocity target."""
-        return GeneralisedGesture(**{**self._fields(), "velocity_source": source})
 
     # -- persistence --------------------------------------------------------------------------------------
     def _fields(self) -> dict[str, Any]:
@@ -275,8 +276,16 @@ class GeneralisedGesture:
     @classmethod
     def load(cls, path: str | os.PathLike) -> GeneralisedGesture:
         """Read a gesture JSON written by :meth:`save`."""
-        doc = read_json(path)
-        return cls.from_dict(doc, source=str(path))
+        try:
+            doc = read_json(path)
+            return cls.from_dict(doc, source=str(path))
+        except FormatError as exc:
+            hint = wrong_kind(path, "gesture")
+            if not hint:
+                raise
+            raise FormatError(
+                f"{path}: not a learned gesture{hint}; make one with `ictus learn` (its --out gesture.json)"
+            ) from exc
 
 
 #: JSON type of every field of a gesture document (a number is an int or a float, never a bool).

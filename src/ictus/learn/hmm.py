@@ -476,7 +476,10 @@ def _baum_welch_hmmlearn(x: np.ndarray, init: HMMParams, *, n_iter: int, tol: fl
     flat = x.reshape(-1, d)
     lengths = [n_t] * n_cycles
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+        # the left-to-right zeros of the transition matrix are log(0) = -inf on purpose; nothing else is hidden
+        warnings.filterwarnings(
+            "ignore", message="divide by zero encountered in log", category=RuntimeWarning
+        )
         model.fit(flat, lengths)
     params = HMMParams(
         startprob=model.startprob_, transmat=model.transmat_, means=model.means_, covars=model.covars_

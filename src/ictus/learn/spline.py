@@ -13,7 +13,7 @@ import numpy as np
 from ictus._validate import as_float_array, positive_float
 from ictus.data import CHANNELS_2D
 from ictus.errors import DataError, ParameterError
-from ictus.learn.gesture import GeneralisedGesture
+from ictus.learn.gesture import DEFAULT_VELOCITY_SOURCE, GeneralisedGesture
 
 __all__ = ["clean_knots", "evaluate_spline", "fit_periodic_spline", "gesture_from_spline"]
 
@@ -181,7 +181,7 @@ def gesture_from_spline(
     meter: int = 4,
     keypoint_times: Any = (),
     periodic: bool = True,
-    velocity_source: str = "derivative",
+    velocity_source: str = DEFAULT_VELOCITY_SOURCE,
     method: str = "keypoint",
     metadata: dict[str, Any] | None = None,
 ) -> GeneralisedGesture:

@@ -5,6 +5,7 @@ soundfile (libsndfile) reads WAV, FLAC, OGG/Vorbis/Opus and MP3; resampling uses
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from dataclasses import dataclass
@@ -14,6 +15,7 @@ import numpy as np
 
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.inputs import require_file
+from ictus.io.kinds import wrong_kind
 
 logger = logging.getLogger(__name__)
 
@@ -21,6 +23,36 @@ logger = logging.getLogger(__name__)
 MIN_DURATION_S = 1.0
 #: Peak amplitude (full scale = 1) below which a file counts as silent (-80 dBFS).
 SILENCE_PEAK = 1e-4
+#: Peak above which samples are not audio (+60 dBFS); float files may exceed 1 a little, not by 10³.
+MAX_PEAK = 1e3
+
+
+@contextlib.contextmanager
+def _quiet_decoder():
+    """Silence what the C decoders print on stderr (mpg123's resync chatter on a damaged MP3) while decoding.
+
+    The file's problem is reported as one FormatError instead. Only in the main thread, where the CLI runs.
+    """
+    import sys
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # stderr replaced (pytest capture, notebooks)
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,11 +130,14 @@ def load_audio(
         raise ParameterError(f"sr must be a positive integer sampling rate in Hz or None, got {sr!r}")
     require_file(path, "audio file")  # also refuses a FIFO, which would block the decoder for ever
     try:
-        data, file_sr = sf.read(str(path), dtype="float32", always_2d=True)
+        with _quiet_decoder():
+            data, file_sr = sf.read(str(path), dtype="float32", always_2d=True)
     except (sf.LibsndfileError, RuntimeError, TypeError, ValueError) as exc:
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "possibly a pipe" in detail:  # libsndfile's words for any file it cannot open as audio
+            detail = "not a recognised audio format, or damaged"
         raise FormatError(
-            f"{path} is not a readable audio file ({detail}); use WAV, FLAC, OGG or MP3"
+            f"{path} is not a readable audio file ({detail}); use WAV, FLAC, OGG or MP3{wrong_kind(path, 'audio')}"
         ) from None
     y = data.T  # (n_channels, n_samples)
     if y.shape[1] == 0:
@@ -125,6 +160,11 @@ def load_audio(
             "use a longer clip"
         )
     peak = max(float(y.max()), -float(y.min()))  # = max |y|, without a temporary copy of the audio
+    if peak > MAX_PEAK:
+        raise DataError(
+            f"{path} peaks at {peak:.3g}, {20 * np.log10(peak):.0f} dB over full scale; the samples are not audio "
+            "in [-1, 1] (re-export it)"
+        )
     if peak < SILENCE_PEAK:
         raise DataError(
             f"{path} is silent (peak {20 * np.log10(max(peak, 1e-12)):.0f} dBFS); use a file with music in it"
@@ -161,6 +201,8 @@ def check_signal(y: np.ndarray, sr: int, *, name: str = "audio", min_duration: f
         raise DataError(
             f"{name} lasts {duration:.2f} s, shorter than the {min_duration:g} s needed to track beats"
         )
+    if y.size and max(float(y.max()), -float(y.min())) > MAX_PEAK:
+        raise DataError(f"{name} peaks more than 60 dB over full scale; scale the samples to [-1, 1]")
     if y.size == 0 or max(float(y.max()), -float(y.min())) < SILENCE_PEAK:
         raise DataError(f"{name} is silent (peak below -80 dBFS); give it some music")
     return y, sr

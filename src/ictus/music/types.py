@@ -77,6 +77,10 @@ class Beats:
         object.__setattr__(self, "confidence", conf)
         object.__setattr__(self, "metadata", dict(self.metadata))
 
+    def __repr__(self) -> str:
+        span = f"{self.times[0]:.2f}–{self.times[-1]:.2f} s" if self.times.size else "none"
+        return f"Beats({self.times.size} beats, {span}, meter {self.meter}, {self.source}, confidence {self.confidence:.2f})"
+
     @property
     def n_beats(self) -> int:
         return int(self.times.size)
@@ -132,6 +136,12 @@ class Trajectory:
         object.__setattr__(self, "channels", tuple(self.channels))
         object.__setattr__(self, "rate", positive_float(self.rate, "rate"))
         object.__setattr__(self, "metadata", dict(self.metadata))
+
+    def __repr__(self) -> str:
+        return (
+            f"Trajectory({self.t.size} samples at {self.rate:g} Hz ({self.t[-1] - self.t[0]:.1f} s), "
+            f"{', '.join(self.channels)}, {self.beats.times.size} beats)"
+        )
 
     @property
     def values(self) -> np.ndarray:

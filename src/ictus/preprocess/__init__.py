@@ -29,3 +29,9 @@ __all__ = [
     "segment",
     "window_length",
 ]
+
+from ictus._callable import make_callable
+
+make_callable(
+    __name__, "ictus.preprocess.pipeline", "preprocess"
+)  # ictus.preprocess(...) is ictus.preprocess.preprocess(...)

@@ -18,9 +18,6 @@ from ictus.music.types import Beats, Trajectory
 
 
 def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
     return Figure

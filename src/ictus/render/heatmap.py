@@ -106,9 +106,6 @@ def plot_heatmap(
     matplotlib.figure.Figure
     """
     values = local_feature(gestures, feature=feature, gesture=gesture)
-    import matplotlib
-
-    matplotlib.use("Agg")
     from matplotlib.collections import LineCollection
     from matplotlib.colors import Normalize
     from matplotlib.figure import Figure

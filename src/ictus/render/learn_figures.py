@@ -38,9 +38,6 @@ REPORT_FILES = {
 
 
 def _figure(width: float, height: float):
-    import matplotlib
-
-    matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
     return Figure(figsize=(width, height), dpi=100, layout=LAYOUT)
@@ -62,10 +59,6 @@ def _save(fig, path: str | os.PathLike) -> Path:
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, format="png")
     return Path(path)
-
-
-def _units(gestures: Gestures) -> tuple[str, str]:
-    return ("m", "m/s")
 
 
 def plot_dpgmm(est: Any, gestures: Gestures):

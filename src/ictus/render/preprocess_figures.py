@@ -14,23 +14,24 @@ from ictus.errors import DataError
 from ictus.io.atomic import atomic_path
 
 
-def _plt():
+def _subplots(*args, figsize, **kwargs):
+    """``pyplot.subplots`` without pyplot: a Figure of its own, so the caller's backend is never switched."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
+
+
+def _cmap(name: str):
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return matplotlib.colormaps[name]
 
 
 def _save(fig, path: str | os.PathLike, dpi: int = 110) -> Path:
-    plt = _plt()
     target = Path(path)
-    try:
-        with atomic_path(target) as tmp:
-            fig.savefig(tmp, dpi=dpi)
-    finally:
-        plt.close(fig)
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, dpi=dpi)
     return target
 
 
@@ -66,12 +67,11 @@ def plot_gestures(gestures: Gestures, path: str | os.PathLike, *, title: str | N
     -------
     Path
     """
-    plt = _plt()
     from matplotlib.collections import LineCollection
 
     pos, vel = gestures.positions, gestures.velocities
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), gridspec_kw={"width_ratios": [1.2, 1, 1]})
-    colours = plt.cm.viridis(np.linspace(0, 1, gestures.n_cycles))
+    fig, axes = _subplots(2, 3, figsize=(13, 7.5), gridspec_kw={"width_ratios": [1.2, 1, 1]})
+    colours = _cmap("viridis")(np.linspace(0, 1, gestures.n_cycles))
     for row, (arr, unit, label) in enumerate(((pos, "m", "position"), (vel, "m/s", "velocity"))):
         ax = axes[row, 0]
         ax.add_collection(LineCollection(arr[:, :, :2], colors=colours, linewidths=0.6, alpha=0.7))
@@ -136,7 +136,6 @@ def plot_normalisation(
         raise DataError(
             f"raw cycles of shape {raw.shape} do not match t ({np.size(t)}) and bars ({np.size(bars)})"
         )
-    plt = _plt()
     trend, gain = detrend_parts(raw)
     m1 = (raw - trend) * gain
     m2 = cycle_mean(raw)
@@ -149,7 +148,7 @@ def plot_normalisation(
 
     tt = joined(time)
     steps_t = joined(time[:, [0, -1]])
-    fig, axes = plt.subplots(2, 2, figsize=(13, 6.5), sharex=True)
+    fig, axes = _subplots(2, 2, figsize=(13, 6.5), sharex=True)
     for k, name in enumerate(("lateral x", "vertical y")):
         ax = axes[0, k]
         ax.plot(tt, joined(raw[:, :, k]), color="tab:blue", lw=0.7, label="raw")
@@ -175,11 +174,10 @@ def plot_models(path: str | os.PathLike, *, models: list[int] | None = None) -> 
     """The simulator's conducting models side by side: path, numbered beat points, direction arrows."""
     from ictus.simulate.models import MODELS, get_model
 
-    plt = _plt()
     numbers = models or sorted(MODELS)
     chosen = [get_model(n) for n in numbers]
     meters = sorted({m.meter for m in chosen}, reverse=True)
-    fig, axes = plt.subplots(1, len(numbers), figsize=(3.6 * len(numbers), 4.2), squeeze=False)
+    fig, axes = _subplots(1, len(numbers), figsize=(3.6 * len(numbers), 4.2), squeeze=False)
     for ax, mdl in zip(axes[0], chosen, strict=True):
         _draw_model(ax, mdl)
     which = " and ".join(f"{m}/4" for m in meters)
@@ -215,7 +213,6 @@ def plot_subjects(
     from ictus.simulate import NO_VARIABILITY, simulate
     from ictus.simulate.models import get_model
 
-    plt = _plt()
     mdl = get_model(model)
     subjects = [int(s) for s in subjects]
     if not subjects:
@@ -229,8 +226,8 @@ def plot_subjects(
         return tr.template[:, :2], tr.template[beat_idx, :2]
 
     plain, _ = template(subjects[0], style=0.0)
-    fig, axes = plt.subplots(1, len(subjects), figsize=(3.4 * len(subjects), 3.9), squeeze=False, sharey=True)
-    colours = plt.cm.tab10(np.arange(len(subjects)) % 10)
+    fig, axes = _subplots(1, len(subjects), figsize=(3.4 * len(subjects), 3.9), squeeze=False, sharey=True)
+    colours = _cmap("tab10")(np.arange(len(subjects)) % 10)
     for ax, subject, colour in zip(axes[0], subjects, colours, strict=True):
         curve, beats = template(subject)
         ax.plot(*np.vstack([plain, plain[:1]]).T, color="grey", lw=1.0, ls="--", label="plain model")
@@ -256,8 +253,7 @@ def plot_model(number: int, path: str | os.PathLike) -> Path:
     """One model, for the docs."""
     from ictus.simulate.models import get_model
 
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(4.4, 4.4))
+    fig, ax = _subplots(figsize=(4.4, 4.4))
     _draw_model(ax, get_model(number))
     fig.tight_layout()
     return _save(fig, path)

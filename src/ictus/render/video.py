@@ -144,9 +144,6 @@ def _background(
     title: str,
 ) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray], tuple[int, int, int, int]]:
     """RGB background, data→pixel (row, col) transform, and the progress bar's pixel box (r0, r1, c0, c1)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -102,8 +102,8 @@ def simulate_pd(
     >>> x = np.column_stack([np.sin(2 * np.pi * t)])
     >>> v = np.column_stack([2 * np.pi * np.cos(2 * np.pi * t)])
     >>> res = simulate_pd(t, x, v)
-    >>> bool(res.rmse < 1e-3)
-    True
+    >>> round(float(res.max_error), 3)  # m: Eq. 1 has no acceleration term, so a 1 Hz sine lags by ω²/|κp - ω² + iκvω|
+    0.042
     """
     from scipy.signal import lfilter, ss2tf
 

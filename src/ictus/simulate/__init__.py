@@ -17,3 +17,9 @@ __all__ = [
     "get_model",
     "simulate",
 ]
+
+from ictus._callable import make_callable
+
+make_callable(
+    __name__, "ictus.simulate.simulator", "simulate"
+)  # ictus.simulate(...) is ictus.simulate.simulate(...)

@@ -114,6 +114,9 @@ class Simulation:
     recording: Recording
     truth: GroundTruth
 
+    def __repr__(self) -> str:
+        return f"Simulation(recording={self.recording!r}, truth: template {self.truth.template.shape})"
+
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:
     x = np.clip(x, 0.0, 1.0)
