@@ -32,7 +32,9 @@ def test_periodic_evaluation_and_goal_times():
     np.testing.assert_allclose(g.evaluate(0.0), g.evaluate(2.0), atol=1e-12)
     np.testing.assert_allclose(g.goal_times, [0, 0.5, 1, 1.5])
     assert g.position(t).shape == (17, 2)
-    np.testing.assert_allclose(g.velocity(t), g.evaluate(t, nu=1)[:, :2])
+    np.testing.assert_allclose(g.velocity(t), g.evaluate(t)[:, 2:])  # the one default: the fitted channels
+    derivative = _gesture(velocity_source="derivative")
+    np.testing.assert_allclose(derivative.velocity(t), g.evaluate(t, nu=1)[:, :2])
     ts, values = g.sample(rate=100)
     assert ts.shape == (200,) and values.shape == (200, 4)
 

@@ -22,7 +22,7 @@ from ictus.data import CHANNELS_2D, CHANNELS_3D
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_open
 from ictus.io.jsonfile import read_json
-from ictus.io.kinds import wrong_kind
+from ictus.io.kinds import sniff, wrong_kind
 
 SCHEMA = "ictus.gesture"
 SCHEMA_VERSION = 1
@@ -280,7 +280,7 @@ class GeneralisedGesture:
             doc = read_json(path)
             return cls.from_dict(doc, source=str(path))
         except FormatError as exc:
-            hint = wrong_kind(path, "gesture")
+            hint = "" if sniff(path) in (None, "json") else wrong_kind(path, "gesture")
             if not hint:
                 raise
             raise FormatError(
