@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ictus._validate import parse_meter
+from ictus._validate import beats_per_bar as parse_meter
 from ictus.errors import ParameterError
 
 

@@ -102,36 +102,16 @@ def seed_int(rng: np.random.Generator) -> int:
     return int(rng.integers(0, 2**31 - 1))
 
 
-#: The time signatures ictus conducts, and the beats per bar each is conducted in (6/8: compound duple, in 2).
-METERS = {"2/4": 2, "3/4": 3, "4/4": 4, "6/8": 2}
-
-
-def parse_meter(value: Any, name: str = "meter") -> int:
-    """Beats per bar of a time signature: ``"3/4"`` → 3, ``"6/8"`` → 2 (conducted in two), an int N as N/4.
-
-    Accepted: 2/4, 3/4, 4/4, 6/8 (or 2, 3, 4). Anything else raises :class:`ParameterError` naming ``name``.
+def beats_per_bar(value: Any, name: str = "meter") -> int:
+    """Beats per bar of a time signature (:func:`ictus.meter.parse_meter`): ``"3/4"`` → 3, ``"6/8"`` → 2, 4 → 4.
 
     Examples
     --------
-    >>> parse_meter("3/4"), parse_meter("6/8"), parse_meter(4), parse_meter(" 2 ")
+    >>> beats_per_bar("3/4"), beats_per_bar("6/8"), beats_per_bar(4), beats_per_bar(" 2 ")
     (3, 2, 4, 2)
-    >>> parse_meter("5/4", "--meter")
-    Traceback (most recent call last):
-    ...
-    ictus.errors.ParameterError: --meter must be 2/4, 3/4, 4/4 or 6/8 (an integer N means N/4), got '5/4'
     """
-    if isinstance(value, bool):
-        text = None
-    elif isinstance(value, int | np.integer):
-        text = f"{int(value)}/4"
-    elif isinstance(value, str):
-        text = value.strip().replace(" ", "")
-        text = f"{text}/4" if text.isdigit() else text
-    else:
-        text = None
-    if text not in METERS:
-        raise ParameterError(
-            f"{name} must be {', '.join(list(METERS)[:-1])} or {list(METERS)[-1]} (an integer N means N/4), "
-            f"got {value!r}"
-        )
-    return METERS[text]
+    from ictus.meter import parse_meter
+
+    if isinstance(value, np.integer):
+        value = int(value)
+    return parse_meter(value, name=name).beats

@@ -31,6 +31,7 @@ COMMAND_MODULES = (
     "batch",
     "beats",
     "conduct",
+    "live",
     "info",
     "serve",
     "demo",

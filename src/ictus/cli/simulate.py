@@ -78,7 +78,7 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Simulate a conducting take to a metronome, with its ground truth."""
-        from ictus._validate import parse_meter
+        from ictus._validate import beats_per_bar
         from ictus.cli._checks import check_output_file, check_seed
         from ictus.cli._progress import console, esc
         from ictus.errors import ParameterError
@@ -109,7 +109,7 @@ def register(app: typer.Typer) -> None:
             tmp_csv = staged.file(csv) if csv is not None else None
             sim = simulate(
                 model=model_id,
-                meter=None if meter is None else parse_meter(meter, "--meter"),
+                meter=None if meter is None else beats_per_bar(meter, "--meter"),
                 lab_up=lab_up,
                 subject=subject,
                 n_bars=bars,

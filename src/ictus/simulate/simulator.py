@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ictus._validate import check_random_state, parse_meter, positive_float, positive_int
+from ictus._validate import beats_per_bar, check_random_state, positive_float, positive_int
 from ictus.data import CHANNELS_2D, Recording
 from ictus.errors import ParameterError
 from ictus.simulate import body, variability
@@ -207,7 +207,8 @@ def simulate(
     ----------
     model : int or str, optional
         Conducting model: 1–5 are the 4/4 patterns (:data:`~ictus.simulate.models.MODELS`), 6 the 3/4 and
-        7 the 2/4 pattern; or a key ``"4/4-1"`` … ``"4/4-5"``, ``"3/4-1"``, ``"2/4-1"``. Default: model 1, or
+        7 the 2/4 pattern, 8 the 6/8 pattern (in two); or a key ``"4/4-1"`` … ``"4/4-5"``, ``"3/4-1"``,
+        ``"2/4-1"``, ``"6/8-1"``. Default: model 1, or
         the first model of ``meter`` when that is given.
     subject : int
         Seeds the subject's style (size, aspect, tilt, personal shape and timing, position in front of the
@@ -266,7 +267,7 @@ def simulate(
     ((3, 3), (200, 4))
     """
     if meter is not None:
-        meter = parse_meter(meter, "meter")
+        meter = beats_per_bar(meter, "meter")
     if model is None:
         from ictus.simulate.models import models_for_meter
 
