@@ -382,7 +382,7 @@ def test_conduct_library_limits_and_named_parameters(tmp_path):
         ({"rate": 1e9}, "rate must be between 1 and 10000 Hz"),
         ({"rate": 0.001}, "rate must be between"),
         ({"first_downbeat": "x"}, "first_downbeat must be a time in seconds"),
-        ({"meter": "4/4"}, "the gesture beats 3 per bar but meter is 4"),
+        ({"meter": "4/4"}, "beats 3 per bar but meter is 4/4"),
         ({"meter": "7/8"}, "meter must be 2/4"),
         ({"loudness": "yes"}, "loudness must be True or False"),
     ]:

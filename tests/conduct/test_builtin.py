@@ -21,6 +21,6 @@ def test_shipped_gesture_is_what_the_recipe_makes(label):
 
 
 def test_unknown_meter():
-    with pytest.raises(ParameterError, match="no built-in gesture for 5/4"):
+    with pytest.raises(ParameterError, match="meter must be 2/4, 3/4, 4/4 or 6/8.*got .5/4."):
         builtin_gesture("5/4")
     assert builtin_gesture(3).meter == 3  # an int N is N/4

@@ -149,7 +149,7 @@ def test_noise_has_low_confidence():
         ({"y": np.ones(22050 * 3)}, ParameterError, "sr"),
         ({"onset_envelope": np.ones(500), "min_bpm": 100, "max_bpm": 120}, ParameterError, "at least 1.5"),
         ({"onset_envelope": np.ones(500)}, DataError, "flat"),
-        ({"onset_envelope": np.ones(500), "meter": 0}, ParameterError, "0/4 is not supported"),
+        ({"onset_envelope": np.ones(500), "meter": 0}, ParameterError, "meter must be 2/4, 3/4, 4/4 or 6/8"),
         ({"onset_envelope": np.ones(500), "first_downbeat": -1.0}, ParameterError, "first_downbeat must be"),
     ],
 )
@@ -231,7 +231,7 @@ def test_cli_refuses_to_overwrite_input_and_bad_meter(tmp_path, capsys):
     assert "also an input" in capsys.readouterr().err
     assert song.read_bytes() == before
     assert main(["beats", str(song), "--meter", "four"]) == 2
-    assert "--meter must look like" in capsys.readouterr().err
+    assert "--meter must be 2/4, 3/4, 4/4 or 6/8" in capsys.readouterr().err
 
 
 # ---- tempo salience, prior and path (ictus.music.tempo) ----------------------------------------------
