@@ -16,6 +16,7 @@ import numpy as np
 from ictus.data import Gestures
 from ictus.errors import NotFittedError
 from ictus.io.atomic import atomic_path
+from ictus.render.labels import place_labels
 
 __all__ = [
     "montage",
@@ -196,17 +197,17 @@ def _draw_path(ax, g, *, label_keypoints: bool = True, title: str | None = None)
     ax.plot(pos[:, 0], pos[:, 1], color="tab:blue", lw=1.8)
     kp = g.position(g.keypoint_times)
     ax.scatter(kp[:, 0], kp[:, 1], s=25, color="tab:orange", edgecolor="k", zorder=3, label="key points")
-    if label_keypoints:
-        for i, p in enumerate(kp):
-            ax.annotate(str(i + 1), p, textcoords="offset points", xytext=(4, 4), fontsize=7)
     goals = g.position(g.goal_times)
     ax.scatter(
         goals[:, 0], goals[:, 1], s=60, marker="s", color="tab:red", zorder=4, label="beats (goal points)"
     )
-    for i, p in enumerate(goals):
-        ax.annotate(
-            f"beat {i + 1}", p, textcoords="offset points", xytext=(-10, -12), fontsize=7, color="tab:red"
-        )
+    # labels on the free side of each point, the beats first (they matter most), never on top of each other
+    obstacles = np.vstack([pos[::4], kp, goals])
+    taken = place_labels(
+        ax, goals, [f"beat {i + 1}" for i in range(len(goals))], obstacles=obstacles, color="tab:red"
+    )
+    if label_keypoints:
+        place_labels(ax, kp, [str(i + 1) for i in range(len(kp))], obstacles=obstacles, taken=taken)
     start = g.position(0.0)
     ax.annotate(
         "",
@@ -228,7 +229,7 @@ def plot_generalised(est: Any, gestures: Gestures):
     fig = _figure(11, 4.8)
     ax_path, ax_t = fig.subplots(1, 2, width_ratios=[1, 1.3])
     _draw_path(ax_path, g, title="path in the frontal plane")
-    ax_path.legend(fontsize=7, loc="best")
+    ax_path.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
     fine = np.linspace(0, g.period, 600, endpoint=False)
     pos = g.position(fine)
     vel = g.velocity(fine)
@@ -246,7 +247,15 @@ def plot_generalised(est: Any, gestures: Gestures):
     ax_v.set_ylabel(f"velocity [m/s] ({g.velocity_source})")
     lines = ax_t.get_legend_handles_labels()
     vlines = ax_v.get_legend_handles_labels()
-    ax_t.legend(lines[0] + vlines[0], lines[1] + vlines[1], fontsize=7, loc="upper right")
+    ax_t.legend(
+        lines[0] + vlines[0],
+        lines[1] + vlines[1],
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.13),
+        ncol=4,
+        frameon=False,
+    )  # below the axes: off the data
     ax_t.set_title("time courses (dotted: key points, red: beats)", fontsize=9)
     fig.suptitle(f"Fig. 9 — generalised gesture: {g.keypoint_times.size} key points, {g.meter} beats per bar")
     return fig
