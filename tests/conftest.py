@@ -20,7 +20,9 @@ def shared_data() -> Path:
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
     """End with a notice when browser tests were skipped, naming them and how to enable them (never quietly)."""
-    skipped = [r for r in terminalreporter.stats.get("skipped", []) if "browser" in getattr(r, "keywords", {})]
+    skipped = [
+        r for r in terminalreporter.stats.get("skipped", []) if "browser" in getattr(r, "keywords", {})
+    ]
     if not skipped:
         return
     names = sorted({r.nodeid.split("[")[0] for r in skipped})

@@ -40,7 +40,9 @@ def after_make_demo(tmp_path_factory):
     music.mkdir(parents=True)
     piece = synthesise_demo(duration=30.0, random_state=0)  # what run_demo synthesises with its defaults
     sf.write(music / "demo_music.wav", piece.y, piece.sr)
-    write_beats(music / "true_beats.txt", piece.beats, header="exact beat times of the synthesised demo music")
+    write_beats(
+        music / "true_beats.txt", piece.beats, header="exact beat times of the synthesised demo music"
+    )
     return root
 
 
@@ -64,7 +66,9 @@ def test_quickstart_runs_verbatim(after_make_demo):
             proc.send_signal(signal.SIGINT)
             proc.communicate(timeout=30)
             continue
-        done = subprocess.run(argv, cwd=after_make_demo, env=_env(), capture_output=True, text=True, timeout=600)
+        done = subprocess.run(
+            argv, cwd=after_make_demo, env=_env(), capture_output=True, text=True, timeout=600
+        )
         assert done.returncode == 0, f"{line}\n{done.stderr}"
         assert "Traceback" not in done.stderr and "warning:" not in done.stderr, done.stderr
     for made in ("rec.npz", "truth.csv", "take.csv", "gestures.npz", "fig4.png", "gesture.json", "traj.csv",
@@ -76,7 +80,7 @@ def test_quickstart_runs_verbatim(after_make_demo):
 def test_python_example_runs_verbatim(after_make_demo, monkeypatch):
     monkeypatch.chdir(after_make_demo)
     namespace: dict = {}
-    exec(compile(_block("From Python", "python"), "README.md", "exec"), namespace)  # noqa: S102 - our own README
+    exec(compile(_block("From Python", "python"), "README.md", "exec"), namespace)
     perf = namespace["performance"]
     assert perf.beats.meter == namespace["gesture"].meter == 4
     assert (after_make_demo / "gesture.json").is_file()

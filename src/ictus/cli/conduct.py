@@ -52,6 +52,12 @@ def register(app: typer.Typer) -> None:
         fps: float = typer.Option(30.0, "--fps", help="Video frame rate."),
         no_video: bool = typer.Option(False, "--no-video", help="Skip the MP4."),
         no_loudness: bool = typer.Option(False, "--no-loudness", help="Keep the amplitude constant."),
+        goal_points: str = typer.Option(
+            "beats",
+            "--goal-points",
+            help="beats: the beat lands ~0.25 s after each stroke's extremum, as people conduct (paper); "
+            "extrema: the extremum lands on the beat (beyond the paper).",
+        ),
         html: bool = typer.Option(
             False, "--html", help="Also write the web player (index.html) into the folder."
         ),
@@ -70,6 +76,8 @@ def register(app: typer.Typer) -> None:
         # -- validate everything before anything is written ------------------------------------------------
         if timing not in ("linear", "smooth"):
             raise ParameterError(f"--timing must be linear or smooth, got {timing!r}")
+        if goal_points not in ("beats", "extrema"):
+            raise ParameterError(f"--goal-points must be beats or extrema, got {goal_points!r}")
         if not MIN_RATE <= positive_float(rate, "--rate") <= MAX_RATE:
             raise ParameterError(f"--rate must be between {MIN_RATE:g} and {MAX_RATE:g} Hz, got {rate:g}")
         if positive_float(fps, "--fps") > MAX_FPS:
@@ -104,7 +112,7 @@ def register(app: typer.Typer) -> None:
         with progress_bar() as cb, atomic_folder(out, command="ictus conduct", inputs=inputs) as tmp:
             perf = conduct(
                 song, chosen, beats=beats, meter=m, first_downbeat=first_downbeat, timing=timing, rate=rate,
-                loudness=not no_loudness, progress=cb,
+                loudness=not no_loudness, goal_points=goal_points, progress=cb,
             )  # fmt: skip
             video_info = write_outputs(
                 tmp, perf, song=song, fps=fps, video=not no_video, html=html, progress=cb

@@ -28,6 +28,8 @@ Progress = Callable[[str, int, int], None] | None
 
 #: Trajectory sampling rates conduct() accepts (Hz): from a slow plotter to a fast robot controller.
 MIN_RATE, MAX_RATE = 1.0, 10_000.0
+#: Where the goal points sit: on the beats after the strokes' extrema (paper), or at the extrema themselves.
+GOAL_POINTS = ("beats", "extrema")
 #: Amplitude gain at the quietest and loudest passages (fraction of the learned amplitude).
 MIN_GAIN, MAX_GAIN = 0.6, 1.0
 #: Loudness smoothing (s): about a bar, so the amplitude swells with the phrase instead of twitching per beat.
@@ -179,6 +181,7 @@ def conduct(
     timing: str = "linear",
     rate: float = 100.0,
     loudness: bool = True,
+    goal_points: str = "beats",
     progress: Progress = None,
 ) -> Performance:
     """Beat time to a piece of music with a learned gesture, or with the built-in gesture of each meter.
@@ -203,6 +206,10 @@ def conduct(
         Time mapping between goal points (see :func:`ictus.conduct.adapt.adapt`).
     rate : float
         Trajectory sampling rate in Hz.
+    goal_points : {"beats", "extrema"}
+        ``"beats"`` (the paper): the gesture's goal points, about 0.25 s after each stroke's extremum as people
+        beat, land on the beats. ``"extrema"`` (beyond the paper): the bar is delayed so that the extrema land on
+        the beats (:func:`ictus.conduct.extrema.at_extrema`), which a musician watching a player may prefer.
     loudness : bool
         Scale the amplitude between 0.6× (quiet) and 1× (loud) of the learned gesture by the RMS loudness.
     progress : callable(description, completed, total), optional
@@ -247,6 +254,8 @@ def conduct(
             raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
     if not isinstance(loudness, bool | np.bool_):
         raise ParameterError(f"loudness must be True or False, got {loudness!r}")
+    if goal_points not in GOAL_POINTS:
+        raise ParameterError(f"goal_points must be one of {GOAL_POINTS}, got {goal_points!r}")
     source = gesture
     if _single_gesture(gesture):
         one = load_gesture(gesture)
@@ -261,6 +270,10 @@ def conduct(
         gestures = {given.label: one}
     else:
         gestures = gestures_by_meter(gesture)
+    if goal_points == "extrema":
+        from ictus.conduct.extrema import at_extrema
+
+        gestures = {label: at_extrema(g) for label, g in gestures.items()}
     steps = 4
     if progress:
         progress("conducting", 0, steps)

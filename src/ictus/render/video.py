@@ -31,6 +31,8 @@ Progress = Callable[[str, int, int], None] | None
 
 _TRAIL_RGB = np.array([31, 119, 180], dtype=np.float32)
 _HAND_RGB = np.array([200, 30, 30], dtype=np.float32)
+#: Printed under the picture: the beat lands about 0.25 s after each stroke's extremum, as in people (paper §4).
+_LEAD_NOTE = "The beat falls ~0.25 s after each stroke's lowest point, as people conduct (not a delay)."
 _FLASH_RGB = np.array([255, 127, 14], dtype=np.float32)
 _BAR_RGB = np.array([44, 160, 44], dtype=np.float32)
 _TEXT_RGB = np.array([40, 40, 40], dtype=np.float32)
@@ -149,8 +151,8 @@ def _background(
 
     fig = Figure(figsize=(width / 100, height / 100), dpi=100)
     canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.12, 0.22, 0.83, 0.68))
-    bar = fig.add_axes((0.12, 0.07, 0.83, 0.05))
+    ax = fig.add_axes((0.12, 0.28, 0.83, 0.63))
+    bar = fig.add_axes((0.12, 0.105, 0.83, 0.045))
     pts = xy if outline is None else np.vstack([xy, outline])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre, half = (lo + hi) / 2, max((hi - lo).max() / 2, 1e-6) * 1.12
@@ -175,6 +177,17 @@ def _background(
     down = beat_in_bar == 1
     bar.vlines(beat_times[~down], 0, 0.35, color="0.55", lw=0.6)
     bar.vlines(beat_times[down], 0, 0.8, color="0.25", lw=0.9)
+    # the legend, and why the beat is not at the bottom of the stroke (people beat ~0.25 s after it)
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], marker="o", ls="", color=_HAND_RGB / 255, label="hand (robot target)"),
+        Line2D([], [], color="0.8", lw=2.0, label="learned bar"),
+        Line2D([], [], marker="o", ls="", mfc="none", mec="0.55", label="goal point k: beat k lands here"),
+    ]
+    fig.legend(handles=handles, loc="center", bbox_to_anchor=(0.5, 0.195), ncol=3, fontsize=6.5,
+               frameon=False, handlelength=1.2, columnspacing=1.0)  # fmt: skip
+    fig.text(0.5, 0.005, _LEAD_NOTE, ha="center", va="bottom", fontsize=6.5, color="0.35")
     canvas.draw()
     rgb = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     h_px = rgb.shape[0]
