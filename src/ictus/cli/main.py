@@ -35,6 +35,7 @@ COMMAND_MODULES = (
     "info",
     "serve",
     "demo",
+    "robot",
 )
 
 app = typer.Typer(
