@@ -6,6 +6,7 @@ error when a file is passed where another kind belongs (gestures.npz to ``conduc
 from __future__ import annotations
 
 import os
+import stat
 import zipfile
 from pathlib import Path
 
@@ -28,9 +29,11 @@ def sniff(path: str | os.PathLike) -> str | None:
     """The kind of ``path`` (a key of :data:`KINDS`), or ``None`` when it is none of them or unreadable."""
     p = Path(path)
     try:
+        if not stat.S_ISREG(p.stat().st_mode):  # never open a FIFO or a device: it could block for ever
+            return None
         with open(p, "rb") as fh:
             head = fh.read(4096)
-    except OSError:
+    except (OSError, TypeError, ValueError):
         return None
     if head.startswith(b"PK\x03\x04"):
         import numpy as np

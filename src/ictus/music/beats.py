@@ -163,8 +163,13 @@ def track_beats(
         raise ParameterError(f"max_bpm ({max_bpm:g}) must be at least 1.5 × min_bpm ({min_bpm:g})")
     if y is None and onset_envelope is None:
         raise ParameterError("track_beats needs audio (y and sr) or an onset_envelope")
-    if first_downbeat is not None and not (np.isfinite(first_downbeat) and first_downbeat >= 0):
-        raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
+    if first_downbeat is not None:
+        try:
+            ok = bool(np.isfinite(float(first_downbeat)) and float(first_downbeat) >= 0)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
     if y is not None:
         from ictus.music.audio import check_signal
 
