@@ -89,11 +89,11 @@ def test_figure(tmp_path, feature):
     assert out.stat().st_size > 10_000 and not list(tmp_path.glob(".heat_*"))
     ax_path, ax_img = fig.axes[:2]
     assert (
-        ax_path.get_xlabel() == "lateral position x (m)" and ax_path.get_ylabel() == "vertical position y (m)"
+        ax_path.get_xlabel() == "lateral position x [m]" and ax_path.get_ylabel() == "vertical position y [m]"
     )
     assert len(ax_path.collections) >= 6  # one coloured line per cycle (+ goal points)
     assert ax_img.images[0].get_array().shape == (6, 200)
     assert (
-        fig.axes[-1].get_ylabel().endswith({"speed": "(m/s)", "jerk": "(m/s³)", "deviation": "(m)"}[feature])
+        fig.axes[-1].get_ylabel().endswith({"speed": "[m/s]", "jerk": "[m/s³]", "deviation": "[m]"}[feature])
     )
     assert fig.get_suptitle().startswith("Gesture heat-map")

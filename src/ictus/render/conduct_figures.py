@@ -93,10 +93,10 @@ def plot_goal_mapping(
         # gesture-time axis on top, so the space between the rows holds only the mapping lines
         top.xaxis.tick_top()
         top.xaxis.set_label_position("top")
-        top.set_xlabel("gesture time (s)")
-        bottom.set_xlabel("music time (s)")
-        top.set_ylabel(f"Gen {name}: {unit} (m)")
-        bottom.set_ylabel(f"Music {name}: {unit} (m)")
+        top.set_xlabel("gesture time [s]")
+        bottom.set_xlabel("music time [s]")
+        top.set_ylabel(f"Gen {name}: {unit} [m]")
+        bottom.set_ylabel(f"Music {name}: {unit} [m]")
         y_top, y_bot = top.get_ylim()[0], bottom.get_ylim()[1]
         for g_k, b_k, bib in zip(goal_tau, beat_t, beats.beat_in_bar[in_win], strict=True):
             fig.add_artist(
@@ -122,14 +122,14 @@ def plot_goal_mapping(
     ax = fig.add_subplot(grid[3, :])
     if beats.tempo_bpm.size:
         ax.plot(beats.tempo_times, beats.tempo_bpm, color="tab:orange", lw=1.4, marker=".", ms=3)
-    ax.axvspan(ta, tb, color="0.85", alpha=0.6, lw=0, label="window above")
-    ax.set_xlabel("music time (s)")
-    ax.set_ylabel("tempo (BPM)", color="tab:orange")
+    ax.axvspan(ta, tb, color="0.85", alpha=0.6, lw=0, label="grey: the bars drawn above")
+    ax.set_xlabel("music time [s]")
+    ax.set_ylabel("tempo [BPM]", color="tab:orange")
     ax.set_xlim(float(trajectory.t[0]), float(trajectory.t[-1]))
     ax.grid(alpha=0.3)
     ax2 = ax.twinx()
     ax2.plot(trajectory.t, trajectory.gain, color="tab:gray", lw=1.0)
-    ax2.set_ylabel("amplitude gain (×)", color="tab:gray")
+    ax2.set_ylabel("amplitude gain [×]", color="tab:gray")
     ax.set_title(
         f"Tempo from the beats ({beats.n_beats} beats, {beats.source}) and loudness gain of the amplitude",
         fontsize=10,
@@ -180,7 +180,7 @@ def plot_timing_jerk(
     for a in (ax, axt):
         a.vlines(changes, 0, 1, transform=a.get_xaxis_transform(), color="0.6", lw=0.8, ls="--")
         a.grid(alpha=0.3)
-    ax.set_ylabel("target jerk |d³x/dt³| (m/s³)")
+    ax.set_ylabel("target jerk |d³x/dt³| [m/s³]")
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(
         f"Jerk of the adapted gesture at {rate:g} Hz; dashed lines: beats where the tempo changes",
@@ -188,8 +188,8 @@ def plot_timing_jerk(
     )
     if beats.tempo_bpm.size:
         axt.step(beats.tempo_times, beats.tempo_bpm, where="mid", color="tab:orange")
-    axt.set_ylabel("tempo (BPM)")
-    axt.set_xlabel("music time (s)")
+    axt.set_ylabel("tempo [BPM]")
+    axt.set_xlabel("music time [s]")
     fig.suptitle("Linear (paper) versus smooth (monotone C¹) time mapping")
     return _save(fig, path)
 

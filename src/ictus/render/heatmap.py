@@ -158,8 +158,8 @@ def plot_heatmap(
         ax_path.legend(loc="best", fontsize=8)
     ax_path.autoscale_view()
     ax_path.set_aspect("equal", adjustable="datalim")
-    ax_path.set_xlabel("lateral position x (m)")
-    ax_path.set_ylabel("vertical position y (m)")
+    ax_path.set_xlabel("lateral position x [m]")
+    ax_path.set_ylabel("vertical position y [m]")
     ax_path.set_title(f"along the path of {gestures.n_cycles} cycles")
     ax_path.grid(alpha=0.3)
 
@@ -177,23 +177,15 @@ def plot_heatmap(
     ticks = np.arange(gestures.n_cycles)
     step = max(1, gestures.n_cycles // 12)
     ax_img.set_yticks(ticks[::step], [str(int(b)) for b in gestures.bars[::step]])
-    for c, bar in enumerate(gestures.bars):
-        if int(bar) in outliers:
-            ax_img.annotate(
-                "outlier",
-                (gestures.bar_duration, c),
-                xytext=(-4, 0),
-                textcoords="offset points",
-                ha="right",
-                va="center",
-                fontsize=8,
-                color="red",
-                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "red", "lw": 0.6},
-            )
-    ax_img.set_xlabel("time in bar (s); dotted lines = beats")
+    rows = [c for c, bar in enumerate(gestures.bars) if int(bar) in outliers]
+    if rows:  # one red marker per outlier row just right of the image: adjacent rows never collide
+        ax_img.scatter(np.full(len(rows), gestures.bar_duration * 1.012), rows, marker="<", s=28, color="red",
+                       clip_on=False, zorder=5, label="outlier bar")  # fmt: skip
+        ax_img.set_xlim(0.0, gestures.bar_duration)
+    ax_img.set_xlabel("time in bar [s]; dotted lines = beats")
     ax_img.set_ylabel("bar of the recording")
-    ax_img.set_title("per cycle, over the bar")
-    fig.colorbar(image, ax=ax_img, label=f"{label} ({unit})")
+    ax_img.set_title("per cycle, over the bar" + ("; ◀ red: outlier bars" if rows else ""))
+    fig.colorbar(image, ax=ax_img, label=f"{label} [{unit}]", pad=0.04)
     fig.suptitle(f"Gesture heat-map: {label}")
     if out is not None:
         from ictus.io.atomic import atomic_path

@@ -89,10 +89,27 @@ def plot_dpgmm(est: Any, gestures: Gestures):
         ax.set_ylabel(f"{gestures.channels[offset + 1]} [{unit}]")
         ax.set_title(f"{what}: samples by component")
         ax.set_aspect("equal", adjustable="datalim")
-    axes[1].legend(title="component (weight)", fontsize=7, title_fontsize=7, loc="best", markerscale=0.6)
+    axes[1].legend(
+        title="component (weight)",
+        fontsize=7,
+        title_fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        markerscale=0.6,
+    )  # beside the axes, off the data
+    import inspect
+
+    from ictus.learn.dpgmm import fit_dpgmm
+
+    cap = inspect.signature(fit_dpgmm).parameters["max_samples"].default
+    stride = 1 if cap is None else max(1, int(np.ceil(flat.shape[0] / cap)))
+    fitted = int(np.ceil(flat.shape[0] / stride))
     fig.suptitle(
-        f"Fig. 5 — DPGMM: {mix.n_components} effective components on {flat.shape[0]} samples "
-        f"(best gesture m* = cycle {est.best_index_})"
+        f"Fig. 5 — DPGMM: {mix.n_components} effective components fitted on {fitted} of the {flat.shape[0]} samples "
+        f"(every {stride}{'st' if stride == 1 else 'nd' if stride == 2 else 'th'}); all samples shown\n"
+        f"m* = cycle {est.best_index_}: the cycle most likely under the mixture (Eq. 3), which seeds the HMM — "
+        "not the DTW reference of Fig. 7",
+        fontsize=10,
     )
     return fig
 
@@ -149,10 +166,14 @@ def plot_warping(est: Any, gestures: Gestures):
                 ax.set_ylabel(f"{gestures.channels[d]} [m]")
             if d == ns - 1:
                 ax.set_xlabel("time in bar [s]")
-    axes[0, 0].legend(fontsize=8, loc="upper right")
+    axes[0, 0].legend(
+        fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.0), frameon=False
+    )  # above the data
     fig.suptitle(
-        f"Fig. 7 — DTW: {x.shape[0]} cycles before and after warping "
-        f"(reference = cycle {est.reference_index_}, dashed = time vector)"
+        f"Fig. 7 — DTW: {x.shape[0]} cycles before and after warping (dashed = time vector)\n"
+        f"reference = cycle {est.reference_index_}: the cycle most likely under the fitted HMM (§3.4), stretched to "
+        "the mean state durations — not Fig. 5's m* (most likely under the DPGMM)",
+        fontsize=10,
     )
     return fig
 

@@ -92,7 +92,7 @@ def plot_gestures(gestures: Gestures, path: str | os.PathLike, *, title: str | N
             ax.plot(gestures.t, arr[:, :, k].mean(axis=0), color="k", lw=1.8)
             for gt in gestures.goal_times:
                 ax.axvline(gt, color="grey", ls=":", lw=0.8)
-            ax.set_xlabel("time in bar (s)")
+            ax.set_xlabel("time in bar [s]")
             ax.set_ylabel(f"{'vel' if row else 'pos'}_{axis_name} ({unit})")
             ax.set_title(f"{'vel' if row else 'pos'}_{axis_name}")
     sub = title or _title(gestures.metadata)
@@ -155,14 +155,14 @@ def plot_normalisation(
         ax.plot(tt, joined(trend[:, :, k]), color="k", lw=1.4, label="method 1 trend")
         steps = joined(np.repeat(means[:, k : k + 1], 2, axis=1))
         ax.plot(steps_t, steps, color="red", lw=1.6, label="method 2 means")
-        ax.set_ylabel(f"{name} position (m)")
+        ax.set_ylabel(f"{name} position [m]")
         ax.set_title(f"{name}: raw, method 1 trend (black), method 2 cycle means (red)")
         ax.legend(loc="upper right", fontsize=7)
         ax = axes[1, k]
         ax.plot(tt, joined(m1[:, :, k]), color="k", lw=0.7, label="method 1")
         ax.plot(tt, joined(m2[:, :, k]), color="red", lw=0.7, alpha=0.8, label="method 2")
-        ax.set_ylabel(f"normalised {name} (m)")
-        ax.set_xlabel("time from the first downbeat (s)")
+        ax.set_ylabel(f"normalised {name} [m]")
+        ax.set_xlabel("time from the first downbeat [s]")
         ax.set_title("method 1 detrend + scale (black), method 2 cycle mean (red)")
         ax.legend(loc="upper right", fontsize=7)
     fig.suptitle("Two normalisation methods (paper Fig. 3)" + (f" — {title}" if title else ""))
@@ -236,11 +236,11 @@ def plot_subjects(
         for k, (bx, by) in enumerate(beats):
             ax.annotate(str(k + 1), (bx, by), textcoords="offset points", xytext=(5, 5), color="crimson")
         ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("lateral x (m)")
+        ax.set_xlabel("lateral x [m]")
         ax.set_title(f"subject {subject}")
         ax.grid(alpha=0.3)
         ax.legend(loc="lower right", fontsize=7)
-    axes[0, 0].set_ylabel("vertical y (m)")
+    axes[0, 0].set_ylabel("vertical y [m]")
     fig.suptitle(
         f"model {mdl.number} ({mdl.key}, {mdl.name}) performed by {len(subjects)} simulated subjects "
         "(noise-free templates; beat points red)"
@@ -276,8 +276,8 @@ def _draw_model(ax, model) -> None:
             str(k + 1), (bx, by), textcoords="offset points", xytext=(6, 6), color="crimson", fontsize=12
         )
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("lateral x (m)")
-    ax.set_ylabel("vertical y (m)")
+    ax.set_xlabel("lateral x [m]")
+    ax.set_ylabel("vertical y [m]")
     ax.set_title(f"model {model.number} ({model.key}): {model.name}")
 
 
