@@ -122,3 +122,17 @@ def test_markup_in_a_file_name_is_printed_literally(tmp_path, capsys):
         assert main(["info", str(tmp_path / name)]) == 2
         err = capsys.readouterr().err
         assert err == f"error: {tmp_path / name}: no such file\n", err
+
+
+def test_help_is_clean_and_not_wrapped_when_piped(capsys):
+    assert main(["preprocess", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "Usage: ictus preprocess [OPTIONS] RECORDING" in out and "{recording}" not in out
+    assert "<bool>" not in out and "[default: 200]" in out
+    line = next(ln for ln in out.splitlines() if "--normalisation" in ln)
+    assert line.rstrip().endswith("[default: cycle-mean]")  # one line per option, however long
+    assert main(["simulate", "--help"]) == 0
+    out = capsys.readouterr().out
+    for name in ("--bpm", "--sample-rate", "--meter", "--seed", "--out"):
+        assert name in out
+    assert "--tempo" not in out and " -p," not in out
