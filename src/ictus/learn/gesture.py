@@ -25,7 +25,9 @@ from ictus.io.jsonfile import read_json
 from ictus.io.kinds import sniff, wrong_kind
 
 SCHEMA = "ictus.gesture"
-SCHEMA_VERSION = 1
+#: version 2 adds the optional ``spread`` (variance along the gesture); a gesture without it is written as
+#: version 1, so older readers still read it; version-1 files read as ``spread=None``
+SCHEMA_VERSION = 2
 VELOCITY_SOURCES = ("fitted", "derivative")
 #: The one default everywhere (gesture, spline wrapper, generaliser, CLI): the fitted velocity channels (paper).
 DEFAULT_VELOCITY_SOURCE = "fitted"
@@ -60,6 +62,10 @@ class GeneralisedGesture:
         Name of the generaliser that produced it (``keypoint``, ``uniform_spline`` …).
     metadata : dict
         Free JSON-serialisable information (training set, hyper-parameters, scores).
+    spread : array, shape (n_spread, n_dims), optional
+        Standard deviation of the aligned demonstrations around the trajectory, per channel, at
+        ``k * period / n_spread`` (periodic) or ``linspace(0, period, n_spread)`` (open); read it with
+        :meth:`std`. A robot can use it as a stiffness schedule (``ictus.robot.stiffness``).
     """
 
     knots: np.ndarray
@@ -73,6 +79,7 @@ class GeneralisedGesture:
     velocity_source: str = DEFAULT_VELOCITY_SOURCE
     method: str = "keypoint"
     metadata: dict[str, Any] = field(default_factory=dict)
+    spread: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         degree = positive_int(self.degree, "degree", maximum=5)
@@ -116,6 +123,15 @@ class GeneralisedGesture:
             )
         if not isinstance(self.metadata, dict):
             raise ParameterError("metadata must be a dict")
+        if self.spread is not None:
+            spread = as_float_array(self.spread, "spread", ndim=2)
+            if spread.shape[1] != coefs.shape[1] or spread.shape[0] < 2 or (spread < 0).any():
+                raise DataError(
+                    f"spread must be (n >= 2, {coefs.shape[1]}) non-negative standard deviations, got {spread.shape}"
+                )
+            spread = spread.copy()
+            spread.flags.writeable = False
+            object.__setattr__(self, "spread", spread)
         for name, arr in (("knots", knots), ("coefs", coefs), ("keypoint_times", kp)):
             arr = arr.copy()
             arr.flags.writeable = False
@@ -202,6 +218,30 @@ class GeneralisedGesture:
         """Values of every channel at the key-point times, shape (n_keypoints, n_dims)."""
         return self.evaluate(self.keypoint_times)
 
+    def std(self, t: Any) -> np.ndarray:
+        """Spread of the demonstrations at times ``t`` (s), shape ``t.shape + (n_dims,)`` (linear interpolation).
+
+        Raises
+        ------
+        DataError
+            The gesture has no spread (written before format version 2, or by a method that has none).
+        """
+        if self.spread is None:
+            raise DataError(
+                f"this {self.method} gesture carries no spread; learn it again with ictus >= issue 14"
+            )
+        tt = np.asarray(t, dtype=np.float64)
+        n = self.spread.shape[0]
+        if self.periodic:
+            grid = np.arange(n + 1) * self.period / n
+            values = np.vstack([self.spread, self.spread[:1]])
+            tt = np.mod(tt, self.period)
+        else:
+            grid = np.linspace(0.0, self.period, n)
+            values = self.spread
+        out = np.stack([np.interp(tt.reshape(-1), grid, values[:, d]) for d in range(self.n_dims)], axis=-1)
+        return out.reshape(*tt.shape, self.n_dims)
+
     # -- persistence --------------------------------------------------------------------------------------
     def _fields(self) -> dict[str, Any]:
         return {
@@ -216,6 +256,7 @@ class GeneralisedGesture:
             "velocity_source": self.velocity_source,
             "method": self.method,
             "metadata": self.metadata,
+            "spread": self.spread,
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -229,10 +270,11 @@ class GeneralisedGesture:
                 else value
             )
             for key, value in self._fields().items()
+            if not (key == "spread" and value is None)
         }
         return {
             "schema": SCHEMA,
-            "version": SCHEMA_VERSION,
+            "version": SCHEMA_VERSION if self.spread is not None else 1,
             "checksum": _checksum(payload),
             "gesture": payload,
         }
@@ -301,6 +343,7 @@ _FIELDS = {
     "velocity_source": "string",
     "method": "string",
     "metadata": "object",
+    "spread": "optional_rows",
 }
 
 
@@ -324,12 +367,16 @@ def _check_payload(payload: dict[str, Any], source: str) -> None:
         "bool": lambda v: isinstance(v, bool),
         "string": lambda v: isinstance(v, str),
         "object": lambda v: isinstance(v, dict),
+        "optional_rows": lambda v: (
+            v is None
+            or (isinstance(v, list) and all(isinstance(r, list) and all(_is_number(x) for x in r) for r in v))
+        ),
     }
     for key, kind in _FIELDS.items():
         if key in payload and not checks[kind](payload[key]):
             want = {"rows": "a list of rows of numbers", "numbers": "a list of numbers", "strings": "a list of names",
                     "int": "an integer", "bool": "true or false", "number": "a number", "string": "text",
-                    "object": "an object"}[kind]  # fmt: skip
+                    "object": "an object", "optional_rows": "null or a list of rows of numbers"}[kind]  # fmt: skip
             raise FormatError(f"{source}: gesture field {key!r} must be {want}, got {payload[key]!r:.60}")
     for key in ("knots", "coefs", "period"):
         if key not in payload:
