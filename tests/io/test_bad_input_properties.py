@@ -196,7 +196,7 @@ def test_unit_override(sources, unit):
     except (FormatError, DataError) as exc:
         assert str(paths["plain_csv"]) in str(exc)
     else:
-        assert take.unit in ("mm", "cm", "m")
+        assert take.unit in ("mm", "cm", "m", "inch")
 
 
 @FAST
@@ -308,3 +308,106 @@ def test_gesture_json_corrupt_tampered_or_newer(gesture_json, folder, capsys, da
     assert len(errors) == 1 and str(path) in errors[0]
     if damage == "newer":
         assert "newer than this ictus" in errors[0]
+
+
+class _Blob:
+    """File content held by a fixture, with a short repr (hypothesis prints its arguments on failure)."""
+
+    def __init__(self, content):
+        self.content = content
+
+    def __repr__(self):
+        return f"<{len(self.content)} bytes>"
+
+
+@pytest.fixture(scope="module")
+def real_bvh(shared_data):
+    return _Blob((shared_data / "mocap_bvh" / "test_mocapbank.bvh").read_text())
+
+
+@FAST
+@given(cut=st.floats(0.0, 1.0))
+def test_truncated_bvh(folder, real_bvh, cut):
+    path = folder / "cut.bvh"
+    path.write_text(real_bvh.content[: int(len(real_bvh.content) * cut)])
+    out = _check(path)
+    if isinstance(out, Take):  # only the whole file, or one cut in trailing whitespace, loads
+        assert out.n_frames == 455
+
+
+BVH_DAMAGE = ["abc", "nan", "inf", "1,5", "", "Wrotation", "Xrotation"]
+
+
+@FAST
+@given(line=st.integers(0, 573), cell=st.integers(0, 40), value=st.sampled_from(BVH_DAMAGE))
+def test_corrupted_bvh_token(folder, real_bvh, line, cell, value):
+    lines = real_bvh.content.splitlines()
+    words = lines[line].split()
+    if words:
+        words[cell % len(words)] = value
+    lines[line] = " ".join(words)
+    path = folder / "bad.bvh"
+    path.write_text("\n".join(lines) + "\n")
+    _check(path)
+
+
+@pytest.fixture(scope="module")
+def mat_bytes(shared_data):
+    return _Blob((shared_data / "mocap_toolbox" / "mcdemo_dance2_walk2.mat").read_bytes())
+
+
+@FAST
+@given(cut=st.integers(0, 600_000), flip=st.one_of(st.none(), st.integers(0, 600_000)))
+def test_damaged_mat(folder, mat_bytes, cut, flip):
+    data = bytearray(mat_bytes.content[: min(cut, len(mat_bytes.content))])
+    if flip is not None and data:
+        data[flip % len(data)] ^= 0xFF
+    path = folder / "bad.mat"
+    path.write_bytes(bytes(data))
+
+    def reader(p):
+        try:
+            return read_take(p, take="walk2")
+        except ParameterError as exc:  # a flipped byte in a name: the recording is not there any more
+            raise FormatError(f"{p}: {exc}") from None
+
+    _check(path, reader)
+
+
+@settings(FAST, max_examples=8)
+@given(
+    kind=st.sampled_from(["bvh-order", "bvh-truncated", "bvh-text", "mat-truncated"]),
+    where=st.floats(0.1, 0.9),
+)
+def test_cli_bvh_and_mat_damage(folder, capsys, real_bvh, mat_bytes, kind, where):
+    if kind.startswith("bvh"):
+        text = real_bvh.content
+        if kind == "bvh-order":
+            text = text.replace(
+                "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Zrotation Yrotation", 1
+            )
+        elif kind == "bvh-truncated":
+            text = text[: int(len(text) * (0.3 + 0.7 * where))]
+            if text.endswith("\n") or len(text.splitlines()) >= 574:
+                text = text[:-5]
+        else:
+            lines = text.splitlines()
+            k = 120 + int(where * 450)
+            lines[k] = lines[k].replace(" ", " x", 1)
+            text = "\n".join(lines)
+        path = folder / "cli.bvh"
+        path.write_text(text)
+        extra = ["--hand", "RightWrist"]
+    else:
+        path = folder / "cli.mat"
+        path.write_bytes(mat_bytes.content[: int(len(mat_bytes.content) * where)])
+        extra = ["--take", "dance2", "--hand", "Finger_R"]
+    out = folder / "cli_bvh.npz"
+    for args in (["info", str(path)], ["preprocess", str(path), "--bpm", "120", *extra, "--out", str(out)]):
+        capsys.readouterr()
+        code = main(args)
+        cap = capsys.readouterr()
+        assert code == 2 and "Traceback" not in cap.err, cap.err
+        errors = [ln for ln in cap.err.splitlines() if ln.strip()]
+        assert len(errors) == 1 and errors[0].startswith("error: ") and str(path) in errors[0]
+        assert not out.exists() and not list(folder.glob(".cli_bvh.npz*"))

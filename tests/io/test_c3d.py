@@ -49,8 +49,8 @@ def test_unit_override(real):
     assert take.unit == "cm" and 1.0 < np.nanmax(np.abs(take.positions)) < 30.0
     with pytest.raises(DataError, match=r"Marker_\d+' is 1.\d+e\+03 m from the origin .* length unit \(m\)"):
         read_c3d(real, unit="m")  # millimetres read as metres: over a kilometre away
-    with pytest.raises(FormatError, match="unknown length unit 'inch'"):
-        read_c3d(real, unit="inch")
+    with pytest.raises(FormatError, match="unknown length unit 'furlong'"):
+        read_c3d(real, unit="furlong")
 
 
 @pytest.mark.parametrize(("size", "frame"), [(3000, 1), (3584 + 864 * 10 + 100, 11)])

@@ -51,7 +51,7 @@ def test_detect_format_by_content(written, tmp_path):
 @pytest.mark.parametrize(
     ("name", "content", "message"),
     [
-        ("x.bvh", b"HIERARCHY\n", r"x.bvh: unrecognised recording format '.bvh'"),
+        ("x.fbx", b"Kaydara FBX Binary\n", r"x.fbx: unrecognised recording format '.fbx'"),
         ("empty.csv", b"", r"empty.csv: the file is empty"),
         ("blank.tsv", b"  \n\n", r"blank.tsv: the file is empty"),
     ],

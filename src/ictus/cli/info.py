@@ -8,16 +8,42 @@ import typer
 
 
 def _gap_lines(take) -> list[str]:
+    import numpy as np
+
+    from ictus.io.body import marker_summary
+
     gaps = take.gaps()
+    stats = marker_summary(take)
     width = max([len("marker"), *(len(n) for n in take.marker_names)])
-    lines = [f"  {'marker':<{width}}  gaps  missing frames  longest gap"]
+    lines = [
+        f"  {'marker':<{width}}  gaps  missing frames  longest gap          "
+        "mean x, y, z (m)      range x, y, z (m)"
+    ]
     for name in take.marker_names:
         runs = gaps[name]
         missing = sum(g.n_frames for g in runs)
         longest = max((g.n_frames for g in runs), default=0)
         longest_txt = f"{longest} frames ({longest / take.sample_rate:.2f} s)" if longest else "-"
         pct = f" ({100 * missing / take.n_frames:.0f}%)" if missing else ""
-        lines.append(f"  {name:<{width}}  {len(runs):>4}  {missing:>8}{pct:<6}  {longest_txt}")
+        mean, span = stats[name]
+        where = (
+            "  ".join(f"{v:6.2f}" for v in mean) + "   " + "  ".join(f"{v:5.2f}" for v in span)
+            if np.isfinite(mean).all()
+            else "never seen"
+        )
+        lines.append(f"  {name:<{width}}  {len(runs):>4}  {missing:>8}{pct:<6}  {longest_txt:<19}  {where}")
+    return lines
+
+
+def _guess_lines(take) -> list[str]:
+    from ictus.io.body import guess_roles
+
+    hands, chest, why = guess_roles(take)
+    lines = []
+    if hands:
+        lines.append(f"hand-like:    {', '.join(hands)} ({why})")
+    if chest:
+        lines.append(f"chest-like:   {', '.join(chest)} (landmark names; the default --chest)")
     return lines
 
 
@@ -27,6 +53,8 @@ _FORMAT_NAMES = {
     "c3d": "C3D",
     "plain_csv": "plain CSV (ictus)",
     "npz": "ictus recording (.npz)",
+    "mocap_toolbox": "MoCap Toolbox .mat",
+    "bvh": "BVH (Biovision Hierarchy; joints by forward kinematics)",
 }
 
 
@@ -37,10 +65,18 @@ def describe_take(take, *, beats=None) -> list[str]:
     lines = [
         f"file:         {take.source}",
         f"format:       {fmt}" + (f" (format version {version})" if version else ""),
+    ]
+    if len(take.metadata.get("takes", [])) > 1:
+        lines.append(
+            f"takes:        {', '.join(take.metadata['takes'])} (this: {take.metadata['take']}; --take NAME)"
+        )
+    lines += [
         f"frames:       {take.n_frames} (first frame {take.first_frame})",
         f"frame rate:   {take.sample_rate:g} Hz",
         f"duration:     {take.duration:.2f} s",
-        f"length unit:  {take.unit}" + ("" if take.unit == "m" else " (converted to m)"),
+        f"length unit:  {take.unit}"
+        + ("" if take.unit == "m" else " (converted to m)")
+        + (f"; {take.metadata['unit_guess']}" if take.metadata.get("unit_guess") else ""),
     ]
     if take.rigid_bodies:
         bodies = "; ".join(f"{b} ({len(m)} markers: {', '.join(m)})" for b, m in take.rigid_bodies.items())
@@ -53,6 +89,10 @@ def describe_take(take, *, beats=None) -> list[str]:
         if up
         else "lab vertical: not declared"
     )
+    if take.format != "npz":
+        from ictus.io.body import body_vertical
+
+        lines.append(f"body check:   {body_vertical(take).note.removeprefix('lab vertical: ')}")
     if beats is not None:
         lines.append(f"beats:        {beats}")
     if take.metadata.get("truncated"):
@@ -62,11 +102,26 @@ def describe_take(take, *, beats=None) -> list[str]:
         f"markers:      {take.n_markers}; {int(missing.sum())} missing marker-frames "
         f"({100 * missing.mean():.1f}%)"
     )
+    lines += _guess_lines(take)
     lines += _gap_lines(take)
     return lines
 
 
-def describe_file(path: Path, *, unit: str | None = None) -> list[str]:
+def _describe_mat(path: Path, *, unit: str | None, take: str | None) -> list[str]:
+    from ictus.io.mocap_toolbox import list_takes, read_mocap_toolbox
+
+    takes = list_takes(path)
+    if take is None and len(takes) > 1:
+        lines = [
+            f"file:         {path}",
+            f"format:       {_FORMAT_NAMES['mocap_toolbox']}, {len(takes)} recordings (pick one with --take NAME)",
+        ]
+        lines += [f"  {t.describe()}" for t in takes]
+        return lines
+    return describe_take(read_mocap_toolbox(path, unit=unit, take=take))
+
+
+def describe_file(path: Path, *, unit: str | None = None, take: str | None = None) -> list[str]:
     """Lines describing any file ``ictus`` reads."""
     from ictus.errors import FormatError
 
@@ -88,6 +143,12 @@ def describe_file(path: Path, *, unit: str | None = None) -> list[str]:
     from ictus.io.readers import detect_format, read_take
 
     fmt = detect_format(path)
+    if fmt == "mocap_toolbox":
+        return _describe_mat(path, unit=unit, take=take)
+    if take is not None:
+        from ictus.errors import ParameterError
+
+        raise ParameterError(f"--take picks one recording of a MoCap Toolbox .mat file; {path} is {fmt}")
     if fmt == "npz":
         from ictus.io.npz import GESTURES_FORMAT, read_npz
 
@@ -122,14 +183,15 @@ def register(app: typer.Typer) -> None:
     @app.command("info")
     def info(
         file: Path = typer.Argument(
-            ..., help="A take (.csv Motive/plain, .tsv, .c3d, .npz) or a gesture .json."
+            ..., help="A take (.csv Motive/plain, .tsv, .c3d, .mat, .bvh, .npz) or a gesture .json."
         ),
-        unit: str = typer.Option(None, "--unit", help="Override the file's length unit (mm, cm, m)."),
+        unit: str = typer.Option(None, "--unit", help="Override the file's length unit (mm, cm, m, inch)."),
+        take: str = typer.Option(None, "--take", help="The recording to describe in a .mat holding several."),
     ) -> None:
         """Print what FILE holds: format, frames, frame rate, duration, unit, rigid bodies, markers and gaps."""
         if unit is not None:  # checked even for files that carry their own unit
             from ictus.io.take import unit_scale
 
             unit_scale(unit, source="--unit")
-        lines = describe_file(file, unit=unit)
+        lines = describe_file(file, unit=unit, take=take)
         typer.echo("\n".join(lines))

@@ -6,14 +6,19 @@ from pathlib import Path
 
 import typer
 
+from ictus.cli._preprocess_options import preprocess_options
+
 
 def register(app: typer.Typer) -> None:
     """Add ``ictus learn`` to ``app``."""
 
     @app.command("learn")
+    @preprocess_options
     def learn_cmd(
         source: Path = typer.Argument(
-            ..., help="Gestures (.npz from `ictus preprocess`) or a recording (.npz, .csv, .tsv, .c3d)."
+            ...,
+            help="Gestures (.npz from `ictus preprocess`) or a take (.npz, .csv, .tsv, .c3d, .mat, .bvh): "
+            "a take is preprocessed first with the same options as `ictus preprocess`.",
         ),
         out: Path = typer.Option(..., "--out", "-o", help="Generalised gesture to write (.json)."),
         report: Path | None = typer.Option(None, "--report", help="Folder for the Figs. 5–9 PNGs."),
@@ -33,10 +38,10 @@ def register(app: typer.Typer) -> None:
             "--retime",
             help="Fit the spline on the cycles' mean timing, not the reference's (ictus addition).",
         ),
+        options: dict | None = None,
     ) -> None:
         """Learn the generalised gesture: DPGMM → Bakis HMM → key points → DTW → periodic spline."""
         from ictus.cli._progress import console, progress_bar
-        from ictus.data import Recording
         from ictus.errors import ParameterError
         from ictus.io.atomic import refuse_overwrite_inputs
 
@@ -52,9 +57,12 @@ def register(app: typer.Typer) -> None:
         check_seed(seed)
         if report is not None and any(report.resolve() == p.resolve() for p in (out, csv) if p is not None):
             raise ParameterError("--report is a folder and must differ from --out and --csv")
+        from ictus.cli import _preprocess_options as shared
+
+        shared.library_options(options)  # every preprocessing option checked before anything is read
         targets = [p for p in (out, csv) if p is not None]
         for target in targets:
-            refuse_overwrite_inputs(target, [source])
+            refuse_overwrite_inputs(target, [source, *shared.input_paths(options)])
         if csv is not None and csv.resolve() == out.resolve():
             raise ParameterError("--out and --csv must be different files")
         if not source.is_file():
@@ -65,24 +73,26 @@ def register(app: typer.Typer) -> None:
         from ictus.io.csv_export import trajectory_to_csv
         from ictus.learn.generaliser import KeypointGeneraliser
 
-        if source.suffix == ".npz":
-            from ictus.io.npz import load_any
-
-            data = load_any(source)
-        else:
-            from ictus.io.readers import read_recording
-
-            data = read_recording(source)
         con = console()
-        if isinstance(data, Recording):
-            from ictus.preprocess import preprocess
+        gestures = None
+        if source.suffix == ".npz":
+            from ictus.io.npz import GESTURES_FORMAT, load_gestures, read_npz
 
-            rate = data.sample_rate
-            gestures = preprocess(data)
-            con.print(f"preprocessed {source} → gestures {gestures.shape}")
-        else:
-            gestures = data
-            rate = float(gestures.metadata.get("preprocess", {}).get("sample_rate", gestures.sample_rate))
+            kind, _ = read_npz(source)
+            if kind == GESTURES_FORMAT:
+                given = shared.changed(options)
+                if given:
+                    raise ParameterError(
+                        f"{source} already holds gestures; {', '.join(given)} appl"
+                        f"{'ies' if len(given) == 1 else 'y'} to a take (preprocess it again instead)"
+                    )
+                gestures = load_gestures(source)
+                rate = float(gestures.metadata.get("preprocess", {}).get("sample_rate", gestures.sample_rate))
+        if gestures is None:
+            result = shared.run(source, options, con)
+            gestures = result.gestures
+            rate = result.recording.sample_rate
+            con.print(f"preprocessed {source} → gestures {gestures.shape}", markup=False, highlight=False)
         est = KeypointGeneraliser(
             max_components=components,
             n_states=states,

@@ -1,6 +1,7 @@
 """Read a recording from any supported file, choosing the reader by content and extension.
 
-ictus NPZ, OptiTrack Motive CSV, Qualisys TSV, C3D and ictus's plain CSV (``docs/mocap-formats.md``): a
+ictus NPZ, OptiTrack Motive CSV, Qualisys TSV, C3D, MoCap Toolbox ``.mat``, BVH and ictus's plain CSV
+(``docs/mocap-formats.md``): a
 motion-capture file becomes a :class:`~ictus.io.take.Take`, then a :class:`~ictus.data.Recording` once the
 hand and chest markers and the metronome beats are known.
 """
@@ -21,17 +22,25 @@ from ictus.io.take import Take
 
 logger = logging.getLogger(__name__)
 
-FORMATS = ("npz", "motive", "qualisys", "c3d", "plain_csv")
+FORMATS = ("npz", "motive", "qualisys", "c3d", "mocap_toolbox", "bvh", "plain_csv")
 #: a hand that moves less than this (metres) over a whole take is not conducting: wrong unit or markers
 MIN_HAND_EXTENT_M = 0.002
-_EXTENSIONS = {".npz": "npz", ".tsv": "qualisys", ".c3d": "c3d", ".csv": "plain_csv", ".txt": "plain_csv"}
+_EXTENSIONS = {
+    ".npz": "npz",
+    ".tsv": "qualisys",
+    ".c3d": "c3d",
+    ".mat": "mocap_toolbox",
+    ".bvh": "bvh",
+    ".csv": "plain_csv",
+    ".txt": "plain_csv",
+}
 
 
 def detect_format(path: str | os.PathLike) -> str:
-    """The format of ``path``: ``npz``, ``motive``, ``qualisys``, ``c3d`` or ``plain_csv``.
+    """The format of ``path``: one of :data:`FORMATS`.
 
-    The content decides first (zip archive, ``Format Version`` row, Qualisys header keys, the C3D header
-    byte 0x50), then the extension.
+    The content decides first (zip archive, ``Format Version`` row, Qualisys header keys, a ``MATLAB`` text
+    header, a ``HIERARCHY`` line, the C3D header byte 0x50), then the extension.
 
     Raises
     ------
@@ -53,13 +62,17 @@ def detect_format(path: str | os.PathLike) -> str:
         return "motive"
     if text.startswith((b"NO_OF_FRAMES", b"NO_OF_CAMERAS", b"NO_OF_MARKERS", b"FREQUENCY")):
         return "qualisys"
+    if text.startswith(b"MATLAB"):
+        return "mocap_toolbox"
+    if text.lstrip().startswith(b"HIERARCHY"):
+        return "bvh"
     if suffix == ".c3d" or (len(head) >= 2 and head[1] == 0x50 and b"\x00" in head[:16]):
         return "c3d"
     if suffix in _EXTENSIONS:
         return _EXTENSIONS[suffix]
     raise FormatError(
         f"{path}: unrecognised recording format {suffix or '(no extension)'!r}; expected .npz, a Motive .csv, "
-        "a Qualisys .tsv, .c3d or a plain .csv"
+        "a Qualisys .tsv, .c3d, a MoCap Toolbox .mat, .bvh or a plain .csv"
     )
 
 
@@ -84,7 +97,13 @@ def take_from_recording(recording: Recording, *, source: str = "recording") -> T
     )
 
 
-def read_take(path: str | os.PathLike, *, unit: str | None = None, format: str | None = None) -> Take:
+def read_take(
+    path: str | os.PathLike,
+    *,
+    unit: str | None = None,
+    format: str | None = None,
+    take: str | None = None,
+) -> Take:
     """Read the markers of any supported motion-capture file (or an ictus recording ``.npz``).
 
     Parameters
@@ -92,9 +111,11 @@ def read_take(path: str | os.PathLike, *, unit: str | None = None, format: str |
     path : path
         The file.
     unit : str, optional
-        Override the length unit the file states (``mm``, ``cm``, ``m``); not for ``.npz``.
+        Override the length unit the file states (``mm``, ``cm``, ``m``, ``inch``); not for ``.npz``.
     format : str, optional
         Force a reader (one of :data:`FORMATS`) instead of detecting it.
+    take : str, optional
+        The recording to read from a file that holds several (a MoCap Toolbox ``.mat``); refused for others.
 
     Returns
     -------
@@ -109,6 +130,14 @@ def read_take(path: str | os.PathLike, *, unit: str | None = None, format: str |
         Values that cannot be real positions (farther than 1 km from the origin: wrong values or unit).
     """
     fmt = format or detect_format(path)
+    if take is not None and fmt != "mocap_toolbox":
+        raise ParameterError(
+            f"--take {take} picks one recording of a MoCap Toolbox .mat file; {path} is {fmt} and holds one take"
+        )
+    if fmt == "mocap_toolbox":
+        from ictus.io.mocap_toolbox import read_mocap_toolbox
+
+        return read_mocap_toolbox(path, unit=unit, take=take)
     if fmt == "npz":
         if unit is not None:
             raise ParameterError("an ictus .npz recording is always in metres; drop the unit override")
@@ -119,6 +148,8 @@ def read_take(path: str | os.PathLike, *, unit: str | None = None, format: str |
         from ictus.io.qualisys import read_qualisys as reader
     elif fmt == "c3d":
         from ictus.io.c3d import read_c3d as reader
+    elif fmt == "bvh":
+        from ictus.io.bvh import read_bvh as reader
     elif fmt == "plain_csv":
         from ictus.io.plain_csv import read_plain_csv as reader
     else:
@@ -127,12 +158,19 @@ def read_take(path: str | os.PathLike, *, unit: str | None = None, format: str |
 
 
 def write_take(take: Take, path: str | os.PathLike, *, format: str | None = None) -> Path:
-    """Write ``take`` as ``format`` (default from the extension: .c3d, .tsv, .csv = Motive, .npz is refused).
+    """Write ``take`` as ``format`` (default from the extension: .c3d, .tsv, .mat, .csv = Motive; .npz is refused).
 
-    ``plain_csv`` must be asked for explicitly, as both it and Motive use ``.csv``.
+    ``plain_csv`` must be asked for explicitly, as both it and Motive use ``.csv``. BVH needs a skeleton, which
+    a take of marker positions does not have (``ictus.io.bvh.write_bvh`` writes a parsed BVH).
     """
     path = Path(path)
-    fmt = format or {".c3d": "c3d", ".tsv": "qualisys", ".csv": "motive"}.get(path.suffix.lower())
+    fmt = format or {".c3d": "c3d", ".tsv": "qualisys", ".csv": "motive", ".mat": "mocap_toolbox"}.get(
+        path.suffix.lower()
+    )
+    if fmt == "mocap_toolbox":
+        from ictus.io.mocap_toolbox import write_mocap_toolbox
+
+        return write_mocap_toolbox(take, path)
     if fmt == "motive":
         from ictus.io.motive import write_motive
 
@@ -150,7 +188,8 @@ def write_take(take: Take, path: str | os.PathLike, *, format: str | None = None
 
         return write_plain_csv(take, path)
     raise ParameterError(
-        f"cannot write a take as {fmt or path.suffix!r}; use .csv (Motive), .tsv (Qualisys), .c3d or format='plain_csv'"
+        f"cannot write a take as {fmt or path.suffix!r}; use .csv (Motive), .tsv (Qualisys), .c3d, .mat "
+        "(MoCap Toolbox) or format='plain_csv'"
     )
 
 

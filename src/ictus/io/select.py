@@ -107,10 +107,31 @@ def _resolve(take: Take, names: str | Sequence[str], role: str) -> tuple[tuple[s
     return tuple(chosen), ", ".join(parts)
 
 
+def auto_chest(take: Take, exclude: Sequence[str] = ()) -> tuple[str, ...] | None:
+    """Chest markers from common landmark names: a left and a right shoulder plus the front-of-torso markers
+    (sternum, clavicle, xiphoid, chest …), or, with none of those, the back ones (C7, T8, T10, spine).
+
+    The left shoulder comes first and the right second (the coronal frame's lateral axis). None when the names
+    do not give one left and one right shoulder and at least one torso marker.
+    """
+    from ictus.io.body import BACK, FRONT, SHOULDER, side
+
+    names = [n for n in take.marker_names if n not in exclude]
+    shoulders = [n for n in names if SHOULDER.search(n.split(":")[-1])]
+    left = [n for n in shoulders if side(n) == "left"]
+    right = [n for n in shoulders if side(n) == "right"]
+    front = [n for n in names if FRONT.search(n.split(":")[-1]) and n not in shoulders]
+    back = [n for n in names if BACK.search(n.split(":")[-1]) and n not in shoulders and n not in front]
+    torso = front or back
+    if len(left) != 1 or len(right) != 1 or not torso:
+        return None
+    return (left[0], right[0], *torso)
+
+
 def _auto(take: Take, pattern: re.Pattern, role: str, flag: str) -> tuple[tuple[str, ...], str]:
     groups = marker_groups(take)
     candidates = [g for g in groups if pattern.search(g)]
-    if len(candidates) == 1:
+    if len(candidates) == 1 and (role != "chest" or len(groups[candidates[0]]) >= 3):
         return groups[candidates[0]], f"auto: {candidates[0]}"
     if candidates:
         why = f"several names look like the {role}: {', '.join(candidates)}"
@@ -137,7 +158,8 @@ def select_markers(
     hand, chest : str or list of str, optional
         Rigid-body, marker-group or marker names (a comma-separated string or a list); several names are
         joined. ``None`` finds the one group named like a hand (hand, wand, baton …) or a chest (chest,
-        torso, sternum …).
+        torso, sternum …) with at least 3 markers; failing that, a chest is assembled from landmark names
+        (:func:`auto_chest`: left and right shoulder + sternum/clavicle/xiphoid, or C7/T8/T10/spine).
 
     Returns
     -------
@@ -163,11 +185,15 @@ def select_markers(
     hand_names, hand_from = (
         _resolve(take, hand, "hand") if hand is not None else _auto(take, HAND_PATTERN, "hand", "--hand")
     )
-    chest_names, chest_from = (
-        _resolve(take, chest, "chest")
-        if chest is not None
-        else _auto(take, CHEST_PATTERN, "chest", "--chest")
-    )
+    landmarks = auto_chest(take, exclude=hand_names) if chest is None else None
+    groups = marker_groups(take)
+    named = [g for g in groups if CHEST_PATTERN.search(g) and len(groups[g]) >= 3]
+    if chest is not None:
+        chest_names, chest_from = _resolve(take, chest, "chest")
+    elif landmarks is not None and len(named) != 1:
+        chest_names, chest_from = landmarks, f"auto from landmark names: {', '.join(landmarks)}"
+    else:
+        chest_names, chest_from = _auto(take, CHEST_PATTERN, "chest", "--chest")
     if len(chest_names) < 3:
         raise DataError(
             f"the chest ({chest_from}) has {len(chest_names)} marker(s) in {take.source}; it needs at least 3 "

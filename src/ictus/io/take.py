@@ -30,6 +30,9 @@ LENGTH_UNITS: dict[str, float] = {
     "millimeters": 0.001,
     "millimetre": 0.001,
     "millimetres": 0.001,
+    "in": 0.0254,
+    "inch": 0.0254,
+    "inches": 0.0254,
 }
 
 #: a position farther than this from the lab origin (after unit conversion) is not a real marker
@@ -46,13 +49,13 @@ def unit_scale(unit: str, *, source: str = "file") -> float:
     """
     key = str(unit).strip().lower()
     if key not in LENGTH_UNITS:
-        raise FormatError(f"{source}: unknown length unit {unit!r}; expected one of mm, cm, m")
+        raise FormatError(f"{source}: unknown length unit {unit!r}; expected one of mm, cm, m, inch")
     return LENGTH_UNITS[key]
 
 
 def canonical_unit(unit: str, *, source: str = "file") -> str:
-    """The short name (``mm``, ``cm`` or ``m``) of a length unit."""
-    return {1.0: "m", 0.01: "cm", 0.001: "mm"}[unit_scale(unit, source=source)]
+    """The short name (``mm``, ``cm``, ``m`` or ``inch``) of a length unit."""
+    return {1.0: "m", 0.01: "cm", 0.001: "mm", 0.0254: "inch"}[unit_scale(unit, source=source)]
 
 
 _UP_AXES = ("x", "y", "z")

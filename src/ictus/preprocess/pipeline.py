@@ -17,12 +17,13 @@ from scipy.ndimage import binary_dilation
 from ictus._validate import positive_float, positive_int
 from ictus.data import CHANNELS_2D, CHANNELS_3D, Gestures, Recording
 from ictus.errors import DataError, ParameterError, QualityWarning
-from ictus.preprocess.derivative import derivative, window_length
-from ictus.preprocess.gaps import fill_gaps
+from ictus.preprocess.derivative import window_length
+from ictus.preprocess.frame import DETECT_UP_ALIGNMENT, MIN_UP_ALIGNMENT, project_hand, resolve_up
 from ictus.preprocess.normalise import method_name
 from ictus.preprocess.normalise import normalise as apply_normalisation
-from ictus.preprocess.plane import coronal_frame, hand_centre, project, up_vector
 from ictus.preprocess.segment import bar_lines, segment
+
+__all__ = ["DETECT_UP_ALIGNMENT", "MIN_UP_ALIGNMENT", "Cycles", "extract_cycles", "preprocess", "resolve_up"]
 
 logger = logging.getLogger(__name__)
 
@@ -49,6 +50,8 @@ class Cycles:
         The continuous projected positions and velocities (long gaps linearly bridged).
     lab_up : dict
         How the lab's vertical was chosen (:func:`resolve_up`): ``used``, ``source``, ``alignment``.
+    frame : dict
+        How the chest frame was built (:func:`ictus.preprocess.frame.chest_frame`): ``method``, ``note``.
     """
 
     data: np.ndarray
@@ -59,122 +62,7 @@ class Cycles:
     excluded: dict[int, str]
     signal: np.ndarray
     lab_up: dict = field(default_factory=dict)
-
-
-#: |cos| between the chest's in-plane vertical and a declared lab vertical below which the declaration is
-#: not believed (the chest would be tilted by more than 60°)
-MIN_UP_ALIGNMENT = 0.5
-#: |cos| a lab axis needs with the chest's vertical to be taken as the vertical when none is declared (37°)
-DETECT_UP_ALIGNMENT = 0.8
-
-
-def _median_direction(vectors: np.ndarray) -> np.ndarray | None:
-    ok = np.isfinite(vectors).all(axis=1)
-    if not ok.any():
-        return None
-    m = np.median(vectors[ok], axis=0)
-    norm = np.linalg.norm(m)
-    return m / norm if norm > 0 else None
-
-
-def _up_name(vec: np.ndarray) -> str:
-    k = int(np.argmax(np.abs(vec)))
-    if np.count_nonzero(vec) == 1:
-        return ("-" if vec[k] < 0 else "") + "xyz"[k]
-    return "[" + ", ".join(f"{v:.3g}" for v in vec) + "]"
-
-
-def resolve_up(
-    up: str | np.ndarray | None, metadata: dict, vertical: np.ndarray
-) -> tuple[np.ndarray | None, dict]:
-    """Choose the lab's vertical used to orient the coronal frame (so that y points up).
-
-    Parameters
-    ----------
-    up : "auto", str, array (3,) or None
-        ``"auto"``: ``metadata["lab_up"]`` (which the readers and the simulator write) if the chest's vertical
-        agrees with it (``|cos| >= MIN_UP_ALIGNMENT``); otherwise — no declaration, or a wrong one (e.g. a
-        Motive export in the Z-up "measurement" convention) — the lab axis closest to the chest's vertical,
-        taken positive (every motion-capture convention has its up axis positive), if ``|cos| >=
-        DETECT_UP_ALIGNMENT``; else None. A given axis or vector is used as it is (a
-        :class:`~ictus.errors.QualityWarning` if the chest disagrees). None: trust the chest marker order.
-    metadata : dict
-        The recording's metadata.
-    vertical : array, shape (n_frames, 3)
-        The chest frame's vertical axis per frame (lab coordinates), sign from the marker order.
-
-    Returns
-    -------
-    (array (3,) or None, dict)
-        The unit up vector (or None) and ``{"used", "source", "alignment"}`` for the provenance
-        (``alignment`` = |cos| of the median chest vertical with it).
-    """
-    direction = _median_direction(vertical)
-
-    def alignment(vec: np.ndarray) -> float:
-        return float(abs(direction @ vec)) if direction is not None else float("nan")
-
-    if up is None:
-        return None, {"used": None, "source": "none: chest marker order (0 left, 1 right)", "alignment": None}
-    if not (isinstance(up, str) and up.strip().lower() == "auto"):
-        vec = up_vector(up)
-        a = alignment(vec)
-        if a < MIN_UP_ALIGNMENT:
-            warnings.warn(
-                f"the chest's vertical is {np.degrees(np.arccos(min(a, 1.0))):.0f}° from the given up axis "
-                f"{_up_name(vec)}; check --up (x, y, z, -y …) or use --up auto",
-                QualityWarning,
-                stacklevel=4,
-            )
-        return vec, {"used": _up_name(vec), "source": "given", "alignment": a}
-    declared = metadata.get("lab_up")
-    why = str(metadata.get("lab_up_source", "recording metadata"))
-    doubted = None
-    if declared is not None:
-        try:
-            vec = up_vector(declared)
-        except ParameterError:
-            logger.warning("recording metadata lab_up=%r is not an axis; ignored", declared)
-        else:
-            a = alignment(vec)
-            if not a < MIN_UP_ALIGNMENT:  # NaN (no valid frame) keeps the declaration
-                return vec, {"used": _up_name(vec), "source": f"metadata: {why}", "alignment": a}
-            doubted = (
-                f"the recording says the lab's up axis is {declared} ({why}) but the chest's vertical is "
-                f"{np.degrees(np.arccos(min(a, 1.0))):.0f}° from it"
-            )
-    vec, info = (
-        None,
-        {"used": None, "source": "none: chest marker order (0 left, 1 right)", "alignment": None},
-    )
-    if direction is not None:
-        k = int(np.argmax(np.abs(direction)))
-        if abs(direction[k]) >= DETECT_UP_ALIGNMENT:
-            vec = np.zeros(3)
-            vec[k] = 1.0
-            info = {
-                "used": "xyz"[k],
-                "source": "detected: the lab axis closest to the chest's vertical, taken positive",
-                "alignment": float(abs(direction[k])),
-            }
-    if doubted is not None:
-        instead = f"using +{info['used']} instead" if vec is not None else "trusting the chest marker order"
-        warnings.warn(f"{doubted}; {instead} (override with --up)", QualityWarning, stacklevel=4)
-        info["doubted"] = str(declared)
-    return vec, info
-
-
-def _bridge(x: np.ndarray) -> np.ndarray:
-    """Linearly bridge any remaining NaN runs (long gaps) so filters can run; the caller masks them."""
-    out = x.copy()
-    idx = np.arange(x.shape[0])
-    for col in range(x.shape[1]):
-        bad = np.isnan(out[:, col])
-        if bad.all():
-            out[:, col] = 0.0
-        elif bad.any():
-            out[bad, col] = np.interp(idx[bad], idx[~bad], out[~bad, col])
-    return out
+    frame: dict = field(default_factory=dict)
 
 
 def extract_cycles(
@@ -207,29 +95,18 @@ def extract_cycles(
     n_win = window_length(window, fs)
     max_gap = float(max_gap)
 
-    # 1. gaps: the hand centre (NaN if any hand marker is missing) and every chest marker
-    centre, centre_gap = fill_gaps(hand_centre(recording.hand), sample_rate=fs, max_gap=max_gap)
-    chest, chest_gap = fill_gaps(recording.chest, sample_rate=fs, max_gap=max_gap)
-    unfilled = centre_gap | chest_gap
-
-    # 2. coronal plane and projection
-    origin, axes = coronal_frame(chest, hand=centre, up=None)
-    up_vec, up_info = resolve_up(up, recording.metadata, axes[:, 1])
-    if up_vec is not None:
-        along = axes[:, 1] @ up_vec
-        if np.isfinite(along).any() and np.nanmedian(along) < 0:
-            axes[:, :2] = -axes[:, :2]  # a half turn in the plane: the chest markers were right → left
-            up_info["flipped"] = True
-        else:
-            up_info["flipped"] = False
-    pos = project(centre, origin, axes)
-    if not three_d:
-        pos = pos[:, :2]
-    pos = _bridge(pos)
-
-    # 3. velocity
-    vel = derivative(pos, sample_rate=fs, window=window)
-    signal = np.concatenate([pos, vel], axis=1)
+    # 1.-3. gaps (hand centre and every chest marker), the chest frame, projection and velocity
+    projection = project_hand(
+        recording.hand,
+        recording.chest,
+        sample_rate=fs,
+        metadata=recording.metadata,
+        up=up,
+        three_d=three_d,
+        window=window,
+        max_gap=max_gap,
+    )
+    signal, unfilled, up_info = projection.signal, projection.unfilled, projection.lab_up
     bad_frames = (
         binary_dilation(unfilled, structure=np.ones(n_win, dtype=bool)) if unfilled.any() else unfilled
     )
@@ -274,7 +151,54 @@ def extract_cycles(
         excluded=dict(sorted(excluded.items())),
         signal=signal,
         lab_up=up_info,
+        frame=projection.frame,
     )
+
+
+def _consistency(cyc: Cycles, data: np.ndarray, recording: Recording) -> dict:
+    """The consistency score of the cycles; ``warning`` when it is low or another period is clearly better."""
+    from ictus.preprocess.consistency import (
+        CLEARLY_BETTER,
+        LOW_CONSISTENCY,
+        explained_variance,
+        position_score,
+    )
+
+    scores = explained_variance(data)
+    pos = position_score(scores, cyc.channels)
+    out: dict = {
+        "method": "share of variance explained by the mean cycle, adjusted for the number of cycles",
+        "per_channel": {c: float(v) for c, v in zip(cyc.channels, scores, strict=True)},
+        "positions": pos,
+    }
+    bpm = 60.0 * recording.meter / cyc.bar_duration  # [beats/bar] * [60 s/min] / [s/bar]
+    summary = f"consistency: the mean cycle explains {100 * pos:.0f} % of the position variance"
+    better = None
+    try:
+        from ictus.preprocess.period import estimate_period
+
+        est = estimate_period(cyc.signal, sample_rate=recording.sample_rate, meter=recording.meter)
+    except (DataError, ParameterError):
+        est = None
+    if est is not None:
+        out["best_period"] = {"bar_period": est.bar_period, "bpm": est.bpm, "positions": est.consistency}
+        if est.consistency >= pos + CLEARLY_BETTER and est.consistency >= 1.5 * max(pos, 0.0):
+            better = (
+                f"the motion repeats best every {est.bar_period:.2f} s ({est.bpm:.0f} BPM at {recording.meter} "
+                f"beats per bar), explaining {100 * est.consistency:.0f} %; these bars ({bpm:.0f} BPM) explain "
+                f"{100 * pos:.0f} %: check --bpm/--beats (or try --bpm auto)"
+            )
+    out["summary"] = summary
+    if better:
+        out["warning"] = better
+    elif np.isfinite(pos) and pos < LOW_CONSISTENCY:
+        out["warning"] = (
+            f"the bars hardly repeat: the mean cycle explains only {100 * pos:.0f} % of the position variance "
+            "(wrong beats, or a movement that is not periodic with the bar)"
+        )
+    if "warning" in out:  # the library logs it; preprocess_take and the command line warn
+        logger.info(out["warning"])
+    return out
 
 
 def preprocess(
@@ -349,6 +273,7 @@ def preprocess(
     if progress is not None:
         progress("preprocess", 1, 2)
     data = apply_normalisation(cyc.data, method)
+    consistency = _consistency(cyc, data, recording)
     meta = dict(recording.metadata)
     meta["preprocess"] = {
         "n_samples": int(n_samples),
@@ -362,8 +287,10 @@ def preprocess(
         "sample_rate": recording.sample_rate,
         "n_bars": int(recording.n_bars),
         "lab_up": cyc.lab_up,
+        "chest_frame": cyc.frame,
         "excluded_bars": {str(b): r for b, r in cyc.excluded.items()},
         "cycle_means": cyc.data.mean(axis=1).tolist(),
+        "consistency": consistency,
     }
     if progress is not None:
         progress("preprocess", 2, 2)
