@@ -139,6 +139,8 @@ def estimate_period(
     first_beat: float | None = None,
     channels: tuple[int, ...] | None = None,
     n_samples: int = 100,
+    drop_first: int = 0,
+    drop_last: int = 0,
 ) -> PeriodEstimate:
     """Estimate the beat period, beats per bar and downbeat of a repeated hand movement.
 
@@ -148,7 +150,7 @@ def estimate_period(
     2. **Bar.** ``meter`` if given; else the smallest of 2, 3, 4 beats at which the autocorrelation of position and
        velocity is within :data:`BAR_MARGIN` of the best of them.
     3. **Refinement.** The bar period maximising the consistency score of the position channels of ``channels``
-       within ±8 % of ``beats_per_bar × beat``.
+       within ±8 % of the autocorrelation peak of position and velocity near ``beats_per_bar × beat``.
     4. **Downbeat.** ``first_beat`` if given, else the first :data:`LANDMARK` (minimum of the vertical position of
        the mean cycle).
 
@@ -168,6 +170,8 @@ def estimate_period(
         2-D gestures from a 3-D signal. The first half are positions.
     n_samples : int
         Samples per cycle in the scoring.
+    drop_first, drop_last : int
+        Bars left out of the scoring at the start and the end (as preprocessing will drop them).
 
     Returns
     -------
@@ -240,16 +244,40 @@ def estimate_period(
             f"{m} beats per bar (estimated): the path repeats after {listed}; the fewest beats within "
             f"{BAR_MARGIN:g} of the best"
         )
-    # refine the bar period by the consistency score
+    # refine the bar period by the consistency score of the bars preprocessing will cut: from the downbeat,
+    # without the first and last bar
     cols = list(channels) if channels is not None else list(range(x.shape[1]))
     scored = x[:, cols]
     n_pos = max(len(cols) // 2, 1)
+    from ictus.preprocess.consistency import cycles_at
+
+    if first_beat is not None:
+        first_given = float(first_beat)
+        if not np.isfinite(first_given) or first_given < 0 or first_given > duration:
+            raise ParameterError(
+                f"--first-beat must be a time within the take (0..{duration:.2f} s), got {first_beat}"
+            )
+
+    def downbeat(period: float) -> float:
+        if first_beat is not None:
+            return first_given
+        cyc = cycles_at(pos[:, 1:2], fs, period, n_samples=200)
+        return int(np.argmin(cyc.mean(axis=0)[:, 0])) / 200 * period
 
     def score(period: float) -> float:
-        s = score_period(scored, fs, period, n_samples=n_samples)[:n_pos]
+        s = score_period(
+            scored,
+            fs,
+            period,
+            start=downbeat(period),
+            n_samples=n_samples,
+            drop_first=drop_first,
+            drop_last=drop_last,
+        )[:n_pos]
         return float(np.nanmean(s)) if np.isfinite(s).any() else -np.inf
 
-    guess = m * beat
+    lag, r_lag = _best_near(pattern, m * beat * fs)
+    guess = lag / fs if np.isfinite(r_lag) else m * beat  # the path's own repetition near m beats
     lo, hi_p = guess * (1 - REFINE), min(guess * (1 + REFINE), (n - 1) / fs / 3)
     if hi_p <= lo:
         hi_p = guess
@@ -263,24 +291,17 @@ def estimate_period(
         res = minimize_scalar(lambda p: -score(p), bounds=(a, b), method="bounded", options={"xatol": 1e-4})
         if -res.fun > best:
             bar, best = float(res.x), float(-res.fun)
+    if not np.isfinite(best):
+        raise DataError(f"the take lasts {duration:.2f} s: too short for three whole bars of {guess:.2f} s")
     bar_text += (
-        f"; bar period refined to {bar:.3f} s (consistency {best:.2f}, from {m} x {beat:.3f} = {guess:.3f} s)"
+        f"; bar period refined to {bar:.3f} s (consistency {best:.2f}; the path repeats after {guess:.3f} s, "
+        f"{m} x the beat is {m * beat:.3f} s)"
     )
-    # downbeat
+    first = float(downbeat(bar))
     if first_beat is not None:
-        first = float(first_beat)
-        if not np.isfinite(first) or first < 0 or first > duration:
-            raise ParameterError(
-                f"--first-beat must be a time within the take (0..{duration:.2f} s), got {first_beat}"
-            )
         down_text = f"given with --first-beat: {first:.3f} s"
     else:
-        from ictus.preprocess.consistency import cycles_at
-
-        cyc = cycles_at(pos[:, 1:2], fs, bar, n_samples=200)
-        phase = int(np.argmin(cyc.mean(axis=0)[:, 0])) / 200 * bar
-        first = float(phase)
-        down_text = f"at {LANDMARK}, {phase:.3f} s into each bar: first at {first:.3f} s"
+        down_text = f"at {LANDMARK}, {first:.3f} s into each bar: first at {first:.3f} s"
     confidence = float(np.clip(_best_near(pattern, bar * fs, 0.02)[1], 0.0, 1.0))
     evidence = {
         "beat_candidates": [(round(lag, 4), round(r, 4)) for lag, r in peaks],

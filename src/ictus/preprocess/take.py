@@ -233,6 +233,8 @@ def preprocess_take(
                 first_beat=first_beat,
                 channels=None if three_d else (0, 1, 3, 4),
                 n_samples=n_samples,
+                drop_first=drop_first,
+                drop_last=drop_last,
             )
             notes.extend(period.notes())
             bpm, first_beat, meter_n = period.bpm, period.first_downbeat, period.beats_per_bar
