@@ -174,6 +174,10 @@ def run(path: Path, options: dict, con):
     from ictus.preprocess.take import preprocess_take
 
     kwargs = library_options(options)
+    if kwargs["beats"] is not None:
+        from ictus.music.metronome import beats_from_audio
+
+        kwargs["beat_detector"] = beats_from_audio
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", QualityWarning)
         result = preprocess_take(path, **kwargs)

@@ -8,6 +8,7 @@ feet, and a standing body is taller than it is wide. :func:`body_vertical` weigh
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -290,6 +291,25 @@ def up_vector_of(name: str) -> np.ndarray:
     return _axis_vector(name)
 
 
+def auto_chest(take: Take, exclude: Sequence[str] = ()) -> tuple[str, ...] | None:
+    """Chest markers from common landmark names: a left and a right shoulder plus the front-of-torso markers
+    (sternum, clavicle, xiphoid, chest …), or, with none of those, the back ones (C7, T8, T10, spine).
+
+    The left shoulder comes first and the right second (the coronal frame's lateral axis). None when the names
+    do not give one left and one right shoulder and at least one torso marker.
+    """
+    names = [n for n in take.marker_names if n not in exclude]
+    shoulders = [n for n in names if SHOULDER.search(n.split(":")[-1])]
+    left = [n for n in shoulders if side(n) == "left"]
+    right = [n for n in shoulders if side(n) == "right"]
+    front = [n for n in names if FRONT.search(n.split(":")[-1]) and n not in shoulders]
+    back = [n for n in names if BACK.search(n.split(":")[-1]) and n not in shoulders and n not in front]
+    torso = front or back
+    if len(left) != 1 or len(right) != 1 or not torso:
+        return None
+    return (left[0], right[0], *torso)
+
+
 def marker_summary(take: Take) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per marker: its mean position and its range (max − min) on each lab axis over the take, metres.
 
@@ -328,7 +348,7 @@ def guess_roles(take: Take, *, n_hands: int = 3) -> tuple[list[str], tuple[str, 
 
     Hand-like: the largest periodic motion relative to the centroid of all markers — RMS distance from
     its own mean × the best autocorrelation peak at 0.3–4 s (markers seen in under half the frames are skipped).
-    Chest-like: :func:`ictus.io.select.auto_chest` from landmark names.
+    Chest-like: :func:`auto_chest` from landmark names.
 
     Returns
     -------
@@ -336,8 +356,6 @@ def guess_roles(take: Take, *, n_hands: int = 3) -> tuple[list[str], tuple[str, 
         Up to ``n_hands`` hand-like markers (most hand-like first), the chest markers (maybe empty) and how the
         hands were scored.
     """
-    from ictus.io.select import auto_chest
-
     chest = auto_chest(take) or ()
     pos = take.positions
     seen = ~np.isnan(pos[..., 0])

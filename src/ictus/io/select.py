@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ictus.errors import DataError, ParameterError
+from ictus.io.body import auto_chest
 from ictus.io.take import Take
 
 HAND_PATTERN = re.compile(r"hand|wand|baton|wrist|finger", re.IGNORECASE)
@@ -107,27 +108,6 @@ def _resolve(take: Take, names: str | Sequence[str], role: str) -> tuple[tuple[s
     return tuple(chosen), ", ".join(parts)
 
 
-def auto_chest(take: Take, exclude: Sequence[str] = ()) -> tuple[str, ...] | None:
-    """Chest markers from common landmark names: a left and a right shoulder plus the front-of-torso markers
-    (sternum, clavicle, xiphoid, chest …), or, with none of those, the back ones (C7, T8, T10, spine).
-
-    The left shoulder comes first and the right second (the coronal frame's lateral axis). None when the names
-    do not give one left and one right shoulder and at least one torso marker.
-    """
-    from ictus.io.body import BACK, FRONT, SHOULDER, side
-
-    names = [n for n in take.marker_names if n not in exclude]
-    shoulders = [n for n in names if SHOULDER.search(n.split(":")[-1])]
-    left = [n for n in shoulders if side(n) == "left"]
-    right = [n for n in shoulders if side(n) == "right"]
-    front = [n for n in names if FRONT.search(n.split(":")[-1]) and n not in shoulders]
-    back = [n for n in names if BACK.search(n.split(":")[-1]) and n not in shoulders and n not in front]
-    torso = front or back
-    if len(left) != 1 or len(right) != 1 or not torso:
-        return None
-    return (left[0], right[0], *torso)
-
-
 def _auto(take: Take, pattern: re.Pattern, role: str, flag: str) -> tuple[tuple[str, ...], str]:
     groups = marker_groups(take)
     candidates = [g for g in groups if pattern.search(g)]
@@ -151,36 +131,37 @@ def select_markers(
 ) -> MarkerSelection:
     """Pick the hand and chest markers of ``take``.
 
-    Parameters
-    ----------
-    take : Take
-        The capture.
-    hand, chest : str or list of str, optional
-        Rigid-body, marker-group or marker names (a comma-separated string or a list); several names are
-        joined. ``None`` finds the one group named like a hand (hand, wand, baton …) or a chest (chest,
-        torso, sternum …) with at least 3 markers; failing that, a chest is assembled from landmark names
-        (:func:`auto_chest`: left and right shoulder + sternum/clavicle/xiphoid, or C7/T8/T10/spine).
+        Parameters
+        ----------
+        take : Take
+            The capture.
+        hand, chest : str or list of str, optional
+            Rigid-body, marker-group or marker names (a comma-separated string or a list); several names are
+            joined. ``None`` finds the one group named like a hand (hand, wand, baton …) or a chest (chest,
+            torso, sternum …) with at least 3 markers; failing that, a chest is assembled from landmark names
+            (:func:`ictus.io.body.auto_chest`: left and right shoulder + sternum/clavicle/xiphoid, or C7/T8/T10/spine).
 
-    Returns
-    -------
-    MarkerSelection
-        Marker names of the hand (at least 1) and of the chest (at least 3, they define the coronal plane).
+        Returns
+        -------
+        MarkerSelection
+            Marker names of the hand (at least 1) and of the chest (at least 3, they define the coronal plane).
 
-    Raises
-    ------
-    ParameterError
-        An unknown name, or no/several candidates for auto-detection: the message lists the names available.
-    DataError
-        Fewer than 3 chest markers, or the hand and chest share markers.
+        Raises
+        ------
+        ParameterError
+            An unknown name, or no/several candidates for auto-detection: the message lists the names available.
+        DataError
+            Fewer than 3 chest markers, or the hand and chest share markers.
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from ictus.io.take import Take
-    >>> names = ("Hand:M1", "Chest:M1", "Chest:M2", "Chest:M3")
-    >>> take = Take(marker_names=names, positions=np.zeros((2, 4, 3)), sample_rate=100.0)
-    >>> select_markers(take).chest
-    ('Chest:M1', 'Chest:M2', 'Chest:M3')
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from ictus.io.body import auto_chest
+    from ictus.io.take import Take
+        >>> names = ("Hand:M1", "Chest:M1", "Chest:M2", "Chest:M3")
+        >>> take = Take(marker_names=names, positions=np.zeros((2, 4, 3)), sample_rate=100.0)
+        >>> select_markers(take).chest
+        ('Chest:M1', 'Chest:M2', 'Chest:M3')
     """
     hand_names, hand_from = (
         _resolve(take, hand, "hand") if hand is not None else _auto(take, HAND_PATTERN, "hand", "--hand")

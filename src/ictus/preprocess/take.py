@@ -123,6 +123,7 @@ def preprocess_take(
     max_gap: float = 0.2,
     outliers: str = "flag",
     outlier_threshold: float = 3.5,
+    beat_detector: Callable | None = None,
     progress: Callable[[str, int, int], None] | None = None,
 ) -> TakeResult:
     """Read a motion-capture file (or an ictus recording ``.npz``) and preprocess it into gestures.
@@ -147,6 +148,9 @@ def preprocess_take(
         :data:`MIN_OUTLIER_CYCLES` cycles.
     outlier_threshold : float
         Robust z-score limit.
+    beat_detector : callable(path, meter) -> array, optional
+        Finds the clicks when ``beats`` is an audio file (the CLI passes
+        :func:`ictus.music.metronome.beats_from_audio`).
     progress : callable, optional
         ``progress(description, completed, total)``.
 
@@ -184,7 +188,15 @@ def preprocess_take(
             raise ParameterError(
                 f"--take picks one recording of a MoCap Toolbox .mat file; {path} is an ictus .npz"
             )
-        rec = read_recording(path, beats=beats, bpm=bpm, first_beat=first_beat, meter=meter_n, unit=unit)
+        rec = read_recording(
+            path,
+            beats=beats,
+            bpm=bpm,
+            first_beat=first_beat,
+            meter=meter_n,
+            unit=unit,
+            beat_detector=beat_detector,
+        )
     else:
         from ictus.io.body import apply_up_override, body_vertical
         from ictus.io.select import select_markers
@@ -247,6 +259,7 @@ def preprocess_take(
             bpm=bpm,
             first_beat=first_beat,
             meter=meter_n or 4,
+            beat_detector=beat_detector,
         )
         rec = Recording(
             hand=rec.hand,
