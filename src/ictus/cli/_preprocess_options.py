@@ -189,7 +189,7 @@ def run(path: Path, options: dict, con):
 
 def report(result, con) -> None:
     """The lines every command prints after preprocessing: shape, dropped bars, vertical, decisions, outliers."""
-    from rich.markup import escape
+    from ictus.cli._progress import esc as escape
 
     gestures = result.gestures
     pre = gestures.metadata["preprocess"]
