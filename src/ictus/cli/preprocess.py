@@ -25,9 +25,9 @@ def register(app: typer.Typer) -> None:
         """Project, differentiate, segment and normalise a recording into gestures (--bpm auto: tempo from the motion)."""
         from ictus.cli import _preprocess_options as shared
         from ictus.cli._checks import check_output_file
-        from ictus.cli._progress import console
+        from ictus.cli._progress import console, esc
         from ictus.errors import ParameterError
-        from ictus.io.atomic import refuse_overwrite_inputs
+        from ictus.io.atomic import atomic_outputs, refuse_overwrite_inputs
 
         check_output_file(out, "--out", (".npz",))
         check_output_file(csv, "--csv", (".csv",))
@@ -43,9 +43,8 @@ def register(app: typer.Typer) -> None:
 
         con = console()
         result = shared.run(recording, options, con)
-        save_gestures(result.gestures, out)
-        if csv is not None:
-            gestures_to_csv(result.gestures, csv)
-        con.print(
-            f"  wrote {out}" + (f" and {csv}" if csv is not None else ""), markup=False, highlight=False
-        )
+        with atomic_outputs(inputs=inputs) as staged:  # both outputs, or neither
+            save_gestures(result.gestures, staged.file(out))
+            if csv is not None:
+                gestures_to_csv(result.gestures, staged.file(csv))
+        con.print(f"  wrote {esc(out)}" + (f" and {esc(csv)}" if csv is not None else ""))
