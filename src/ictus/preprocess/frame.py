@@ -221,6 +221,59 @@ def shoulder_frame(
     return origin, axes, f"{a},{b}"
 
 
+def _left_right(names: list[str] | None) -> tuple[list[int], list[int]]:
+    from ictus.io.body import side
+
+    if not names:
+        return [], []
+    sides = [side(n) for n in names]
+    return [i for i, s in enumerate(sides) if s == "left"], [i for i, s in enumerate(sides) if s == "right"]
+
+
+def orient_frame(
+    axes: np.ndarray,
+    *,
+    origin: np.ndarray,
+    chest: np.ndarray,
+    hand: np.ndarray | None,
+    up: np.ndarray,
+    names: list[str] | None = None,
+) -> tuple[np.ndarray, str]:
+    """Turn a frame (rows lateral, vertical, depth) so that y points ``up``, z forward and x to the right.
+
+    Forward is the side of the chest the hand is on, measured *horizontally* (a hand hanging below a tilted chest
+    plane must not decide which way the body faces); then x and y are half-turned together if y points down; then,
+    when the chest markers' names say which are left and which are right (``Shoulder_L``, ``RSHO`` …), x points
+    from the left ones to the right ones (and z follows), whatever the hand does. Returns the axes and how.
+    """
+    lat, ver, dep = axes[:, 0].copy(), axes[:, 1].copy(), axes[:, 2].copy()
+    how = []
+    if hand is not None:
+        rel = np.asarray(hand, dtype=np.float64) - origin
+        rel_h = rel - (rel @ up)[:, None] * up
+        dep_h = dep - (dep @ up)[:, None] * up
+        side_h = np.einsum("ni,ni->n", rel_h, dep_h)
+        if np.isfinite(side_h).any() and np.nanmedian(side_h) < 0:
+            lat, dep = -lat, -dep  # (x, y, z) -> (-x, y, -z): a half turn about y
+        how.append("forward = the hand's side of the chest")
+    along = ver @ up
+    flipped = bool(np.isfinite(along).any() and np.nanmedian(along) < 0)
+    if flipped:
+        lat, ver = -lat, -ver  # a half turn about z
+    left, right = _left_right(names)
+    if left and right:
+        ref = chest[:, right].mean(axis=1) - chest[:, left].mean(axis=1)
+        toward = np.einsum("ni,ni->n", lat, ref)
+        if np.isfinite(toward).any() and np.nanmedian(toward) < 0:
+            lat, dep = -lat, -dep
+        how = [
+            f"x from the left markers ({', '.join(names[i] for i in left)}) to the right ones "
+            f"({', '.join(names[i] for i in right)})"
+        ]
+    out = np.stack([lat, ver, dep], axis=1)
+    return out, "; ".join(how) + ("; half-turned so that y is up" if flipped else "")
+
+
 def chest_frame(
     chest: np.ndarray,
     *,
@@ -284,12 +337,14 @@ def chest_frame(
                 vec = trusted
         origin, axes, pair = shoulder_frame(chest, trusted, hand=hand)
         i, j = (int(k) for k in pair.split(","))
+        axes, how = orient_frame(axes, origin=origin, chest=chest, hand=None, up=trusted, names=names)
         info["flipped"] = False
         frame = {
             "method": "shoulder line + vertical",
             "note": f"{what}, too little for a plane: frame from the shoulder line {names[i]}–{names[j]} and "
             f"the vertical {_up_name(trusted)}",
             "chest_vertical_span": span,
+            "orientation": how or "x along the marker order, z towards the hand",
         }
         return origin, axes, info, frame
     try:
@@ -297,14 +352,17 @@ def chest_frame(
     except DataError as exc:
         raise DataError(f"{exc} ({listed}); {suggestion}") from None
     up_vec, info = resolve_up(up, metadata, axes[:, 1])
+    how = "z towards the hand, x along the marker order (no vertical known)"
     if up_vec is not None:
-        along = axes[:, 1] @ up_vec
-        if np.isfinite(along).any() and np.nanmedian(along) < 0:
-            axes[:, :2] = -axes[:, :2]  # a half turn in the plane: the chest markers were right → left
-            info["flipped"] = True
-        else:
-            info["flipped"] = False
-    frame = {"method": "chest plane", "note": f"frame from the plane of the chest markers ({listed})"}
+        axes, how = orient_frame(axes, origin=origin, chest=chest, hand=hand, up=up_vec, names=names)
+        # flipped: x points from chest marker 1 to marker 0, i.e. the markers were ordered right → left
+        along = np.einsum("ni,ni->n", axes[:, 0], chest[:, 1] - chest[:, 0])
+        info["flipped"] = bool(np.isfinite(along).any() and np.nanmedian(along) < 0)
+    frame = {
+        "method": "chest plane",
+        "note": f"frame from the plane of the chest markers ({listed})",
+        "orientation": how,
+    }
     if np.isfinite(span):
         frame["chest_vertical_span"] = span
     return origin, axes, info, frame

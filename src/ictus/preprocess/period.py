@@ -141,6 +141,8 @@ def estimate_period(
     n_samples: int = 100,
     drop_first: int = 0,
     drop_last: int = 0,
+    n_grid: int = 41,
+    polish: bool = True,
 ) -> PeriodEstimate:
     """Estimate the beat period, beats per bar and downbeat of a repeated hand movement.
 
@@ -172,6 +174,9 @@ def estimate_period(
         Samples per cycle in the scoring.
     drop_first, drop_last : int
         Bars left out of the scoring at the start and the end (as preprocessing will drop them).
+    n_grid, polish : int, bool
+        Bar periods tried in the refinement, and whether the best is then polished by a bounded search (a quick
+        check, as in every ``preprocess``, uses a coarse grid without polishing).
 
     Returns
     -------
@@ -282,12 +287,12 @@ def estimate_period(
     if hi_p <= lo:
         hi_p = guess
         lo = min(lo, guess)
-    grid = np.linspace(lo, hi_p, 41)
+    grid = np.linspace(lo, hi_p, max(int(n_grid), 3))
     values = np.array([score(p) for p in grid])
     k = int(np.argmax(values))
     a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
     bar, best = float(grid[k]), float(values[k])
-    if b > a:
+    if polish and b > a:
         res = minimize_scalar(lambda p: -score(p), bounds=(a, b), method="bounded", options={"xatol": 1e-4})
         if -res.fun > best:
             bar, best = float(res.x), float(-res.fun)

@@ -177,7 +177,14 @@ def _consistency(cyc: Cycles, data: np.ndarray, recording: Recording) -> dict:
     try:
         from ictus.preprocess.period import estimate_period
 
-        est = estimate_period(cyc.signal, sample_rate=recording.sample_rate, meter=recording.meter)
+        est = estimate_period(
+            cyc.signal,
+            sample_rate=recording.sample_rate,
+            meter=recording.meter,
+            n_samples=50,
+            n_grid=9,
+            polish=False,
+        )
     except (DataError, ParameterError):
         est = None
     if est is not None:
