@@ -65,8 +65,8 @@ def test_c3d_declaring_the_wrong_sign_reads_right_way_up(capsys, mat, tmp_path):
     assert code == 0, cap.err
     said = [ln for ln in cap.out.splitlines() if "lab vertical:" in ln]
     assert len(said) == 1 and "declared -z (C3D POINT:Y_SCREEN), but head" in said[0] and "using z" in said[0]
-    code, _ = _run(capsys, "preprocess", path, *common, "--up", "z", "--out", tmp_path / "forced.npz")
-    assert code == 0
+    code, cap = _run(capsys, "preprocess", path, *common, "--up", "z", "--out", tmp_path / "forced.npz")
+    assert code == 0 and "lab vertical: z, given with --up" in cap.out
     a, b = load_gestures(tmp_path / "auto.npz"), load_gestures(tmp_path / "forced.npz")
     np.testing.assert_allclose(a.data, b.data, atol=1e-9)  # the same gesture, not turned by 180°
 
@@ -113,3 +113,19 @@ def test_a_wrong_tempo_is_called_out(capsys, tmp_path):
         and "warning" not in cap.out
         and "tempo from the motion: 100.0 BPM, 4 beats per bar" in cap.out
     )
+
+
+def test_info_lists_takes_and_helps_pick_markers(capsys, mat, shared_data):
+    code, cap = _run(capsys, "info", mat)
+    assert code == 0 and "2 recordings (pick one with --take NAME)" in cap.out
+    assert "dance2 (1500 frames, 28 markers, 60 Hz)" in cap.out and "walk2 (401 frames" in cap.out
+    code, cap = _run(capsys, "info", mat, "--take", "dance2")
+    assert code == 0
+    assert "hand-like:    Finger_R" in cap.out and "chest-like:   Shoulder_L, Shoulder_R, Sternum" in cap.out
+    assert "body check:   z, declared z" in cap.out
+    row = next(ln for ln in cap.out.splitlines() if ln.strip().startswith("Head_FL"))
+    assert row.split()[-6:-3] == ["0.15", "0.30", "1.57"]  # mean x, y, z in metres
+    code, cap = _run(capsys, "info", shared_data / "mocap_bvh" / "test_freebvh.bvh")
+    assert code == 0 and "BVH does not state its unit" in cap.out and "RightHand" in cap.out
+    code, cap = _run(capsys, "info", shared_data / "mocap_bvh" / "test_freebvh.bvh", "--take", "x")
+    assert code == 2 and "--take picks one recording of a MoCap Toolbox .mat file" in cap.err

@@ -65,6 +65,24 @@ class Cycles:
     frame: dict = field(default_factory=dict)
 
 
+def too_few_bars(
+    n_usable: int, n_bars: int, *, dropped_first: int, dropped_last: int, reasons: str = ""
+) -> str:
+    """The one message for a take too short to give 3 bars, with the ``--keep-first/--keep-last`` hint."""
+    text = f"only {n_usable} of {n_bars} bars are usable, need at least 3"
+    if reasons:
+        text += f" ({reasons})"
+    regain = dropped_first + dropped_last
+    if n_usable + regain >= 3 and regain:
+        flags = " and ".join(
+            f for f, n in (("--keep-first", dropped_first), ("--keep-last", dropped_last)) if n
+        )
+        text += f"; {flags} would keep the warm-up/cool-down bar(s) and reach {n_usable + regain}"
+    else:
+        text += "; record a longer take (or give a faster tempo if the beats are wrong)"
+    return text
+
+
 def extract_cycles(
     recording: Recording,
     *,
@@ -137,7 +155,11 @@ def extract_cycles(
     keep = np.array([b not in excluded for b in range(n_bars)], dtype=bool)
     if keep.sum() < 3:
         reasons = ", ".join(f"bar {b}: {r}" for b, r in sorted(excluded.items()))
-        raise DataError(f"only {int(keep.sum())} of {n_bars} bars are usable, need at least 3 ({reasons})")
+        first = sum(1 for r in excluded.values() if r == "first")
+        last = sum(1 for r in excluded.values() if r == "last")
+        raise DataError(
+            too_few_bars(int(keep.sum()), n_bars, dropped_first=first, dropped_last=last, reasons=reasons)
+        )
     durations = np.diff(lines)[keep]
     bar_duration = float(durations.mean())
     t = np.arange(n_samples) * bar_duration / n_samples
@@ -187,13 +209,17 @@ def _consistency(cyc: Cycles, data: np.ndarray, recording: Recording) -> dict:
         )
     except (DataError, ParameterError):
         est = None
+    hint = None
     if est is not None:
         out["best_period"] = {"bar_period": est.bar_period, "bpm": est.bpm, "positions": est.consistency}
+        hint = (
+            f"the motion repeats best every {est.bar_period:.2f} s ({est.bpm:.0f} BPM at {recording.meter} "
+            f"beats per bar), explaining {100 * est.consistency:.0f} %"
+        )
         if est.consistency >= pos + CLEARLY_BETTER and est.consistency >= 1.5 * max(pos, 0.0):
             better = (
-                f"the motion repeats best every {est.bar_period:.2f} s ({est.bpm:.0f} BPM at {recording.meter} "
-                f"beats per bar), explaining {100 * est.consistency:.0f} %; these bars ({bpm:.0f} BPM) explain "
-                f"{100 * pos:.0f} %: check --bpm/--beats (or try --bpm auto)"
+                f"{hint}; these bars ({bpm:.0f} BPM) explain {100 * pos:.0f} %: check --bpm/--beats "
+                "(or try --bpm auto)"
             )
     out["summary"] = summary
     if better:
@@ -203,6 +229,8 @@ def _consistency(cyc: Cycles, data: np.ndarray, recording: Recording) -> dict:
             f"the bars hardly repeat: the mean cycle explains only {100 * pos:.0f} % of the position variance "
             "(wrong beats, or a movement that is not periodic with the bar)"
         )
+        if hint is not None and est.consistency > pos + CLEARLY_BETTER / 2:
+            out["warning"] += f"; {hint}"
     if "warning" in out:  # the library logs it; preprocess_take and the command line warn
         logger.info(out["warning"])
     return out

@@ -84,24 +84,6 @@ class TakeResult:
     notes: tuple[str, ...]
 
 
-def too_few_bars(
-    n_usable: int, n_bars: int, *, dropped_first: int, dropped_last: int, reasons: str = ""
-) -> str:
-    """The one message for a take too short to give 3 bars, with the ``--keep-first/--keep-last`` hint."""
-    text = f"only {n_usable} of {n_bars} bars are usable, need at least 3"
-    if reasons:
-        text += f" ({reasons})"
-    regain = dropped_first + dropped_last
-    if n_usable + regain >= 3 and regain:
-        flags = " and ".join(
-            f for f, n in (("--keep-first", dropped_first), ("--keep-last", dropped_last)) if n
-        )
-        text += f"; {flags} would keep the warm-up/cool-down bar(s) and reach {n_usable + regain}"
-    else:
-        text += "; record a longer take (or give a faster tempo if the beats are wrong)"
-    return text
-
-
 def preprocess_take(
     path: str | os.PathLike,
     *,
@@ -172,6 +154,7 @@ def preprocess_take(
     (4, 4)
     """
     from ictus.io.readers import detect_format, read_recording, read_take, recording_from_take
+    from ictus.preprocess.pipeline import too_few_bars
 
     if outliers not in OUTLIER_MODES:
         raise ParameterError(f"outliers must be one of {', '.join(OUTLIER_MODES)}, got {outliers!r}")
@@ -251,6 +234,22 @@ def preprocess_take(
             notes.extend(period.notes())
             bpm, first_beat, meter_n = period.bpm, period.first_downbeat, period.beats_per_bar
             extra["tempo_estimate"] = period.metadata()
+        if bpm is not None:
+            bar_s = 60.0 * (meter_n or 4) / float(bpm) if float(bpm) > 0 else float("inf")  # [s/bar]
+            start = float(first_beat or 0.0)
+            last = (source.n_frames - 1) / source.sample_rate
+            whole = int(np.floor((last - start) / bar_s + 1e-9)) if np.isfinite(bar_s) and last > start else 0
+            if 0 <= whole - drop_first - drop_last < 3 and np.isfinite(bar_s):
+                raise DataError(
+                    f"{path}: "
+                    + too_few_bars(
+                        max(whole - drop_first - drop_last, 0),
+                        whole,
+                        dropped_first=min(drop_first, whole),
+                        dropped_last=min(drop_last, max(whole - drop_first, 0)),
+                        reasons=f"{whole} whole bars of {meter_n or 4} beats at {float(bpm):g} BPM in {last:.2f} s",
+                    )
+                )
         rec = recording_from_take(
             source,
             hand=list(selection.hand),
