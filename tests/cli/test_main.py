@@ -16,6 +16,8 @@ HEAVY = (
     "dask",
     "distributed",
     "pyarrow",
+    "pybullet",
+    "rosbags",
 )
 
 
@@ -35,9 +37,10 @@ def test_help_lists_every_command(capsys):
         "info",
         "serve",
         "demo",
+        "robot",
     ):
         assert name in out
-    assert len(COMMAND_MODULES) == 12
+    assert len(COMMAND_MODULES) == 13
 
 
 def test_help_imports_no_heavy_library():
