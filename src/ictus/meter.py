@@ -62,33 +62,42 @@ class TimeSignature:
 
 
 def parse_meter(value: str | int | TimeSignature, *, name: str = "meter") -> TimeSignature:
-    """``"3/4"``, ``"6/8"``, ``"4"`` or ``4`` (= 4/4) → :class:`TimeSignature`.
+    """``"3/4"``, ``"6/8"``, ``"4"`` or ``4`` (= 4/4) → :class:`TimeSignature`; only the :data:`KNOWN_METERS`.
+
+    An int N (or ``"N"``) means N/4. 5/4, 7/8, 3/0, 4/4/4, 1 … are refused: ictus has no pattern to conduct them.
 
     Raises
     ------
     ParameterError
-        Anything else, with the accepted forms in the message.
+        Anything else, naming ``name`` and the accepted forms.
 
     Examples
     --------
     >>> parse_meter("6/8").label, parse_meter(3).label, parse_meter(" 2/4 ").beats
     ('6/8', '3/4', 2)
+    >>> parse_meter("5/4", name="--meter")
+    Traceback (most recent call last):
+    ...
+    ictus.errors.ParameterError: --meter must be 2/4, 3/4, 4/4 or 6/8 (an integer N means N/4), got '5/4'
     """
     if isinstance(value, TimeSignature):
         return value
     if isinstance(value, bool):
+        text = None
+    elif isinstance(value, int):
+        text = f"{int(value)}/4"
+    elif isinstance(value, str):
+        text = value.strip().replace(" ", "")
+        text = f"{text}/4" if text.isdigit() else text
+    else:
+        text = None
+    if text not in KNOWN_METERS:
         raise ParameterError(
-            f"{name} must look like 3/4, 4/4, 2/4 or 6/8 (or a number of beats), got {value!r}"
+            f"{name} must be {', '.join(KNOWN_METERS[:-1])} or {KNOWN_METERS[-1]} (an integer N means N/4), "
+            f"got {value!r}"
         )
-    if isinstance(value, int):
-        return TimeSignature(int(value), 4)
-    text = str(value).strip()
-    top, _, bottom = text.partition("/")
-    if not top.strip().isdigit() or (bottom and not bottom.strip().isdigit()):
-        raise ParameterError(
-            f"{name} must look like 3/4, 4/4, 2/4 or 6/8 (or a number of beats), got {value!r}"
-        )
-    return TimeSignature(int(top), int(bottom) if bottom else 4)
+    top, bottom = text.split("/")
+    return TimeSignature(int(top), int(bottom))
 
 
 def meter_for_beats(beats_per_bar: int, *, compound: bool = False) -> TimeSignature:

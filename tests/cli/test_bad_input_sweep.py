@@ -5,7 +5,7 @@ import hashlib
 import pytest
 
 from ictus.cli.main import main
-from ictus.errors import ParameterError
+from ictus.errors import DataError, ParameterError
 from ictus.io.atomic import atomic_path
 
 
@@ -90,7 +90,7 @@ def test_plot_and_beats_outputs(capsys, inputs, tmp_path):
 
 def test_conduct_refuses_absurd_rates(capsys, inputs, tmp_path):
     args = ["conduct", inputs / "rec.npz", "-g", inputs / "afile.json", "--out", tmp_path / "c", "--no-video"]
-    _fails(capsys, [*args, "--rate", "1e9"], "--rate must be at most")
+    _fails(capsys, [*args, "--rate", "1e9"], "--rate must be between 1 and 10000 Hz")
     _fails(capsys, [*args, "--fps", "1e6"], "--fps must be at most")
     _fails(capsys, [*args[:4], "--out", inputs / "afile.json" / "c"], "is a file, not a folder")
     assert not (tmp_path / "c").exists()
@@ -184,8 +184,12 @@ def test_first_downbeat_after_the_end_is_refused(capsys, tmp_path):
 
 
 def test_simulate_refuses_a_take_too_long_to_hold(capsys, tmp_path):
-    _fails(capsys, ["simulate", "--out", tmp_path / "o.npz", "--bars", "1000000"], "use fewer bars")
-    _fails(capsys, ["simulate", "--out", tmp_path / "o.npz", "--rate", "1e12", "--bars", "3"], "lower --rate")
+    _fails(capsys, ["simulate", "--out", tmp_path / "o.npz", "--bars", "900000"], "use fewer bars")
+    _fails(
+        capsys,
+        ["simulate", "--out", tmp_path / "o.npz", "--sample-rate", "1e12", "--bars", "3"],
+        "sample_rate must be at most",
+    )
     assert not (tmp_path / "o.npz").exists()
 
 
@@ -254,3 +258,187 @@ def test_rich_markup_in_names_is_shown_literally(capsys, tmp_path):
     assert f"wrote {out}" in capsys.readouterr().out
     assert main(["info", str(out)]) == 0
     assert str(out) in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("meter", ["5/4", "7/8", "3/0", "4/4/4", "1"])
+def test_beats_meter_and_limit_are_checked(capsys, tmp_path, meter):
+    _fails(capsys, ["beats", tmp_path / "song.wav", "--meter", meter], "--meter must be 2/4, 3/4, 4/4 or 6/8")
+    _fails(capsys, ["beats", tmp_path / "song.wav", "--limit", "-1"], "--limit must be 0")
+
+
+@pytest.fixture(scope="module")
+def motive_csv(tmp_path_factory):
+    import numpy as np
+
+    from ictus.io.readers import write_take
+    from ictus.io.take import Take
+    from ictus.simulate import simulate
+
+    rec = simulate(model=2, subject=1, n_bars=4, random_state=1).recording
+    names = [f"Hand:Marker{i}" for i in (1, 2, 3)] + [f"Chest:Marker{i}" for i in (1, 2, 3)]
+    take = Take(
+        marker_names=tuple(names),
+        positions=np.concatenate([rec.hand, rec.chest], axis=1)[:300],
+        sample_rate=rec.sample_rate,
+        rigid_bodies={"Hand": tuple(names[:3]), "Chest": tuple(names[3:])},
+    )
+    return write_take(take, tmp_path_factory.mktemp("motive") / "take.csv", format="motive")
+
+
+@pytest.mark.parametrize("where", [0.5, 0.1, 0.01])
+def test_a_bare_cr_in_a_motive_csv_names_its_line(capsys, tmp_path, motive_csv, where):
+    text = motive_csv.read_text()
+    i = int(len(text) * where)
+    damaged = tmp_path / "cr.csv"
+    damaged.write_text(text[:i] + "\r" + text[i:], newline="")
+    _fails(capsys, ["info", damaged], "a bare carriage return (CR)")
+    big = tmp_path / "big.csv"
+    big.write_text(text.replace("\n", "\n" + '"' + "x" * 200_000 + '"\n', 1), newline="")
+    _fails(capsys, ["info", big], "big.csv")
+
+
+@pytest.fixture(scope="module")
+def clicks(tmp_path_factory):
+    import numpy as np
+    import soundfile as sf
+
+    sr = 22050
+    y = np.zeros(12 * sr, dtype=np.float32)
+    for t in np.arange(0.5, 11.9, 0.5):
+        i = int(t * sr)
+        y[i : i + 300] += np.sin(np.arange(300) * 0.3) * np.exp(-np.arange(300) / 60)
+    path = tmp_path_factory.mktemp("clicks") / "click.wav"
+    sf.write(path, y, sr)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("times", "match"),
+    [
+        ([t * 1e6 for t in range(1, 12)], "give times in seconds"),
+        ([t * 500.0 for t in range(1, 23)], "are the times in milliseconds?"),
+        ([1 + k * 1e-6 for k in range(20)], "0.001 ms apart"),
+        ([100 + 0.5 * k for k in range(20)], "beat file of another piece"),
+        ([6.0], "scoring needs at least 2"),
+    ],
+)
+def test_beats_reference_in_the_wrong_unit_or_of_another_piece(capsys, tmp_path, clicks, times, match):
+    ref = tmp_path / "ref.beats"
+    ref.write_text("".join(f"{t:.7f}\n" for t in times))
+    _fails(capsys, ["beats", clicks, "--reference", ref], match)
+
+
+@pytest.mark.parametrize(
+    "doc",
+    [
+        {
+            "results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": 1, "std": 0}],
+            "config": None,
+        },
+        {
+            "results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": 1, "std": 0}],
+            "machine": "x",
+        },
+        {
+            "results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": 1, "std": 0}],
+            "reference": "x",
+        },
+        {"results": [{"model": 1, "method": "m", "metric": "shape_rmse", "mean": "1", "std": 0}]},
+        {"results": [1, 2]},
+        {"results": []},
+    ],
+)
+def test_benchmark_from_json_structure(capsys, tmp_path, doc):
+    import json
+
+    path = tmp_path / "b.json"
+    path.write_text(json.dumps(doc))
+    code = main(["benchmark", "--from-json", str(path), "--markdown", str(tmp_path / "b.md")])
+    err = capsys.readouterr().err
+    assert code in (0, 2) and "Traceback" not in err
+    if code == 2:
+        assert err.startswith("error:") and err.count("\n") == 1 and not (tmp_path / "b.md").exists()
+
+
+def test_conduct_library_limits_and_named_parameters(tmp_path):
+    import numpy as np
+    import soundfile as sf
+
+    from ictus.conduct import conduct
+    from ictus.errors import FormatError
+    from ictus.learn.gesture import GeneralisedGesture
+
+    t = np.linspace(0.0, 2.0, 41)
+    from scipy.interpolate import splrep
+
+    reps = [splrep(t, ch, per=True, k=3, s=0) for ch in (np.sin(np.pi * t), np.cos(np.pi * t)) * 2]
+    coefs = np.column_stack([c[: reps[0][0].size - 4] for _, c, _ in reps])
+    gesture = GeneralisedGesture(knots=reps[0][0], coefs=coefs, period=2.0, meter=3)
+    wav = tmp_path / "click.wav"
+    y = np.zeros(3 * 22050)
+    y[::11025] = 1.0
+    sf.write(wav, y, 22050)
+    for kwargs, match in [
+        ({"rate": 1e9}, "rate must be between 1 and 10000 Hz"),
+        ({"rate": 0.001}, "rate must be between"),
+        ({"first_downbeat": "x"}, "first_downbeat must be a time in seconds"),
+        ({"meter": "4/4"}, "beats 3 per bar but meter is 4/4"),
+        ({"meter": "7/8"}, "meter must be 2/4"),
+        ({"loudness": "yes"}, "loudness must be True or False"),
+    ]:
+        with pytest.raises(ParameterError, match=match):
+            conduct(wav, gesture, **kwargs)
+    with pytest.raises(FormatError, match="is a folder"):
+        conduct(tmp_path, gesture)
+
+
+def test_absurd_magnitudes_are_refused_without_numerical_warnings(capsys, tmp_path, clicks):
+    import dataclasses
+
+    import numpy as np
+    import soundfile as sf
+
+    from ictus.io.npz import load_recording, save_recording
+
+    y, sr = sf.read(clicks, dtype="float32")
+    sf.write(tmp_path / "loud.wav", y * np.float32(1e30), sr, subtype="FLOAT")
+    _fails(capsys, ["beats", tmp_path / "loud.wav"], "dB over full scale")
+    assert main(["simulate", "--out", str(tmp_path / "rec.npz"), "--bars", "6"]) == 0
+    rec = load_recording(tmp_path / "rec.npz")
+    with pytest.raises(DataError, match="is the length unit wrong"):
+        dataclasses.replace(rec, hand=rec.hand * 1e300)
+    with pytest.raises(DataError, match="more than 1e6 is no conducting gesture"):
+        from ictus.preprocess import preprocess
+
+        g = preprocess(rec)
+        dataclasses.replace(g, data=g.data * 1e300)
+    del save_recording
+
+
+def test_warnings_are_one_line_and_decoder_chatter_is_silenced(tmp_path):
+    import subprocess
+    import sys
+
+    junk = tmp_path / "garbage.mp3"
+    junk.write_bytes(b"\xff\xfb\x90\x00" + bytes(range(256)) * 800)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ictus.cli.main", "beats", str(junk)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith("error:") and "possibly a pipe" not in proc.stderr
+    code = (
+        "import warnings, sys\n"
+        "import ictus.simulate\n"
+        "from ictus.errors import QualityWarning\n"
+        "def s(**_):\n"
+        "    warnings.warn('a long gap in marker [b]Hand[/b]', QualityWarning)\n"
+        "    raise SystemExit(0)\n"
+        "ictus.simulate.simulate = s\n"
+        "from ictus.cli.main import main\n"
+        f"main(['simulate', '--out', {str(tmp_path / 'o.npz')!r}])\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stderr == "warning: a long gap in marker [b]Hand[/b]\n", proc.stderr

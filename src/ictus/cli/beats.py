@@ -60,7 +60,6 @@ def register(app: typer.Typer) -> None:
         meter: str | None = typer.Option(
             None,
             "--meter",
-            "-m",
             help="Time signature: 2/4, 3/4, 4/4, 6/8 (an int N is N/4); default: detected.",
         ),
         first_downbeat: float | None = typer.Option(
@@ -78,6 +77,7 @@ def register(app: typer.Typer) -> None:
 
         from ictus.cli._checks import check_output_file
         from ictus.cli._progress import console, esc, progress_bar
+        from ictus.errors import ParameterError
         from ictus.io.atomic import refuse_overwrite_inputs
         from ictus.music.audio import load_audio
         from ictus.music.beatfile import read_beats, write_beats
@@ -86,14 +86,14 @@ def register(app: typer.Typer) -> None:
 
         given = parse_meter(meter)
         n_meter = given.beats if given is not None else 4
+        if limit < 0:
+            raise ParameterError(f"--limit must be 0 (all beats) or a positive number of beats, got {limit}")
         if out is not None:  # naming an input as the output is the more important mistake to report
             refuse_overwrite_inputs(out, [song, *([reference] if reference else [])])
         check_output_file(out, "--out", BEAT_SUFFIXES)
         ref = read_beats(reference, meter=n_meter) if reference is not None else None
         audio = load_audio(song)
         if first_downbeat is not None and first_downbeat > audio.duration:
-            from ictus.errors import ParameterError
-
             raise ParameterError(
                 f"--first-downbeat {first_downbeat:g} s is after the end of {song.name} ({audio.duration:.2f} s); "
                 "give the time of a downbeat inside the piece"
@@ -111,6 +111,9 @@ def register(app: typer.Typer) -> None:
         scores = None
         min_beat_time = 5.0
         if ref is not None:
+            from ictus.music.evaluate import check_reference
+
+            check_reference(ref.times, audio.duration, source=str(reference))
             # mir_eval ignores the first 5 s; a clip whose reference ends sooner is scored on all its beats
             if int(np.sum(ref.times >= min_beat_time)) < 2:
                 min_beat_time = 0.0

@@ -8,7 +8,6 @@ import typer
 
 from ictus.conduct.outputs import BEATS_TXT, FIGURE_PNG, TARGETS_JSON, TRAJECTORY_CSV, VIDEO_MP4
 
-MAX_RATE = 10_000.0  # Hz: far above any motion-capture or robot controller rate
 MAX_FPS = 240.0  # video frames per second
 PLAYER_FILES = ("index.html",)  # the rest of the player folder is listed by write_player itself
 
@@ -25,7 +24,10 @@ def parse_meter(text: str | None):
 def register(app: typer.Typer) -> None:
     """Add the command(s) of this module to ``app``."""
 
-    @app.command("conduct")
+    @app.command(
+        "conduct",
+        short_help="Conduct a piece of music with a learned gesture (targets, Fig. 13, video, player).",
+    )
     def conduct_cmd(
         song: Path = typer.Argument(..., help="The music: WAV, FLAC, OGG or MP3."),
         gesture: list[Path] | None = typer.Option(
@@ -50,6 +52,12 @@ def register(app: typer.Typer) -> None:
         fps: float = typer.Option(30.0, "--fps", help="Video frame rate."),
         no_video: bool = typer.Option(False, "--no-video", help="Skip the MP4."),
         no_loudness: bool = typer.Option(False, "--no-loudness", help="Keep the amplitude constant."),
+        goal_points: str = typer.Option(
+            "beats",
+            "--goal-points",
+            help="beats: the beat lands ~0.25 s after each stroke's extremum, as people conduct (paper); "
+            "extrema: the extremum lands on the beat (beyond the paper).",
+        ),
         html: bool = typer.Option(
             False, "--html", help="Also write the web player (index.html) into the folder."
         ),
@@ -59,7 +67,7 @@ def register(app: typer.Typer) -> None:
 
         from ictus._validate import positive_float
         from ictus.cli._progress import console, esc, progress_bar
-        from ictus.conduct.offline import conduct, load_gesture
+        from ictus.conduct.offline import MAX_RATE, MIN_RATE, conduct, load_gesture
         from ictus.conduct.outputs import write_outputs
         from ictus.errors import ParameterError
         from ictus.io.atomic import atomic_folder, refuse_overwrite_inputs
@@ -68,8 +76,10 @@ def register(app: typer.Typer) -> None:
         # -- validate everything before anything is written ------------------------------------------------
         if timing not in ("linear", "smooth"):
             raise ParameterError(f"--timing must be linear or smooth, got {timing!r}")
-        if positive_float(rate, "--rate") > MAX_RATE:
-            raise ParameterError(f"--rate must be at most {MAX_RATE:g} Hz, got {rate:g}")
+        if goal_points not in ("beats", "extrema"):
+            raise ParameterError(f"--goal-points must be beats or extrema, got {goal_points!r}")
+        if not MIN_RATE <= positive_float(rate, "--rate") <= MAX_RATE:
+            raise ParameterError(f"--rate must be between {MIN_RATE:g} and {MAX_RATE:g} Hz, got {rate:g}")
         if positive_float(fps, "--fps") > MAX_FPS:
             raise ParameterError(f"--fps must be at most {MAX_FPS:g} frames per second, got {fps:g}")
         from ictus.cli._checks import check_output_folder
@@ -102,7 +112,7 @@ def register(app: typer.Typer) -> None:
         with progress_bar() as cb, atomic_folder(out, command="ictus conduct", inputs=inputs) as tmp:
             perf = conduct(
                 song, chosen, beats=beats, meter=m, first_downbeat=first_downbeat, timing=timing, rate=rate,
-                loudness=not no_loudness, progress=cb,
+                loudness=not no_loudness, goal_points=goal_points, progress=cb,
             )  # fmt: skip
             video_info = write_outputs(
                 tmp, perf, song=song, fps=fps, video=not no_video, html=html, progress=cb
