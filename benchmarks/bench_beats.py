@@ -1,7 +1,9 @@
-"""Beat-tracking benchmark: accuracy on the annotated audio, the synthesised music and the 90↔140 BPM glide,
-octave errors, downbeat accuracy, and speed (× real time) with peak memory on a 3-minute piece.
+"""Beat-tracking benchmark: the development set (``benchmarks/devset.py``: tune and check parts, every version)
+with ictus and librosa's ``beat_track`` side by side — F, CMLt, octave errors, signed offset, meter, downbeats —
+plus tempo-change cases, unannotated clips, and speed (× real time, cold ``ictus beats``) on a 3-minute piece.
 
-Run ``python -m benchmarks.bench_beats`` from the checkout; results go to ``benchmarks/results/bench_beats.{json,md}``.
+Run ``python -m benchmarks.bench_beats`` from the checkout (needs the test extra: librosa); results go to
+``benchmarks/results/bench_beats.{json,md}``; ``--readme`` rewrites README's beat table from them.
 """
 
 from __future__ import annotations
@@ -19,17 +21,6 @@ import numpy as np
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
-def _scores(ref, est, *, min_beat_time=5.0):
-    from ictus.music.evaluate import evaluate_beats, is_octave_error, octave_ratio
-
-    s = evaluate_beats(ref, est, min_beat_time=min_beat_time)
-    keep = ("f_measure", "cemgil", "cmlt", "amlt", "p_score", "information_gain")
-    out = {k: round(s[k], 4) for k in keep}
-    out["tempo_ratio"] = round(octave_ratio(ref, est), 3)
-    out["octave_error"] = bool(is_octave_error(ref, est))
-    return out
-
-
 def _librosa_default(y, sr):
     import librosa
 
@@ -37,58 +28,80 @@ def _librosa_default(y, sr):
     return times
 
 
-def _cases():
-    from ictus.io.shared import shared_data_path
-    from ictus.music.audio import load_audio
-    from ictus.music.beatfile import read_beats
-    from ictus.music.synth import synthesise_demo, synthesise_glide
-
-    gtzan = load_audio(shared_data_path("beats_gtzan_country", "country.00000.wav"))
-    yield (
-        "GTZAN country.00000 (4/4)",
-        gtzan.y,
-        gtzan.sr,
-        read_beats(shared_data_path("beats_gtzan_country", "gtzan_country_00000.beats")),
-        5.0,
-    )
-    sample = load_audio(shared_data_path("beats_madmom_sample", "sample.wav"))
-    ref = read_beats(shared_data_path("beats_madmom_sample", "sample.beats"))
-    yield "madmom sample (2.8 s, all beats scored)", sample.y, sample.sr, ref, 0.0
-    demo = synthesise_demo(duration=30.0)
-    yield "ictus demo music 30 s (4/4, 84–124 BPM)", demo.y, demo.sr, demo.beats, 5.0
-    demo3 = synthesise_demo(duration=40.0, meter=3, random_state=3)
-    yield "ictus demo music 40 s (3/4)", demo3.y, demo3.sr, demo3.beats, 5.0
-    glide = synthesise_glide(duration=60.0)
-    yield "glide 90↔140 BPM, 60 s clicks+tones", glide.y, glide.sr, glide.beats, 5.0
+PEERS = ("librosa_default",)
 
 
-def accuracy() -> list[dict]:
+def _peer_beats(name: str, y, sr) -> np.ndarray:
+    if name == "librosa_default":
+        return _librosa_default(y, sr)
+    raise ValueError(name)
+
+
+def devset_results() -> dict:
+    """Every version of the development set: ictus (meter estimated) and the peers, scored per version."""
+    import warnings
+
+    from benchmarks import devset, devset_scores
+    from ictus.errors import QualityWarning
     from ictus.music.beats import track_beats
-    from ictus.music.downbeat import downbeat_accuracy
 
     rows = []
-    for name, y, sr, ref, min_t in _cases():
-        beats = track_beats(y=y, sr=sr, meter=ref.meter)
-        after = ref.times >= min_t
-        err = np.array([np.min(np.abs(beats.times - t)) for t in ref.times[after]])
+    for piece in devset.pieces():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", QualityWarning)
+            t0 = time.perf_counter()
+            beats = track_beats(y=piece.y, sr=piece.sr)
+            elapsed = time.perf_counter() - t0
         row = {
-            "case": name,
-            "ictus": _scores(ref.times, beats.times, min_beat_time=min_t),
-            "librosa_default": _scores(ref.times, _librosa_default(y, sr), min_beat_time=min_t),
+            "name": piece.name,
+            "part": piece.part,
+            "real": piece.real,
+            "seconds": round(piece.duration, 2),
+            "truth_meter": "+".join(lab for _, lab in piece.sections),
+            "ictus": devset_scores.score(
+                piece, beats.times, beats.beat_in_bar, beats.metadata["meter_sections"]
+            ),
             "median_bpm": round(beats.metadata["median_bpm"], 1),
             "octave_decision": beats.metadata["octave"],
             "confidence": round(beats.confidence, 3),
-            "downbeat_accuracy": round(downbeat_accuracy(beats, ref), 3),
-            "median_abs_error_ms": round(1000 * float(np.median(err)), 2),
+            "meter_confidence": round(beats.metadata["meter_confidence"], 3),
+            "low_confidence_warning": bool(caught),
+            "snapped_fraction": round(beats.metadata["snapped_fraction"], 3),
+            "track_s": round(elapsed, 4),
         }
-        if ref.metadata.get("has_beat_in_bar", True):
-            # downbeats once the tracker has locked on (after the trimmed intro)
-            ref_late = ref.times[(ref.beat_in_bar == 1) & after]
-            est_down = beats.downbeats
-            hits = [np.min(np.abs(est_down - t)) <= 0.07 for t in ref_late] if est_down.size else []
-            row["downbeat_accuracy_after_trim"] = round(float(np.mean(hits)), 3) if hits else None
+        for peer in PEERS:
+            est = _peer_beats(peer, piece.y, piece.sr)
+            row[peer] = devset_scores.score(piece, np.asarray(est, dtype=float), None, None)
         rows.append(row)
-    return rows
+    return {
+        "versions": rows,
+        "summary": {part: _summary([r for r in rows if r["part"] == part]) for part in ("tune", "check")},
+    }
+
+
+def _summary(rows: list[dict]) -> dict:
+    out: dict = {"n_versions": len(rows)}
+    for tracker in ("ictus", *PEERS):
+        scores = [r[tracker] for r in rows]
+        offsets = np.concatenate([np.asarray(s["offsets_ms"]) for s in scores]) if scores else np.zeros(0)
+        entry = {
+            "mean_f": round(float(np.mean([s["f"] for s in scores])), 4),
+            "mean_cmlt": round(float(np.mean([s["cmlt"] for s in scores])), 4),
+            "mean_amlt": round(float(np.mean([s["amlt"] for s in scores])), 4),
+            "octave_errors": int(sum(s["octave_error"] for s in scores)),
+            "versions_with_local_octave_errors": int(sum(s["local_octave_windows"] > 0 for s in scores)),
+            "median_offset_ms": round(float(np.median(offsets)), 2) if offsets.size else None,
+        }
+        if tracker == "ictus":
+            entry["meter_right"] = round(float(np.mean([s["meter_right"] for s in scores])), 4)
+            entry["mean_downbeat_f"] = round(float(np.mean([s["downbeat_f"] for s in scores])), 4)
+            real = [r for r in rows if r["real"]]
+            entry["real_meter_right"] = f"{sum(r['ictus']['meter_right'] for r in real)}/{len(real)}"
+            entry["low_confidence_warnings_at_f_above_0.9"] = int(
+                sum(r["low_confidence_warning"] and r["ictus"]["f"] >= 0.9 for r in rows)
+            )
+        out[tracker] = entry
+    return out
 
 
 def unannotated() -> list[dict]:
@@ -168,6 +181,17 @@ def cold_process(paths) -> tuple[float, float]:
     return float(a), float(b)
 
 
+def cold_cli(path: Path) -> float:
+    """Wall time (s) of one ``ictus beats FILE`` in a fresh process (imports, decoding, tracking, printing)."""
+    import subprocess
+    import sys
+
+    exe = Path(sys.executable).with_name("ictus")
+    t0 = time.perf_counter()
+    subprocess.run([str(exe), "beats", str(path), "--limit", "1"], capture_output=True, text=True, check=True)
+    return time.perf_counter() - t0
+
+
 def speed(repeats: int = 3) -> dict:
     """Real-time factor and peak memory of :func:`track_beats` on a 3-minute real piece (nutcracker + vibeace)."""
     from ictus.io.shared import shared_data_path
@@ -196,7 +220,16 @@ def speed(repeats: int = 3) -> dict:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     best = min(times)
+    import soundfile as sf
+
+    wav = Path(__file__).resolve().parent / "_scratch" / "three_minutes.wav"
+    wav.parent.mkdir(parents=True, exist_ok=True)
+    sf.write(wav, y, a.sr, subtype="PCM_16")
+    cli_walls = [cold_cli(wav) for _ in range(repeats)]
     return {
+        "repeats": repeats,
+        "cold_cli_wall_s": round(min(cli_walls), 3),
+        "cold_cli_wall_s_all": [round(x, 3) for x in cli_walls],
         "audio_s": round(duration, 1),
         "track_s_best": round(best, 3),
         "track_s_median": round(float(np.median(times)), 3),
@@ -266,31 +299,71 @@ def figure(path: Path) -> Path:
     return path
 
 
+README_START = "<!-- beat table: rendered by python -m benchmarks.bench_beats --readme -->"
+README_END = "<!-- end of beat table -->"
+
+
+def readme_table(result: dict) -> str:
+    """The README's beat table: the development set's tune and check parts, ictus against librosa."""
+    summary = result["devset"]["summary"]
+    lines = [
+        "| development set part (versions) | tracker | mean F | mean CMLt | octave errors (whole / local) | "
+        "median offset | meter right | downbeat F |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for part in ("tune", "check"):
+        sm = summary[part]
+        for key, label in (("ictus", "ictus"), ("librosa_default", "librosa 0.11 `beat_track` defaults")):
+            e = sm[key]
+            meter = f"{e['meter_right']:.3f} (real clips {e['real_meter_right']})" if key == "ictus" else "–"
+            down = f"{e['mean_downbeat_f']:.3f}" if key == "ictus" else "–"
+            lines.append(
+                f"| {part} ({sm['n_versions']}) | {label} | {e['mean_f']:.3f} | {e['mean_cmlt']:.3f} | "
+                f"{e['octave_errors']} / {e['versions_with_local_octave_errors']} | {e['median_offset_ms']:+.1f} ms | "
+                f"{meter} | {down} |"
+            )
+    sp = result["speed"]
+    lines += [
+        "",
+        f"Speed on a {sp['audio_s']:.0f} s real piece: {sp['real_time_factor_best']:.0f}× real time warm (best of "
+        f"{sp['repeats']}), a cold `ictus beats` {sp['cold_cli_wall_s']:.2f} s wall; {result['machine']}, "
+        f"load average {result['load'][0]:.1f} while measured.",
+    ]
+    return "\n".join(lines)
+
+
+def write_readme(result: dict, readme: Path) -> None:
+    """Replace the block between :data:`README_START` and :data:`README_END` in ``readme`` with the table."""
+    text = readme.read_text(encoding="utf-8")
+    a, b = text.index(README_START) + len(README_START), text.index(README_END)
+    readme.write_text(text[:a] + "\n" + readme_table(result) + "\n" + text[b:], encoding="utf-8")
+
+
 def _markdown(result: dict) -> str:
     lines = [
         "# Beat-tracking benchmark (`python -m benchmarks.bench_beats`)",
         "",
-        f"Machine: {result['machine']}; {result['note']}",
+        f"Machine: {result['machine']}; {result['note']} Load average {result['load']}.",
         "",
-        "| case | tracker | F | Cemgil | CMLt | AMLt | tempo ratio | octave error |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for row in result["accuracy"]:
-        for key, label in (("ictus", "ictus"), ("librosa_default", "librosa 0.11 defaults")):
-            s = row[key]
-            lines.append(
-                f"| {row['case']} | {label} | {s['f_measure']:.3f} | {s['cemgil']:.3f} | {s['cmlt']:.3f} | "
-                f"{s['amlt']:.3f} | {s['tempo_ratio']:.2f} | {'yes' if s['octave_error'] else 'no'} |"
-            )
-    lines += [
+        readme_table(result),
         "",
-        "| case | median BPM | octave decision | confidence | downbeat acc. | after 5 s | median |err| ms |",
-        "|---|---|---|---|---|---|---|",
+        "Every version (F / CMLt; octave: whole-piece error or number of 8-s windows at a wrong level; offset:",
+        "median signed ms; meter: estimated, ✓ if right in every section; downbeat F):",
+        "",
+        "| version | part | ictus F / CMLt | octave | offset | BPM (decision) | meter | downbeat F | librosa F / CMLt |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for row in result["accuracy"]:
+    for r in result["devset"]["versions"]:
+        s, lb = r["ictus"], r["librosa_default"]
+        octave = (
+            "×"
+            if s["octave_error"]
+            else (str(s["local_octave_windows"]) if s["local_octave_windows"] else "–")
+        )
         lines.append(
-            f"| {row['case']} | {row['median_bpm']} | {row['octave_decision']} | {row['confidence']} | "
-            f"{row['downbeat_accuracy']} | {row.get('downbeat_accuracy_after_trim')} | {row['median_abs_error_ms']} |"
+            f"| {r['name']} | {r['part']} | {s['f']:.3f} / {s['cmlt']:.3f} | {octave} | {s['median_offset_ms']} | "
+            f"{r['median_bpm']} ({r['octave_decision']}) | {s['meter']} {'✓' if s['meter_right'] else '✗ ' + r['truth_meter']} | "
+            f"{s['downbeat_f']:.3f} | {lb['f']:.3f} / {lb['cmlt']:.3f} |"
         )
     lines += [
         "",
@@ -336,15 +409,21 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--no-write", action="store_true", help="print only")
     parser.add_argument("--figure", action="store_true", help="also draw docs/figures/beats_tempo.png")
+    parser.add_argument("--readme", action="store_true", help="rewrite README's beat table from the results")
+    parser.add_argument("--from-json", action="store_true", help="with --readme: use the recorded results")
     args = parser.parse_args(argv)
     import librosa
 
+    if args.readme and args.from_json:
+        result = json.loads((RESULTS / "bench_beats.json").read_text(encoding="utf-8"))
+        write_readme(result, Path(__file__).resolve().parent.parent / "README.md")
+        return result
     result = {
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, Python {platform.python_version()}, "
         f"librosa {librosa.__version__}",
         "note": "shared with other engineers' jobs while measured, so timings are noisy (load average in 'load').",
         "load": [round(x, 2) for x in __import__("os").getloadavg()],
-        "accuracy": accuracy(),
+        "devset": devset_results(),
         "unannotated": unannotated(),
         "tempo_changes": tempo_changes(),
         "speed": speed(args.repeats),
@@ -359,6 +438,8 @@ def main(argv: list[str] | None = None) -> dict:
             json.dump(result, fh, indent=2)
         with atomic_open(RESULTS / "bench_beats.md") as fh:
             fh.write(text)
+    if args.readme:
+        write_readme(result, Path(__file__).resolve().parent.parent / "README.md")
     if args.figure:
         figure(Path(__file__).resolve().parent.parent / "docs" / "figures" / "beats_tempo.png")
     return result

@@ -60,7 +60,7 @@ class MeterSection:
     Parameters
     ----------
     start : int
-        Index of its first beat.
+        Index of its first beat: a downbeat of its meter (after the first section).
     start_s : float
         Its time (s); the first section starts at 0.
     time_signature : TimeSignature
@@ -234,7 +234,16 @@ def estimate_bars(
         sub_score = subdivision_score(seg_times, features)
         ts = meter_for_beats(m, compound=(m == 2 and sub_score > COMPOUND_THRESHOLD))
         conf = float(1.0 - np.exp(-max(margin, 0.0) / 6.0))
-        sections.append(MeterSection(a, 0.0 if a == 0 else float(times[a]), ts, conf, sub_score))
+        start = a
+        if sections and bib[a] != 1:
+            # a meter changes at a bar line: the beats before this section's first downbeat end the last bar
+            # of the previous section, counted on in its meter
+            first = a + int(np.flatnonzero(bib[a:b] == 1)[0]) if np.any(bib[a:b] == 1) else a
+            prev_m = sections[-1].time_signature.beats
+            for i in range(a, first):
+                bib[i] = bib[i - 1] % prev_m + 1
+            start = first
+        sections.append(MeterSection(start, 0.0 if start == 0 else float(times[start]), ts, conf, sub_score))
     logger.debug(
         "meter sections: %s",
         [(s.start_s, s.time_signature.label, round(s.confidence, 2)) for s in sections],

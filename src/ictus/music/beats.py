@@ -34,6 +34,8 @@ Progress = Callable[[str, int, int], None] | None
 ONSET_LATENCY_S = 0.040
 #: Below this confidence :func:`track_beats` warns (:class:`~ictus.errors.QualityWarning`); white noise: 0.1–0.2; GTZAN country: 0.55.
 LOW_CONFIDENCE = 0.3
+#: Length of the tempo window (s): a clip shorter than this gets its confidence scaled by its length over it.
+TEMPO_WINDOW_S = 8.0
 
 
 def trim_weak_ends(onset: np.ndarray, frames: np.ndarray, *, fraction: float = 0.25) -> np.ndarray:
@@ -212,6 +214,9 @@ def track_beats(
         snapped_fraction = float(snapped.mean()) if snapped.size else 0.0
 
     confidence = beat_confidence(onset_n, frames, float(np.mean(sal.acf[np.arange(path.size), path])))
+    # a clip shorter than the tempo window holds too few beats to tell the tempo octave: say so
+    coverage = min(1.0, onset.size / fps / TEMPO_WINDOW_S)
+    confidence *= coverage
     if confidence < LOW_CONFIDENCE:
         import warnings
 
@@ -272,5 +277,6 @@ def track_beats(
             "bar_phase_source": phase_source,
             "snapped_fraction": snapped_fraction,
             "median_bpm": float(np.median(bpm_path)),
+            "coverage": coverage,
         },
     )

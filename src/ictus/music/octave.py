@@ -20,7 +20,11 @@ from ictus.music.tempo import TempoSalience, refine_path
 logger = logging.getLogger(__name__)
 
 #: Subdivisions whose onsets are at least this fraction of the beats' own make the faster level the beat.
-DOUBLE_THRESHOLD = 0.9
+DOUBLE_THRESHOLD = 0.95
+#: A path at least this fast (BPM) whose beats fall in groups of three, one strong and two weaker than this
+#: fraction of it, is beaten at a third of the tempo (6/8 tracked at the eighth note: the dotted quarter).
+THIRD_MIN_BPM = 120.0
+THIRD_THRESHOLD = 0.7
 #: Every other beat weaker than this fraction of the others makes the slower level the beat.
 HALVE_THRESHOLD = 0.6
 #: Weak beats this many times above the 90th percentile of the onsets between beats (accented metronome:
@@ -56,6 +60,18 @@ def parity_ratio(onset: np.ndarray, frames: np.ndarray) -> tuple[float, int, flo
     background = float(np.percentile(onset[between], 90)) if between.any() else 0.0
     standout = min(a, b) / background if background > 0 else float("inf")
     return (min(a, b) / max(a, b) if max(a, b) > 0 else 1.0), strong, standout
+
+
+def triple_ratio(onset: np.ndarray, frames: np.ndarray) -> tuple[float, int]:
+    """Beats in threes: the stronger of the two weaker phases' median onset strength over the strongest's
+    (NaN with too few beats), and the strongest phase (0, 1 or 2)."""
+    s = strength_at(onset, frames)
+    if s.size < 2 * MIN_PARITY_BEATS:
+        return float("nan"), 0
+    med = np.array([np.median(s[k::3]) for k in range(3)])
+    strong = int(np.argmax(med))
+    rest = np.delete(med, strong)
+    return (float(rest.max() / med[strong]) if med[strong] > 0 else 1.0), strong
 
 
 def parity_timbre(band_flux: np.ndarray | None, onset: np.ndarray, frames: np.ndarray) -> float:
@@ -145,6 +161,7 @@ def octave_choice(
     band_flux: np.ndarray | None,
     *,
     prefer: str | None = None,
+    can_third: bool = False,
 ) -> tuple[str, int, dict[str, float]]:
     """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity,
     evidence)``.
@@ -171,6 +188,11 @@ def octave_choice(
         metronome = standout >= STANDOUT_THRESHOLD and timbre >= TIMBRE_THRESHOLD
         if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome:
             return "halved", strong, evidence
+    if can_third:
+        ratio3, strong3 = triple_ratio(onset, frames)
+        evidence["triple_ratio"] = ratio3
+        if ratio3 < THIRD_THRESHOLD + (h if prefer == "thirded" else -h):
+            return "thirded", strong3, evidence
     return "path", 0, evidence
 
 
@@ -185,7 +207,7 @@ class OctaveDecision:
     bpm_path : array, shape (n_windows,)
         Tempo path (BPM) at the chosen level.
     label : str
-        ``path``, ``doubled``, ``halved``, or one per section joined by ``+`` (``path+halved``) when they differ.
+        ``path``, ``doubled``, ``halved``, ``thirded``, or one per section joined by ``+`` (``path+halved``) when they differ.
     sections : list of (start_s, end_s)
         Sections decided on their own (:func:`tempo_sections`); one section ``(-inf, inf)`` when the path does
         not jump.
@@ -247,8 +269,9 @@ def decide_octave(
         fast_bpm = np.minimum(2 * bpm_path, max_bpm)
         fast = dp_beats(onset, period_frames(fast_bpm, sal.times, n, fps), tightness=tightness)
     choice, strong, evidence = octave_choice(
-        onset, frames, fast if may_double else None, bool(np.all(bpm_path / 2 >= min_bpm * 0.98)), band_flux
-    )
+        onset, frames, fast if may_double else None, bool(np.all(bpm_path / 2 >= min_bpm * 0.98)), band_flux,
+        can_third=bool(np.all(bpm_path >= THIRD_MIN_BPM) and np.all(bpm_path / 3 >= min_bpm * 0.98)),
+    )  # fmt: skip
     choices, evidences = [choice], [evidence]
     if len(sections) > 1:
         # a subito tempo change can leave one section at the wrong octave (the path takes the nearer octave
@@ -269,7 +292,7 @@ def decide_octave(
             sec_choice, _, sec_evidence = octave_choice(
                 onset[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=choice
             )
-            factor[win] = {"doubled": 2.0, "halved": 0.5}.get(sec_choice, 1.0)
+            factor[win] = {"doubled": 2.0, "halved": 0.5, "thirded": 1 / 3}.get(sec_choice, 1.0)
             choices.append(sec_choice)
             evidences.append(sec_evidence)
         logger.debug("octave by section %s: %s", [(round(a, 1), round(b, 1)) for a, b in sections], choices)
@@ -282,6 +305,8 @@ def decide_octave(
         frames, bpm_path, label = fast, 2 * bpm_path, "doubled"
     elif choices[0] == "halved":
         frames, bpm_path, label = frames[strong::2], bpm_path / 2, "halved"
+    elif choices[0] == "thirded":
+        frames, bpm_path, label = frames[strong::3], bpm_path / 3, "thirded"
     return OctaveDecision(
         frames=frames, bpm_path=bpm_path, label=label, sections=sections, choices=choices, evidence=evidences
     )
