@@ -278,6 +278,7 @@ def pieces(*, parts: tuple[str, ...] = ("tune", "check")) -> Iterator[Piece]:
                 f"{base}/{how}", base, split[base], y, SR, t, b, [(0.0, meter)], True, {"alteration": how}
             )
     for spec, base in zip(specs, synth_names, strict=True):
+        k_alt += 4  # which alterations a piece gets does not depend on which parts are asked for
         if split[base] not in parts:
             continue
 
@@ -291,7 +292,7 @@ def pieces(*, parts: tuple[str, ...] = ("tune", "check")) -> Iterator[Piece]:
             f"{base}/original", base, split[base], y0, SR, t0, b0, [(0.0, spec["meter"])], False, info
         )
         for j in range(4):
-            how = ALTERATIONS[(k_alt + j) % len(ALTERATIONS)]
+            how = ALTERATIONS[(k_alt - 4 + j) % len(ALTERATIONS)]
             y, t, b = _cached(
                 f"{base}/{how}",
                 {**spec, "alt": how},
@@ -312,7 +313,6 @@ def pieces(*, parts: tuple[str, ...] = ("tune", "check")) -> Iterator[Piece]:
                 False,
                 {**info, "alteration": how},
             )
-        k_alt += 4
     for i, ((ma, mb), base) in enumerate(zip(CONCATENATIONS, concat_names, strict=True)):
         if split[base] not in parts:
             continue

@@ -49,6 +49,8 @@ METER_PRIOR = {2: -0.3, 3: 0.0, 4: 0.0}
 COMPOUND_THRESHOLD = 0.3
 #: Delay of the onset envelope behind the sound (s), as in the beat tracker.
 ONSET_DELAY_S = 0.040
+#: Fewer beats than this (three bars of four) are too few to tell meters apart: 4/4 is assumed, confidence 0.
+MIN_METER_BEATS = 12
 #: Sections shorter than this many beats are merged into their neighbour.
 MIN_SECTION_BEATS = 8
 
@@ -195,7 +197,8 @@ def estimate_bars(
     """
     times = np.asarray(times, dtype=float)
     n = times.size
-    if meter is not None or n < 4:
+    if meter is not None or n < MIN_METER_BEATS:
+        # given, or too few beats to compare meters (three bars of 4): 4/4, with no confidence
         ts = meter if meter is not None else TimeSignature(4, 4)
         m = ts.beats
         phase = int(np.argmax(downbeat_scores(times, features=features, meter=m))) if 1 < m <= n else 0

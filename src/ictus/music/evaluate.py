@@ -104,6 +104,8 @@ def evaluate_beats(reference_times, estimated_times, *, min_beat_time: float = 5
     with warnings.catch_warnings():
         # mir_eval warns (then returns 0) on degenerate input such as a single beat; the zeros are the answer.
         warnings.simplefilter("ignore", UserWarning)
+        # … and its Goto score takes numpy means of empty slices on very short lists (a few downbeats)
+        warnings.simplefilter("ignore", RuntimeWarning)
         cemgil, cemgil_best = mir_eval.beat.cemgil(ref, est)
         cmlc, cmlt, amlc, amlt = mir_eval.beat.continuity(ref, est)
         scores = {
