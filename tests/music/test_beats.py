@@ -275,6 +275,8 @@ def test_cli_scores_a_short_clip_on_all_its_beats(shared_data, capsys):
     assert main(["beats", str(folder / "sample.wav"), "--reference", str(folder / "sample.beats")]) == 0
     out = " ".join(capsys.readouterr().out.split())
     assert "reference ends before 5 s" in out and "sample.wav: 2.8 s" in out
+    # shorter than the tempo window: an honest, low confidence, said as a warning line
+    assert "shorter than the 8-s tempo window" in out
 
 
 def test_numpy_front_end_matches_librosa():

@@ -98,7 +98,12 @@ def register(app: typer.Typer) -> None:
                 f"--first-downbeat {first_downbeat:g} s is after the end of {song.name} ({audio.duration:.2f} s); "
                 "give the time of a downbeat inside the piece"
             )
-        with progress_bar() as cb:
+        import warnings
+
+        from ictus.errors import QualityWarning
+
+        with progress_bar() as cb, warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", QualityWarning)
             beats = track_beats(
                 y=audio.y,
                 sr=audio.sr,
@@ -126,6 +131,11 @@ def register(app: typer.Typer) -> None:
         from rich.table import Table
 
         con = console()
+        for w in caught:
+            if issubclass(w.category, QualityWarning):
+                con.print(f"[yellow]warning:[/] {esc(str(w.message))}")
+            else:  # not ours to judge: pass it on
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         bpm = beats.tempo_bpm
         con.print(
             f"[bold]{esc(song.name)}[/]: {audio.duration:.1f} s, {beats.n_beats} beats, "

@@ -220,9 +220,15 @@ def track_beats(
     if confidence < LOW_CONFIDENCE:
         import warnings
 
+        why = (
+            f"the clip ({onset.size / fps:.1f} s) is shorter than the {TEMPO_WINDOW_S:g}-s tempo window, so the tempo "
+            "octave is a guess"
+            if coverage < 1.0
+            else "the audio has no clear pulse"
+        )
         warnings.warn(
-            f"beat tracking confidence is {confidence:.2f} (below {LOW_CONFIDENCE}): the audio has no clear "
-            "pulse; check the beats or pass a beat file",
+            f"beat tracking confidence is {confidence:.2f} (below {LOW_CONFIDENCE}): {why}; check the beats or "
+            "pass a beat file",
             QualityWarning,
             stacklevel=2,
         )
