@@ -475,7 +475,7 @@ def _benchmark_jobs(
             return []
     p = parsed.params
     try:
-        models = _check_list(_int_list(p["models"]), "--models", range(1, 6))
+        models = _check_list(_int_list(p["models"]), "--models", range(1, 8))
         subjects = _check_list(_int_list(p["subjects"]), "--subjects", range(1, 1000))
         seeds = _check_list([p["seeds"]], "--seeds", range(1, MAX_JOBS + 1))[0]
         methods = check_methods([m for m in str(p["methods"]).replace(" ", "").split(",") if m])
