@@ -26,9 +26,11 @@ def as_float_array(
     ``shape`` entries that are ``None`` match any length. NaN is allowed only with ``allow_nan``
     (marker drop-outs); infinities never are.
     """
+    if np.iscomplexobj(value):
+        raise DataError(f"{name} must be real numbers, got complex values")
     try:
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise DataError(f"{name} must be numeric, got {type(value).__name__}: {exc}") from None
     if shape is not None:
         ndim = len(shape)
@@ -59,13 +61,19 @@ def positive_float(value: Any, name: str) -> float:
     return out
 
 
-def positive_int(value: Any, name: str, *, minimum: int = 1) -> int:
-    """Return ``value`` as an int, requiring it to be >= ``minimum``."""
+def positive_int(value: Any, name: str, *, minimum: int = 1, maximum: int | None = None) -> int:
+    """Return ``value`` as an int, requiring ``minimum <= value`` (and ``value <= maximum`` when given)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise ParameterError(f"{name} must be an integer, got {value!r}")
     if value < minimum:
         raise ParameterError(f"{name} must be >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ParameterError(f"{name} must be at most {maximum}, got {value}")
     return int(value)
+
+
+#: Most beats in a bar any ictus object accepts (the conducted meters are 2, 3 and 4; LASA shapes use 1).
+MAX_METER = 16
 
 
 def strictly_increasing(arr: np.ndarray, name: str) -> None:
@@ -92,3 +100,18 @@ def check_random_state(seed: Any) -> np.random.Generator:
 def seed_int(rng: np.random.Generator) -> int:
     """Draw an int seed from ``rng`` for libraries that want an int (scikit-learn, hmmlearn)."""
     return int(rng.integers(0, 2**31 - 1))
+
+
+def beats_per_bar(value: Any, name: str = "meter") -> int:
+    """Beats per bar of a time signature (:func:`ictus.meter.parse_meter`): ``"3/4"`` → 3, ``"6/8"`` → 2, 4 → 4.
+
+    Examples
+    --------
+    >>> beats_per_bar("3/4"), beats_per_bar("6/8"), beats_per_bar(4), beats_per_bar(" 2 ")
+    (3, 2, 4, 2)
+    """
+    from ictus.meter import parse_meter
+
+    if isinstance(value, np.integer):
+        value = int(value)
+    return parse_meter(value, name=name).beats

@@ -26,6 +26,10 @@ logger = logging.getLogger(__name__)
 
 Progress = Callable[[str, int, int], None] | None
 
+#: Trajectory sampling rates conduct() accepts (Hz): from a slow plotter to a fast robot controller.
+MIN_RATE, MAX_RATE = 1.0, 10_000.0
+#: Where the goal points sit: on the beats after the strokes' extrema (paper), or at the extrema themselves.
+GOAL_POINTS = ("beats", "extrema")
 #: Amplitude gain at the quietest and loudest passages (fraction of the learned amplitude).
 MIN_GAIN, MAX_GAIN = 0.6, 1.0
 #: Loudness smoothing (s): about a bar, so the amplitude swells with the phrase instead of twitching per beat.
@@ -70,6 +74,12 @@ class Performance:
     model: str
     metadata: dict[str, Any] = field(default_factory=dict)
     gestures: dict[str, GeneralisedGesture] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        return (
+            f"Performance({self.model}, {self.duration:.1f} s of music, {self.beats.times.size} beats, "
+            f"timing {self.timing}, {self.trajectory.t.size} samples at {self.trajectory.rate:g} Hz)"
+        )
 
     @property
     def duration(self) -> float:
@@ -171,6 +181,7 @@ def conduct(
     timing: str = "linear",
     rate: float = 100.0,
     loudness: bool = True,
+    goal_points: str = "beats",
     progress: Progress = None,
 ) -> Performance:
     """Beat time to a piece of music with a learned gesture, or with the built-in gesture of each meter.
@@ -195,6 +206,10 @@ def conduct(
         Time mapping between goal points (see :func:`ictus.conduct.adapt.adapt`).
     rate : float
         Trajectory sampling rate in Hz.
+    goal_points : {"beats", "extrema"}
+        ``"beats"`` (the paper): the gesture's goal points, about 0.25 s after each stroke's extremum as people
+        beat, land on the beats. ``"extrema"`` (beyond the paper): the bar is delayed so that the extrema land on
+        the beats (:func:`ictus.conduct.extrema.at_extrema`), which a musician watching a player may prefer.
     loudness : bool
         Scale the amplitude between 0.6× (quiet) and 1× (loud) of the learned gesture by the RMS loudness.
     progress : callable(description, completed, total), optional
@@ -225,9 +240,22 @@ def conduct(
     if timing not in TIMINGS:
         raise ParameterError(f"timing must be one of {TIMINGS}, got {timing!r}")
     rate = positive_float(rate, "rate")
+    if not MIN_RATE <= rate <= MAX_RATE:
+        raise ParameterError(f"rate must be between {MIN_RATE:g} and {MAX_RATE:g} Hz, got {rate:g}")
     given = parse_meter(meter) if meter is not None else None
-    if first_downbeat is not None and (not np.isfinite(first_downbeat) or first_downbeat < 0):
-        raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
+    if first_downbeat is not None:
+        try:
+            first_downbeat = float(first_downbeat)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"first_downbeat must be a time in seconds, got {first_downbeat!r}"
+            ) from None
+        if not np.isfinite(first_downbeat) or first_downbeat < 0:
+            raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
+    if not isinstance(loudness, bool | np.bool_):
+        raise ParameterError(f"loudness must be True or False, got {loudness!r}")
+    if goal_points not in GOAL_POINTS:
+        raise ParameterError(f"goal_points must be one of {GOAL_POINTS}, got {goal_points!r}")
     source = gesture
     if _single_gesture(gesture):
         one = load_gesture(gesture)
@@ -242,6 +270,10 @@ def conduct(
         gestures = {given.label: one}
     else:
         gestures = gestures_by_meter(gesture)
+    if goal_points == "extrema":
+        from ictus.conduct.extrema import at_extrema
+
+        gestures = {label: at_extrema(g) for label, g in gestures.items()}
     steps = 4
     if progress:
         progress("conducting", 0, steps)

@@ -16,6 +16,7 @@ import numpy as np
 from ictus.data import Gestures
 from ictus.errors import NotFittedError
 from ictus.io.atomic import atomic_path
+from ictus.render.labels import place_labels
 
 __all__ = [
     "montage",
@@ -38,9 +39,6 @@ REPORT_FILES = {
 
 
 def _figure(width: float, height: float):
-    import matplotlib
-
-    matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
     return Figure(figsize=(width, height), dpi=100, layout=LAYOUT)
@@ -62,10 +60,6 @@ def _save(fig, path: str | os.PathLike) -> Path:
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, format="png")
     return Path(path)
-
-
-def _units(gestures: Gestures) -> tuple[str, str]:
-    return ("m", "m/s")
 
 
 def plot_dpgmm(est: Any, gestures: Gestures):
@@ -95,10 +89,27 @@ def plot_dpgmm(est: Any, gestures: Gestures):
         ax.set_ylabel(f"{gestures.channels[offset + 1]} [{unit}]")
         ax.set_title(f"{what}: samples by component")
         ax.set_aspect("equal", adjustable="datalim")
-    axes[1].legend(title="component (weight)", fontsize=7, title_fontsize=7, loc="best", markerscale=0.6)
+    axes[1].legend(
+        title="component (weight)",
+        fontsize=7,
+        title_fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        markerscale=0.6,
+    )  # beside the axes, off the data
+    import inspect
+
+    from ictus.learn.dpgmm import fit_dpgmm
+
+    cap = inspect.signature(fit_dpgmm).parameters["max_samples"].default
+    stride = 1 if cap is None else max(1, int(np.ceil(flat.shape[0] / cap)))
+    fitted = int(np.ceil(flat.shape[0] / stride))
     fig.suptitle(
-        f"Fig. 5 — DPGMM: {mix.n_components} effective components on {flat.shape[0]} samples "
-        f"(best gesture m* = cycle {est.best_index_})"
+        f"Fig. 5 — DPGMM: {mix.n_components} effective components fitted on {fitted} of the {flat.shape[0]} samples "
+        f"(every {stride}{'st' if stride == 1 else 'nd' if stride == 2 else 'th'}); all samples shown\n"
+        f"m* = cycle {est.best_index_}: the cycle most likely under the mixture (Eq. 3), which seeds the HMM — "
+        "not the DTW reference of Fig. 7",
+        fontsize=10,
     )
     return fig
 
@@ -155,10 +166,14 @@ def plot_warping(est: Any, gestures: Gestures):
                 ax.set_ylabel(f"{gestures.channels[d]} [m]")
             if d == ns - 1:
                 ax.set_xlabel("time in bar [s]")
-    axes[0, 0].legend(fontsize=8, loc="upper right")
+    axes[0, 0].legend(
+        fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.0), frameon=False
+    )  # above the data
     fig.suptitle(
-        f"Fig. 7 — DTW: {x.shape[0]} cycles before and after warping "
-        f"(reference = cycle {est.reference_index_}, dashed = time vector)"
+        f"Fig. 7 — DTW: {x.shape[0]} cycles before and after warping (dashed = time vector)\n"
+        f"reference = cycle {est.reference_index_}: the cycle most likely under the fitted HMM (§3.4), stretched to "
+        "the mean state durations — not Fig. 5's m* (most likely under the DPGMM)",
+        fontsize=10,
     )
     return fig
 
@@ -203,17 +218,17 @@ def _draw_path(ax, g, *, label_keypoints: bool = True, title: str | None = None)
     ax.plot(pos[:, 0], pos[:, 1], color="tab:blue", lw=1.8)
     kp = g.position(g.keypoint_times)
     ax.scatter(kp[:, 0], kp[:, 1], s=25, color="tab:orange", edgecolor="k", zorder=3, label="key points")
-    if label_keypoints:
-        for i, p in enumerate(kp):
-            ax.annotate(str(i + 1), p, textcoords="offset points", xytext=(4, 4), fontsize=7)
     goals = g.position(g.goal_times)
     ax.scatter(
         goals[:, 0], goals[:, 1], s=60, marker="s", color="tab:red", zorder=4, label="beats (goal points)"
     )
-    for i, p in enumerate(goals):
-        ax.annotate(
-            f"beat {i + 1}", p, textcoords="offset points", xytext=(-10, -12), fontsize=7, color="tab:red"
-        )
+    # labels on the free side of each point, the beats first (they matter most), never on top of each other
+    obstacles = np.vstack([pos[::4], kp, goals])
+    taken = place_labels(
+        ax, goals, [f"beat {i + 1}" for i in range(len(goals))], obstacles=obstacles, color="tab:red"
+    )
+    if label_keypoints:
+        place_labels(ax, kp, [str(i + 1) for i in range(len(kp))], obstacles=obstacles, taken=taken)
     start = g.position(0.0)
     ax.annotate(
         "",
@@ -235,7 +250,7 @@ def plot_generalised(est: Any, gestures: Gestures):
     fig = _figure(11, 4.8)
     ax_path, ax_t = fig.subplots(1, 2, width_ratios=[1, 1.3])
     _draw_path(ax_path, g, title="path in the frontal plane")
-    ax_path.legend(fontsize=7, loc="best")
+    ax_path.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
     fine = np.linspace(0, g.period, 600, endpoint=False)
     pos = g.position(fine)
     vel = g.velocity(fine)
@@ -274,7 +289,15 @@ def plot_generalised(est: Any, gestures: Gestures):
     ax_v.set_ylabel(f"velocity [m/s] ({g.velocity_source})")
     lines = ax_t.get_legend_handles_labels()
     vlines = ax_v.get_legend_handles_labels()
-    ax_t.legend(lines[0] + vlines[0], lines[1] + vlines[1], fontsize=7, loc="upper right")
+    ax_t.legend(
+        lines[0] + vlines[0],
+        lines[1] + vlines[1],
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.13),
+        ncol=4,
+        frameon=False,
+    )  # below the axes: off the data
     band = ", band: ±2 sd of the aligned demonstrations" if spread is not None else ""
     ax_t.set_title(f"time courses (dotted: key points, red: beats{band})", fontsize=9)
     fig.suptitle(f"Fig. 9 — generalised gesture: {g.keypoint_times.size} key points, {g.meter} beats per bar")
