@@ -132,7 +132,9 @@ def open_session(
 
                 client.register_plugin(IgnoreCtrlC())  # also on workers the nanny restarts
                 link = cluster.dashboard_link if dashboard else None
-                yield Session(client, f"local cluster: {n} worker processes × 1 thread", link, n)
+                yield Session(
+                    client, f"local cluster: {n} worker process{'es' * (n != 1)} × 1 thread", link, n
+                )
             finally:
                 client.close()
         finally:
