@@ -102,7 +102,10 @@ def open_session(
         try:
             threads = sum(client.nthreads().values())
             yield Session(
-                client, f"scheduler {scheduler}: {threads} worker threads", client.dashboard_link, threads
+                client,
+                f"scheduler {scheduler}: {threads} worker threads",
+                f"{client.dashboard_link} (where the scheduler has bokeh)",
+                threads,
             )
         finally:
             client.close()

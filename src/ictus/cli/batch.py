@@ -54,7 +54,8 @@ def register(app: typer.Typer) -> None:
         max_failures: int = typer.Option(
             3,
             "--max-failures",
-            help="Times a job may lose its worker (killed, out of memory) before it fails.",
+            help="Times a job may lose its worker (killed, out of memory) before it fails (local cluster; a"
+            " --scheduler keeps its own allowed-failures).",
         ),
     ) -> None:
         """Run every job of PLAN once, each into its own folder; a rerun skips the jobs already done."""
