@@ -32,6 +32,7 @@ COMMAND_MODULES = (
     "info",
     "serve",
     "demo",
+    "robot",
 )
 
 app = typer.Typer(
