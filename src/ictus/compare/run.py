@@ -18,15 +18,18 @@ from typing import Any
 import numpy as np
 
 from ictus import metrics
-from ictus.compare.variants import VARIANTS, make_variant
+from ictus.compare.variants import DEFAULT_VARIANTS, VARIANTS, make_variant
 from ictus.errors import DataError, ParameterError
 
 logger = logging.getLogger(__name__)
 
-METHODS = ("keypoint", "uniform_spline", "gmr", "dba", "mean")
-#: tried improvements, run only when asked for (``--methods ...,keypoint_retimed``)
-EXTRA_METHODS = tuple(VARIANTS)
-ALL_METHODS = METHODS + EXTRA_METHODS
+#: the default method: KeypointGeneraliser() (``method="ictus"``); named in the JSON's ``config.default_method``
+DEFAULT_METHOD = "keypoint"
+BASELINES = ("uniform_spline", "gmr", "dba", "mean", "promp", "rhythmic_dmp")
+#: the benchmark's rows by default: the default, the paper's method and its HSMM and retimed variants, baselines
+METHODS = (DEFAULT_METHOD, *DEFAULT_VARIANTS, *BASELINES)
+#: every method a run can ask for (``--methods``): also the other variants of :data:`VARIANTS`
+ALL_METHODS = (DEFAULT_METHOD, *VARIANTS, *BASELINES)
 #: metrics scored against a template; ``fit_seconds`` is added from the timing
 TEMPLATE_METRICS = tuple(m for m in metrics.METRICS if m != "fit_seconds")
 #: direction of "better" for each metric: -1 lower is better, 0 closest to 1 is better
@@ -164,7 +167,14 @@ def make_estimators(
     methods: Sequence[str], *, periodic: bool, random_state: int, n_knots: int, n_components: int
 ) -> dict[str, Any]:
     """The baselines configured like the fitted key-point learner (same knot count, DPGMM component count)."""
-    from ictus.baselines import DBAGeneraliser, GMRGeneraliser, MeanGeneraliser, UniformSplineGeneraliser
+    from ictus.baselines import (
+        DBAGeneraliser,
+        DMPGeneraliser,
+        GMRGeneraliser,
+        MeanGeneraliser,
+        ProMPGeneraliser,
+        UniformSplineGeneraliser,
+    )
 
     factories = {
         "uniform_spline": lambda: UniformSplineGeneraliser(n_knots=n_knots, periodic=periodic),
@@ -173,6 +183,10 @@ def make_estimators(
         ),
         "dba": lambda: DBAGeneraliser(n_knots=n_knots, periodic=periodic),
         "mean": lambda: MeanGeneraliser(periodic=periodic),
+        # 20 basis functions per channel (movement_primitives' default is 10; 20 is measured closer on model 1)
+        "promp": lambda: ProMPGeneraliser(periodic=periodic),
+        # rhythmic for bars; with periodic=False (LASA) the same row is the discrete DMP
+        "rhythmic_dmp": lambda: DMPGeneraliser(periodic=periodic),
     }
     return {m: factories[m]() for m in methods if m in factories}
 
@@ -180,28 +194,38 @@ def make_estimators(
 def fit_all(
     gestures: Any, *, methods: Sequence[str] = METHODS, periodic: bool = True, random_state: int = 0
 ) -> tuple[dict[str, Any], dict[str, float]]:
-    """Fit the key-point learner, then every baseline with its knot and component counts.
+    """Fit the default key-point learner, the requested variants, then every baseline.
 
-    Returns the fitted gestures by method and the wall-clock fit time of each (perf_counter around ``fit``).
+    The baselines take their knot and component counts from the paper's key-point learner (the same DPGMM:
+    same seed), fitted for that even when its row is not requested. Returns the fitted gestures by method and
+    the wall-clock fit time of each (perf_counter around ``fit``).
     """
     from ictus.baselines import interior_knot_count
     from ictus.learn.generaliser import KeypointGeneraliser
 
-    start = time.perf_counter()
-    keypoint = KeypointGeneraliser(periodic=periodic, random_state=random_state).fit(gestures)
-    seconds = {"keypoint": time.perf_counter() - start}
-    fitted = {"keypoint": keypoint.gesture_}
-    for name in (m for m in methods if m in VARIANTS):
+    fitted: dict[str, Any] = {}
+    seconds: dict[str, float] = {}
+    sizing = None
+    for name in (DEFAULT_METHOD, *VARIANTS):
+        if name not in methods and not (name == "paper" and sizing is None):
+            continue
+        if name == DEFAULT_METHOD:
+            est = KeypointGeneraliser(periodic=periodic, random_state=random_state)
+        else:
+            est = make_variant(name, periodic=periodic, random_state=random_state)
         start = time.perf_counter()
-        variant = make_variant(name, periodic=periodic, random_state=random_state).fit(gestures)
-        seconds[name] = time.perf_counter() - start
-        fitted[name] = variant.gesture_
+        est.fit(gestures)
+        if name in methods:
+            seconds[name] = time.perf_counter() - start
+            fitted[name] = est.gesture_
+        if name == "paper":
+            sizing = est
     estimators = make_estimators(
         methods,
         periodic=periodic,
         random_state=random_state,
-        n_knots=max(1, interior_knot_count(keypoint.gesture_)),
-        n_components=_n_components(keypoint),
+        n_knots=max(1, interior_knot_count(sizing.gesture_)),
+        n_components=_n_components(sizing),
     )
     for name, est in estimators.items():
         start = time.perf_counter()
@@ -213,11 +237,12 @@ def fit_all(
 
 
 def check_methods(methods: Sequence[str]) -> list[str]:
-    """``keypoint`` first, then the requested methods in :data:`ALL_METHODS` order; unknown names are an error."""
+    """``keypoint`` (the default) first, then the requested methods in :data:`ALL_METHODS` order; unknown names
+    are an error."""
     bad = [m for m in methods if m not in ALL_METHODS]
     if bad:
         raise ParameterError(f"unknown methods {bad}; choose from {', '.join(ALL_METHODS)}")
-    return ["keypoint", *[m for m in ALL_METHODS if m in methods and m != "keypoint"]]
+    return [DEFAULT_METHOD, *[m for m in ALL_METHODS if m in methods and m != DEFAULT_METHOD]]
 
 
 def _check_list(values: Iterable[int], name: str, allowed: range | None = None) -> list[int]:
@@ -257,7 +282,7 @@ def run_benchmark(
     Parameters
     ----------
     models : sequence of int
-        Conducting models (1–5).
+        Conducting models: 1–5 the 4/4 patterns, 6 the 3/4 and 7 the 2/4 pattern.
     subjects : sequence of int
         Simulated subjects (>= 1).
     seeds : int
@@ -281,7 +306,7 @@ def run_benchmark(
     -------
     BenchmarkResult
     """
-    models = _check_list(models, "models", range(1, 6))
+    models = _check_list(models, "models", range(1, 8))
     subjects = _check_list(subjects, "subjects", range(1, 1000))
     if isinstance(seeds, bool) or not isinstance(seeds, int | np.integer) or seeds < 1:
         raise ParameterError(f"seeds must be a positive number of takes, got {seeds!r}")
@@ -338,6 +363,7 @@ def benchmark_config(
         "realism": dict(realism or {}),
         "threads": threads,
         "methods": list(methods),
+        "default_method": DEFAULT_METHOD,
         "metrics": list(metrics.METRICS),
         "channels": "position",
         "evaluation": "gesture.position at the truth's sample times (recording rate) vs truth.template",
