@@ -10,7 +10,7 @@ import typer
 def register(app: typer.Typer) -> None:
     """Add ``ictus plot`` to ``app``."""
 
-    @app.command("plot")
+    @app.command("plot", short_help="Plot gestures (Fig. 4, Fig. 3) or their heat-map.")
     def plot_cmd(
         source: Path | None = typer.Argument(
             None, help="Gestures (.npz from `ictus preprocess`) or a recording (.npz); omit with --models."
@@ -78,6 +78,13 @@ def register(app: typer.Typer) -> None:
             return
         if source is None:
             raise ParameterError("give a gestures or recording .npz to plot (or --models)")
+        from ictus.io.kinds import sniff
+
+        if sniff(source) == "take":
+            raise ParameterError(
+                f"{source} is a motion-capture take; run `ictus preprocess {source} --out gestures.npz` first and "
+                "plot gestures.npz"
+            )
         inputs = [source] + ([gesture] if gesture is not None else [])
         targets = [] if out is None else [out, figs.normalisation_path(out)]
         for target in targets[1:]:

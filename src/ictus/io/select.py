@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ictus.errors import DataError, ParameterError
+from ictus.io.body import auto_chest
 from ictus.io.take import Take
 
 HAND_PATTERN = re.compile(r"hand|wand|baton|wrist|finger", re.IGNORECASE)
@@ -110,7 +111,7 @@ def _resolve(take: Take, names: str | Sequence[str], role: str) -> tuple[tuple[s
 def _auto(take: Take, pattern: re.Pattern, role: str, flag: str) -> tuple[tuple[str, ...], str]:
     groups = marker_groups(take)
     candidates = [g for g in groups if pattern.search(g)]
-    if len(candidates) == 1:
+    if len(candidates) == 1 and (role != "chest" or len(groups[candidates[0]]) >= 3):
         return groups[candidates[0]], f"auto: {candidates[0]}"
     if candidates:
         why = f"several names look like the {role}: {', '.join(candidates)}"
@@ -130,44 +131,50 @@ def select_markers(
 ) -> MarkerSelection:
     """Pick the hand and chest markers of ``take``.
 
-    Parameters
-    ----------
-    take : Take
-        The capture.
-    hand, chest : str or list of str, optional
-        Rigid-body, marker-group or marker names (a comma-separated string or a list); several names are
-        joined. ``None`` finds the one group named like a hand (hand, wand, baton …) or a chest (chest,
-        torso, sternum …).
+        Parameters
+        ----------
+        take : Take
+            The capture.
+        hand, chest : str or list of str, optional
+            Rigid-body, marker-group or marker names (a comma-separated string or a list); several names are
+            joined. ``None`` finds the one group named like a hand (hand, wand, baton …) or a chest (chest,
+            torso, sternum …) with at least 3 markers; failing that, a chest is assembled from landmark names
+            (:func:`ictus.io.body.auto_chest`: left and right shoulder + sternum/clavicle/xiphoid, or C7/T8/T10/spine).
 
-    Returns
-    -------
-    MarkerSelection
-        Marker names of the hand (at least 1) and of the chest (at least 3, they define the coronal plane).
+        Returns
+        -------
+        MarkerSelection
+            Marker names of the hand (at least 1) and of the chest (at least 3, they define the coronal plane).
 
-    Raises
-    ------
-    ParameterError
-        An unknown name, or no/several candidates for auto-detection: the message lists the names available.
-    DataError
-        Fewer than 3 chest markers, or the hand and chest share markers.
+        Raises
+        ------
+        ParameterError
+            An unknown name, or no/several candidates for auto-detection: the message lists the names available.
+        DataError
+            Fewer than 3 chest markers, or the hand and chest share markers.
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from ictus.io.take import Take
-    >>> names = ("Hand:M1", "Chest:M1", "Chest:M2", "Chest:M3")
-    >>> take = Take(marker_names=names, positions=np.zeros((2, 4, 3)), sample_rate=100.0)
-    >>> select_markers(take).chest
-    ('Chest:M1', 'Chest:M2', 'Chest:M3')
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from ictus.io.body import auto_chest
+    from ictus.io.take import Take
+        >>> names = ("Hand:M1", "Chest:M1", "Chest:M2", "Chest:M3")
+        >>> take = Take(marker_names=names, positions=np.zeros((2, 4, 3)), sample_rate=100.0)
+        >>> select_markers(take).chest
+        ('Chest:M1', 'Chest:M2', 'Chest:M3')
     """
     hand_names, hand_from = (
         _resolve(take, hand, "hand") if hand is not None else _auto(take, HAND_PATTERN, "hand", "--hand")
     )
-    chest_names, chest_from = (
-        _resolve(take, chest, "chest")
-        if chest is not None
-        else _auto(take, CHEST_PATTERN, "chest", "--chest")
-    )
+    landmarks = auto_chest(take, exclude=hand_names) if chest is None else None
+    groups = marker_groups(take)
+    named = [g for g in groups if CHEST_PATTERN.search(g) and len(groups[g]) >= 3]
+    if chest is not None:
+        chest_names, chest_from = _resolve(take, chest, "chest")
+    elif landmarks is not None and len(named) != 1:
+        chest_names, chest_from = landmarks, f"auto from landmark names: {', '.join(landmarks)}"
+    else:
+        chest_names, chest_from = _auto(take, CHEST_PATTERN, "chest", "--chest")
     if len(chest_names) < 3:
         raise DataError(
             f"the chest ({chest_from}) has {len(chest_names)} marker(s) in {take.source}; it needs at least 3 "

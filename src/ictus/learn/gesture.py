@@ -17,17 +17,20 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import BSpline
 
-from ictus._validate import as_float_array, positive_float, positive_int, strictly_increasing
+from ictus._validate import MAX_METER, as_float_array, positive_float, positive_int, strictly_increasing
 from ictus.data import CHANNELS_2D, CHANNELS_3D
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.atomic import atomic_open
 from ictus.io.jsonfile import read_json
+from ictus.io.kinds import sniff, wrong_kind
 
 SCHEMA = "ictus.gesture"
 #: version 2 adds the optional ``spread`` (variance along the gesture); a gesture without it is written as
 #: version 1, so older readers still read it; version-1 files read as ``spread=None``
 SCHEMA_VERSION = 2
 VELOCITY_SOURCES = ("fitted", "derivative")
+#: The one default everywhere (gesture, spline wrapper, generaliser, CLI): the fitted velocity channels (paper).
+DEFAULT_VELOCITY_SOURCE = "fitted"
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,7 +56,7 @@ class GeneralisedGesture:
     periodic : bool
         Whether the trajectory joins itself at the bar line (value, slope and curvature).
     velocity_source : {"fitted", "derivative"}
-        Which velocity :meth:`velocity` returns: the separately fitted velocity channels (paper) or the
+        Which velocity :meth:`velocity` returns (default fitted, everywhere): the separately fitted velocity channels (paper) or the
         time derivative of the position spline (consistent with the position by construction).
     method : str
         Name of the generaliser that produced it (``keypoint``, ``uniform_spline`` …).
@@ -73,17 +76,22 @@ class GeneralisedGesture:
     keypoint_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     degree: int = 3
     periodic: bool = True
-    velocity_source: str = "derivative"
+    velocity_source: str = DEFAULT_VELOCITY_SOURCE
     method: str = "keypoint"
     metadata: dict[str, Any] = field(default_factory=dict)
     spread: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        degree = positive_int(self.degree, "degree")
+        degree = positive_int(self.degree, "degree", maximum=5)
         knots = as_float_array(self.knots, "knots", ndim=1)
         strictly = np.diff(knots)
         if (strictly < 0).any():
             raise DataError("knots must be non-decreasing")
+        if knots.size < 2 * degree + 2 or not knots[degree] < knots[-degree - 1]:
+            raise DataError(
+                f"knots must span a non-empty interval between knots[{degree}] and knots[{-degree - 1}] "
+                f"(degree {degree}), got {knots.size} knots from {knots.min():g} to {knots.max():g}"
+            )
         coefs = as_float_array(self.coefs, "coefs", ndim=2)
         n_coef = knots.size - degree - 1
         if n_coef < degree + 1 or coefs.shape[0] != n_coef:
@@ -94,8 +102,21 @@ class GeneralisedGesture:
         if channels not in (CHANNELS_2D, CHANNELS_3D) or len(channels) != coefs.shape[1]:
             raise DataError(f"channels {channels} do not match coefs with {coefs.shape[1]} columns")
         period = positive_float(self.period, "period")
+        if not isinstance(self.periodic, bool | np.bool_):
+            raise ParameterError(f"periodic must be true or false, got {self.periodic!r}")
+        if self.periodic:
+            start, end = knots[degree], knots[-degree - 1]
+            if abs(start) > 1e-6 * period or abs(end - period) > 1e-6 * period:
+                raise DataError(
+                    f"a periodic gesture's spline must cover one bar, 0 to period = {period:g} s; "
+                    f"its knots cover {start:g} to {end:g} s"
+                )
         kp = as_float_array(self.keypoint_times, "keypoint_times", ndim=1, allow_empty=True)
         strictly_increasing(kp, "keypoint_times")
+        if kp.size and (kp[0] < -1e-9 * period or kp[-1] > period * (1 + 1e-9)):
+            raise DataError(
+                f"keypoint_times must lie within the bar, 0 to {period:g} s; got {kp[0]:g} to {kp[-1]:g} s"
+            )
         if self.velocity_source not in VELOCITY_SOURCES:
             raise ParameterError(
                 f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
@@ -118,7 +139,7 @@ class GeneralisedGesture:
         object.__setattr__(self, "degree", degree)
         object.__setattr__(self, "channels", channels)
         object.__setattr__(self, "period", period)
-        object.__setattr__(self, "meter", positive_int(self.meter, "meter"))
+        object.__setattr__(self, "meter", positive_int(self.meter, "meter", maximum=MAX_METER))
         object.__setattr__(self, "periodic", bool(self.periodic))
         object.__setattr__(self, "metadata", dict(self.metadata))
 
@@ -127,6 +148,13 @@ class GeneralisedGesture:
     def _spline(self) -> BSpline:
         return BSpline(
             self.knots, self.coefs, self.degree, extrapolate="periodic" if self.periodic else False
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"GeneralisedGesture({self.method}, period {self.period:.3f} s in {self.meter}, {self.n_dims} channels, "
+            f"{self.coefs.shape[0]} spline coefficients, {self.keypoint_times.size} key points, "
+            f"{'periodic' if self.periodic else 'open'}, velocity {self.velocity_source})"
         )
 
     @property
@@ -171,11 +199,6 @@ class GeneralisedGesture:
             return self.fitted_velocity(t)
         return self.derivative_velocity(t)
 
-    def at_phase(self, phase: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Position and velocity at bar phase(s) in [0, 1) (wrapped when periodic)."""
-        t = as_float_array(phase, "phase", allow_empty=True) * self.period
-        return self.position(t), self.velocity(t)
-
     def sample(
         self, n_samples: int | None = None, *, rate: float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -218,10 +241,6 @@ class GeneralisedGesture:
             values = self.spread
         out = np.stack([np.interp(tt.reshape(-1), grid, values[:, d]) for d in range(self.n_dims)], axis=-1)
         return out.reshape(*tt.shape, self.n_dims)
-
-    def with_velocity_source(self, source: str) -> GeneralisedGesture:
-        """A copy that returns the other kind of velocity target."""
-        return GeneralisedGesture(**{**self._fields(), "velocity_source": source})
 
     # -- persistence --------------------------------------------------------------------------------------
     def _fields(self) -> dict[str, Any]:
@@ -279,13 +298,14 @@ class GeneralisedGesture:
             raise FormatError(f"{source}: missing 'gesture' object")
         if doc.get("checksum") != _checksum(payload):
             raise FormatError(f"{source}: checksum mismatch; the file was modified or corrupted")
+        _check_payload(payload, source)
         try:
             payload = dict(payload)
             payload["channels"] = tuple(payload["channels"])
             return cls(**payload)
         except (TypeError, KeyError) as exc:
             raise FormatError(f"{source}: malformed gesture fields ({exc})") from None
-        except DataError as exc:
+        except (DataError, ParameterError) as exc:
             raise FormatError(f"{source}: invalid gesture ({exc})") from None
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -298,8 +318,69 @@ class GeneralisedGesture:
     @classmethod
     def load(cls, path: str | os.PathLike) -> GeneralisedGesture:
         """Read a gesture JSON written by :meth:`save`."""
-        doc = read_json(path)
-        return cls.from_dict(doc, source=str(path))
+        try:
+            doc = read_json(path)
+            return cls.from_dict(doc, source=str(path))
+        except FormatError as exc:
+            hint = "" if sniff(path) in (None, "json") else wrong_kind(path, "gesture")
+            if not hint:
+                raise
+            raise FormatError(
+                f"{path}: not a learned gesture{hint}; make one with `ictus learn` (its --out gesture.json)"
+            ) from exc
+
+
+#: JSON type of every field of a gesture document (a number is an int or a float, never a bool).
+_FIELDS = {
+    "knots": "numbers",
+    "coefs": "rows",
+    "period": "number",
+    "channels": "strings",
+    "meter": "int",
+    "keypoint_times": "numbers",
+    "degree": "int",
+    "periodic": "bool",
+    "velocity_source": "string",
+    "method": "string",
+    "metadata": "object",
+    "spread": "optional_rows",
+}
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _check_payload(payload: dict[str, Any], source: str) -> None:
+    """Refuse a gesture document whose fields have the wrong JSON types, before anything is built from it."""
+    unknown = sorted(set(payload) - set(_FIELDS))
+    if unknown:
+        raise FormatError(f"{source}: unknown gesture field(s) {', '.join(map(repr, unknown))}")
+    checks = {
+        "numbers": lambda v: isinstance(v, list) and all(_is_number(x) for x in v),
+        "rows": lambda v: (
+            isinstance(v, list) and all(isinstance(r, list) and all(_is_number(x) for x in r) for r in v)
+        ),
+        "number": _is_number,
+        "strings": lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
+        "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+        "bool": lambda v: isinstance(v, bool),
+        "string": lambda v: isinstance(v, str),
+        "object": lambda v: isinstance(v, dict),
+        "optional_rows": lambda v: (
+            v is None
+            or (isinstance(v, list) and all(isinstance(r, list) and all(_is_number(x) for x in r) for r in v))
+        ),
+    }
+    for key, kind in _FIELDS.items():
+        if key in payload and not checks[kind](payload[key]):
+            want = {"rows": "a list of rows of numbers", "numbers": "a list of numbers", "strings": "a list of names",
+                    "int": "an integer", "bool": "true or false", "number": "a number", "string": "text",
+                    "object": "an object", "optional_rows": "null or a list of rows of numbers"}[kind]  # fmt: skip
+            raise FormatError(f"{source}: gesture field {key!r} must be {want}, got {payload[key]!r:.60}")
+    for key in ("knots", "coefs", "period"):
+        if key not in payload:
+            raise FormatError(f"{source}: gesture field {key!r} is missing")
 
 
 def _checksum(payload: dict[str, Any]) -> str:
