@@ -102,7 +102,10 @@ def open_session(
         try:
             threads = sum(client.nthreads().values())
             yield Session(
-                client, f"scheduler {scheduler}: {threads} worker threads", client.dashboard_link, threads
+                client,
+                f"scheduler {scheduler}: {threads} worker threads",
+                f"{client.dashboard_link} (where the scheduler has bokeh)",
+                threads,
             )
         finally:
             client.close()
@@ -132,7 +135,9 @@ def open_session(
 
                 client.register_plugin(IgnoreCtrlC())  # also on workers the nanny restarts
                 link = cluster.dashboard_link if dashboard else None
-                yield Session(client, f"local cluster: {n} worker processes × 1 thread", link, n)
+                yield Session(
+                    client, f"local cluster: {n} worker process{'es' * (n != 1)} × 1 thread", link, n
+                )
             finally:
                 client.close()
         finally:
