@@ -131,37 +131,37 @@ def select_markers(
 ) -> MarkerSelection:
     """Pick the hand and chest markers of ``take``.
 
-        Parameters
-        ----------
-        take : Take
-            The capture.
-        hand, chest : str or list of str, optional
-            Rigid-body, marker-group or marker names (a comma-separated string or a list); several names are
-            joined. ``None`` finds the one group named like a hand (hand, wand, baton …) or a chest (chest,
-            torso, sternum …) with at least 3 markers; failing that, a chest is assembled from landmark names
-            (:func:`ictus.io.body.auto_chest`: left and right shoulder + sternum/clavicle/xiphoid, or C7/T8/T10/spine).
+    Parameters
+    ----------
+    take : Take
+        The capture.
+    hand, chest : str or list of str, optional
+        Rigid-body, marker-group or marker names (a comma-separated string or a list); several names are
+        joined. ``None`` finds the one group named like a hand (hand, wand, baton …) or a chest (chest,
+        torso, sternum …) with at least 3 markers; failing that, a chest is assembled from landmark names
+        (:func:`ictus.io.body.auto_chest`: left and right shoulder + sternum/clavicle/xiphoid, or C7/T8/T10/spine).
 
-        Returns
-        -------
-        MarkerSelection
-            Marker names of the hand (at least 1) and of the chest (at least 3, they define the coronal plane).
+    Returns
+    -------
+    MarkerSelection
+        Marker names of the hand (at least 1) and of the chest (at least 3, they define the coronal plane).
 
-        Raises
-        ------
-        ParameterError
-            An unknown name, or no/several candidates for auto-detection: the message lists the names available.
-        DataError
-            Fewer than 3 chest markers, or the hand and chest share markers.
+    Raises
+    ------
+    ParameterError
+        An unknown name, or no/several candidates for auto-detection: the message lists the names available.
+    DataError
+        Fewer than 3 chest markers, or the hand and chest share markers.
 
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from ictus.io.body import auto_chest
-    from ictus.io.take import Take
-        >>> names = ("Hand:M1", "Chest:M1", "Chest:M2", "Chest:M3")
-        >>> take = Take(marker_names=names, positions=np.zeros((2, 4, 3)), sample_rate=100.0)
-        >>> select_markers(take).chest
-        ('Chest:M1', 'Chest:M2', 'Chest:M3')
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ictus.io.body import auto_chest
+    >>> from ictus.io.take import Take
+    >>> names = ("Hand:M1", "Chest:M1", "Chest:M2", "Chest:M3")
+    >>> take = Take(marker_names=names, positions=np.zeros((2, 4, 3)), sample_rate=100.0)
+    >>> select_markers(take).chest
+    ('Chest:M1', 'Chest:M2', 'Chest:M3')
     """
     hand_names, hand_from = (
         _resolve(take, hand, "hand") if hand is not None else _auto(take, HAND_PATTERN, "hand", "--hand")
