@@ -49,6 +49,8 @@ METER_PRIOR = {2: -0.3, 3: 0.0, 4: 0.0}
 COMPOUND_THRESHOLD = 0.3
 #: Delay of the onset envelope behind the sound (s), as in the beat tracker.
 ONSET_DELAY_S = 0.040
+#: Fewer beats than this (three bars of four) are too few to tell meters apart: 4/4 is assumed, confidence 0.
+MIN_METER_BEATS = 12
 #: Sections shorter than this many beats are merged into their neighbour.
 MIN_SECTION_BEATS = 8
 
@@ -60,7 +62,7 @@ class MeterSection:
     Parameters
     ----------
     start : int
-        Index of its first beat.
+        Index of its first beat: a downbeat of its meter (after the first section).
     start_s : float
         Its time (s); the first section starts at 0.
     time_signature : TimeSignature
@@ -195,7 +197,8 @@ def estimate_bars(
     """
     times = np.asarray(times, dtype=float)
     n = times.size
-    if meter is not None or n < 4:
+    if meter is not None or n < MIN_METER_BEATS:
+        # given, or too few beats to compare meters (three bars of 4): 4/4, with no confidence
         ts = meter if meter is not None else TimeSignature(4, 4)
         m = ts.beats
         phase = int(np.argmax(downbeat_scores(times, features=features, meter=m))) if 1 < m <= n else 0
@@ -234,7 +237,16 @@ def estimate_bars(
         sub_score = subdivision_score(seg_times, features)
         ts = meter_for_beats(m, compound=(m == 2 and sub_score > COMPOUND_THRESHOLD))
         conf = float(1.0 - np.exp(-max(margin, 0.0) / 6.0))
-        sections.append(MeterSection(a, 0.0 if a == 0 else float(times[a]), ts, conf, sub_score))
+        start = a
+        if sections and bib[a] != 1:
+            # a meter changes at a bar line: the beats before this section's first downbeat end the last bar
+            # of the previous section, counted on in its meter
+            first = a + int(np.flatnonzero(bib[a:b] == 1)[0]) if np.any(bib[a:b] == 1) else a
+            prev_m = sections[-1].time_signature.beats
+            for i in range(a, first):
+                bib[i] = bib[i - 1] % prev_m + 1
+            start = first
+        sections.append(MeterSection(start, 0.0 if start == 0 else float(times[start]), ts, conf, sub_score))
     logger.debug(
         "meter sections: %s",
         [(s.start_s, s.time_signature.label, round(s.confidence, 2)) for s in sections],
