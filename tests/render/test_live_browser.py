@@ -49,6 +49,7 @@ def test_live_page_shows_the_hand_moving_and_beats_changing(tmp_path):
     with pytest.raises(urllib.error.HTTPError) as err:
         urllib.request.urlopen(req, timeout=5)
     assert err.value.code == 421
+    err.value.close()  # an HTTPError holds the response's socket: close it here, not at a later test's gc
     session = LiveSession(
         LiveConductor(gesture, sr=22050, rate=100.0, sinks=[page_sink]), FileSource(tmp_path / "clicks.wav")
     )

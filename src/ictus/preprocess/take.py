@@ -147,11 +147,18 @@ def preprocess_take(
 
     Examples
     --------
+    The shared dance repeats only loosely with the bar, and says so with a :class:`~ictus.errors.QualityWarning`:
+
+    >>> import warnings
     >>> from ictus.io.shared import shared_data_path
-    >>> r = preprocess_take(shared_data_path("mocap_toolbox", "mcdemo_dance2_walk2.mat"), take="dance2",
-    ...                     hand="Finger_R", bpm=115)
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     r = preprocess_take(shared_data_path("mocap_toolbox", "mcdemo_dance2_walk2.mat"), take="dance2",
+    ...                         hand="Finger_R", bpm=115)
     >>> r.gestures.n_dims, r.recording.meter
     (4, 4)
+    >>> any("hardly repeat" in str(w.message) for w in caught)
+    True
     """
     from ictus.io.readers import detect_format, read_recording, read_take, recording_from_take
     from ictus.preprocess.pipeline import too_few_bars
