@@ -49,7 +49,9 @@ METER_PRIOR = {2: -0.3, 3: 0.0, 4: 0.0}
 COMPOUND_THRESHOLD = 0.3
 #: Delay of the onset envelope behind the sound (s), as in the beat tracker.
 ONSET_DELAY_S = 0.040
-#: Fewer beats than this (three bars of four) are too few to tell meters apart: 4/4 is assumed, confidence 0.
+#: Fewer beats than this (three bars of four) give the meter a confidence scaled by their number over it. (An
+#: earlier rule *assumed* 4/4 below it; on clips of 3–6 s cut from the tune part's pieces estimating was right
+#: on .41–.65 of them and assuming 4/4 on .29–.35, so the rule was removed.)
 MIN_METER_BEATS = 12
 #: Sections shorter than this many beats are merged into their neighbour.
 MIN_SECTION_BEATS = 8
@@ -153,6 +155,15 @@ def _best_single(ll: np.ndarray, states: list[tuple[int, int]], m: int) -> float
     return best + METER_PRIOR.get(m, 0.0)
 
 
+def template_phase(ll: np.ndarray, states: list[tuple[int, int]], m: int) -> int:
+    """The bar phase (0-based index mod ``m`` of the first downbeat) under which beats ``ll`` fit the templates
+    of meter ``m`` best (the position sequence k = (i - phase) mod m)."""
+    cols = np.array([i for i, (mm, _) in enumerate(states) if mm == m])
+    n = ll.shape[0]
+    idx = np.arange(n)
+    return int(np.argmax([ll[idx, cols[(idx - p) % m]].sum() for p in range(m)]))
+
+
 def subdivision_score(times: np.ndarray, features: SpectralFeatures) -> float:
     """Evidence that the beats divide in three rather than two (z-units; > 0: threes).
 
@@ -197,11 +208,17 @@ def estimate_bars(
     """
     times = np.asarray(times, dtype=float)
     n = times.size
-    if meter is not None or n < MIN_METER_BEATS:
-        # given, or too few beats to compare meters (three bars of 4): 4/4, with no confidence
+    if meter is not None or n < 2:
+        # given (or a single beat): only the bar phase is estimated
         ts = meter if meter is not None else TimeSignature(4, 4)
         m = ts.beats
-        phase = int(np.argmax(downbeat_scores(times, features=features, meter=m))) if 1 < m <= n else 0
+        if 1 < m <= n and m in TEMPLATES:
+            states, ll = _emissions(beat_accents(times, features))
+            phase = template_phase(ll, states, m)
+        elif 1 < m <= n:
+            phase = int(np.argmax(downbeat_scores(times, features=features, meter=m)))
+        else:
+            phase = 0
         section = MeterSection(
             0, 0.0, ts, 1.0 if meter is not None else 0.0, subdivision_score(times, features)
         )
@@ -232,11 +249,15 @@ def estimate_bars(
             # 2 and 4 beats per bar explain the beats about equally well: 4/4 is the commoner reading
             m, margin = 4, scores[4] - max(scores[k] for k in scores if k != 4)
         seg_times = times[a:b]
-        phase = int(np.argmax(downbeat_scores(seg_times, features=features, meter=m))) if b - a >= m else 0
-        bib[a:b] = assign_bars(b - a, meter=m, phase=phase)
         sub_score = subdivision_score(seg_times, features)
-        ts = meter_for_beats(m, compound=(m == 2 and sub_score > COMPOUND_THRESHOLD))
-        conf = float(1.0 - np.exp(-max(margin, 0.0) / 6.0))
+        compound = m in (2, 4) and sub_score > COMPOUND_THRESHOLD
+        phase = template_phase(seg_ll, states, m) if b - a >= m else 0
+        if compound and m == 4:
+            # four dotted-quarter beats in threes: two bars of 6/8 (12/8 is not a meter ictus conducts)
+            m, phase = 2, phase % 2
+        bib[a:b] = assign_bars(b - a, meter=m, phase=phase)
+        ts = meter_for_beats(m, compound=compound)
+        conf = float(1.0 - np.exp(-max(margin, 0.0) / 6.0)) * min(1.0, n / MIN_METER_BEATS)
         start = a
         if sections and bib[a] != 1:
             # a meter changes at a bar line: the beats before this section's first downbeat end the last bar

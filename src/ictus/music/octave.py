@@ -19,8 +19,10 @@ from ictus.music.tempo import TempoSalience, refine_path
 
 logger = logging.getLogger(__name__)
 
-#: Subdivisions whose onsets are at least this fraction of the beats' own make the faster level the beat.
-DOUBLE_THRESHOLD = 0.95
+#: Subdivisions whose onsets are at least this fraction of the beats' own make the faster level the beat (0.97:
+#: tune part, octave errors 19 → 17 against 0.95, same at 0.99; halving at 0.56 instead of 0.6 would save two more
+#: there but no longer halves the demo music at 55 BPM, parity 0.598, so it stays 0.6).
+DOUBLE_THRESHOLD = 0.97
 #: A path at least this fast (BPM) whose beats fall in groups of three, one strong and two weaker than this
 #: fraction of it, is beaten at a third of the tempo (6/8 tracked at the eighth note: the dotted quarter).
 THIRD_MIN_BPM = 120.0
