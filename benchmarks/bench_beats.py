@@ -37,7 +37,7 @@ def _peer_beats(name: str, y, sr) -> np.ndarray:
     raise ValueError(name)
 
 
-def devset_results() -> dict:
+def devset_results(parts: tuple[str, ...] = ("tune", "check")) -> dict:
     """Every version of the development set: ictus (meter estimated) and the peers, scored per version."""
     import warnings
 
@@ -46,7 +46,7 @@ def devset_results() -> dict:
     from ictus.music.beats import track_beats
 
     rows = []
-    for piece in devset.pieces():
+    for piece in devset.pieces(parts=parts):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", QualityWarning)
             t0 = time.perf_counter()
@@ -75,7 +75,7 @@ def devset_results() -> dict:
         rows.append(row)
     return {
         "versions": rows,
-        "summary": {part: _summary([r for r in rows if r["part"] == part]) for part in ("tune", "check")},
+        "summary": {part: _summary([r for r in rows if r["part"] == part]) for part in parts},
     }
 
 
@@ -181,15 +181,19 @@ def cold_process(paths) -> tuple[float, float]:
     return float(a), float(b)
 
 
-def cold_cli(path: Path) -> float:
-    """Wall time (s) of one ``ictus beats FILE`` in a fresh process (imports, decoding, tracking, printing)."""
+def cold_cli(path: Path) -> tuple[float, float]:
+    """Wall and CPU time (s, user + system) of one ``ictus beats FILE`` in a fresh process (imports, decoding,
+    tracking, printing)."""
     import subprocess
     import sys
 
     exe = Path(sys.executable).with_name("ictus")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run([str(exe), "beats", str(path), "--limit", "1"], capture_output=True, text=True, check=True)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def speed(repeats: int = 3) -> dict:
@@ -209,11 +213,12 @@ def speed(repeats: int = 3) -> dict:
     track_beats(y=y[: 10 * a.sr], sr=a.sr)  # first call: loads librosa's numba caches
     first_call_s = time.perf_counter() - t0
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    times = []
+    times, cpus = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         track_beats(y=y, sr=a.sr)
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     rss_after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     tracemalloc.start()
     track_beats(y=y, sr=a.sr)
@@ -225,11 +230,17 @@ def speed(repeats: int = 3) -> dict:
     wav = Path(__file__).resolve().parent / "_scratch" / "three_minutes.wav"
     wav.parent.mkdir(parents=True, exist_ok=True)
     sf.write(wav, y, a.sr, subtype="PCM_16")
-    cli_walls = [cold_cli(wav) for _ in range(repeats)]
+    cli = [cold_cli(wav) for _ in range(repeats)]
+    cli_walls = [w for w, _ in cli]
     return {
         "repeats": repeats,
+        "load_while_timed": [round(x, 2) for x in __import__("os").getloadavg()],
         "cold_cli_wall_s": round(min(cli_walls), 3),
         "cold_cli_wall_s_all": [round(x, 3) for x in cli_walls],
+        "cold_cli_cpu_s": round(min(c for _, c in cli), 3),
+        "cold_cli_cpu_s_all": [round(c, 3) for _, c in cli],
+        "track_cpu_s_best": round(min(cpus), 3),
+        "real_time_factor_cpu": round(duration / min(cpus), 0),
         "audio_s": round(duration, 1),
         "track_s_best": round(best, 3),
         "track_s_median": round(float(np.median(times)), 3),
@@ -326,8 +337,9 @@ def readme_table(result: dict) -> str:
     lines += [
         "",
         f"Speed on a {sp['audio_s']:.0f} s real piece: {sp['real_time_factor_best']:.0f}× real time warm (best of "
-        f"{sp['repeats']}), a cold `ictus beats` {sp['cold_cli_wall_s']:.2f} s wall; {result['machine']}, "
-        f"load average {result['load'][0]:.1f} while measured.",
+        f"{sp['repeats']}; {sp['real_time_factor_cpu']:.0f}× in CPU time), a cold `ictus beats` "
+        f"{sp['cold_cli_wall_s']:.2f} s wall ({sp['cold_cli_cpu_s']:.2f} s CPU); {result['machine']}, "
+        f"load average {sp['load_while_timed'][0]:.1f} while timed.",
     ]
     return "\n".join(lines)
 
@@ -393,12 +405,16 @@ def _markdown(result: dict) -> str:
         "",
         f"Speed on a {sp['audio_s']} s real piece (nutcracker + vibeace): best {sp['track_s_best']} s "
         f"(**{sp['real_time_factor_best']:.0f}× real time**), median {sp['track_s_median']} s "
-        f"({sp['real_time_factor_median']:.0f}×); decoding the two OGG files {sp['decode_two_ogg_files_s']} s; "
+        f"({sp['real_time_factor_median']:.0f}×), best CPU time {sp['track_cpu_s_best']} s "
+        f"({sp['real_time_factor_cpu']:.0f}×); decoding the two OGG files {sp['decode_two_ogg_files_s']} s; "
         f"in a fresh process (imports and decoding {sp['cold_process_import_and_decode_s']} s) the first call "
         f"takes {sp['cold_process_track_s']} s (**{sp['real_time_factor_cold']:.0f}×**; the tracker does not import "
         "librosa); "
         f"peak traced allocation {sp['peak_traced_alloc_mb']} MB (audio array {sp['audio_array_mb']} MB); "
-        f"max RSS {sp['max_rss_mb']} MB.",
+        f"max RSS {sp['max_rss_mb']} MB. A cold `ictus beats` on the same audio as a 16-bit WAV (fresh process: "
+        f"imports, decoding, tracking, printing): wall {', '.join(f'{x:.2f}' for x in sp['cold_cli_wall_s_all'])} s, "
+        f"CPU {', '.join(f'{x:.2f}' for x in sp['cold_cli_cpu_s_all'])} s; load average "
+        f"{sp['load_while_timed']} while timed.",
         "",
     ]
     return "\n".join(lines)
@@ -411,6 +427,11 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--figure", action="store_true", help="also draw docs/figures/beats_tempo.png")
     parser.add_argument("--readme", action="store_true", help="rewrite README's beat table from the results")
     parser.add_argument("--from-json", action="store_true", help="with --readme: use the recorded results")
+    parser.add_argument(
+        "--part", choices=("tune", "check", "both"), default="both",
+        help="development-set part to run; one part only prints its summary (the results file keeps both)",
+    )  # fmt: skip
+    parser.add_argument("--speed-only", action="store_true", help="only the speed measurements, printed")
     args = parser.parse_args(argv)
     import librosa
 
@@ -418,6 +439,14 @@ def main(argv: list[str] | None = None) -> dict:
         result = json.loads((RESULTS / "bench_beats.json").read_text(encoding="utf-8"))
         write_readme(result, Path(__file__).resolve().parent.parent / "README.md")
         return result
+    if args.speed_only:
+        sp = speed(args.repeats)
+        print(json.dumps(sp, indent=2))
+        return sp
+    if args.part != "both":
+        dev = devset_results((args.part,))
+        print(json.dumps(dev["summary"], indent=2))
+        return dev
     result = {
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, Python {platform.python_version()}, "
         f"librosa {librosa.__version__}",

@@ -27,37 +27,39 @@ def dp_beats(onset: np.ndarray, period: np.ndarray, *, tightness: float = 100.0)
         Beat frames, increasing.
     """
     n = onset.size
-    score = np.zeros(n)
+    onset = np.asarray(onset, dtype=np.float64)
+    q_period = np.round(np.asarray(period, dtype=np.float64) * 4).astype(np.int64)  # quarter-frame periods
+    # the lags and penalties of every distinct period, padded to one width (-inf beyond a period's lags)
+    qs, which = np.unique(q_period, return_inverse=True)
+    p = qs / 4.0
+    d_min = np.maximum(1, np.round(p / 2)).astype(np.int64)
+    d_max = np.maximum(2, np.round(2 * p)).astype(np.int64)
+    width = int((d_max - d_min).max()) + 1
+    lags = d_max[:, None] - np.arange(width)[None, :]  # longest first: the earliest frame wins ties
+    pens = np.where(lags >= d_min[:, None], -tightness * np.log(np.maximum(lags, 1) / p[:, None]) ** 2, -np.inf)
+    lags = np.maximum(lags, 1)
+    pad = int(d_max.max())
+    padded = np.full(pad + n, -np.inf)  # score of frame t at pad + t; before the start: -inf
+    score = padded[pad:]
     back = np.full(n, -1, dtype=np.int64)
-    cache: dict[int, tuple[int, int, np.ndarray]] = {}
-    q_period = np.round(period * 4).astype(np.int64)  # quarter-frame quantisation of the period
-    for t in range(n):
-        q = int(q_period[t])
-        entry = cache.get(q)
-        if entry is None:
-            p = q / 4.0
-            d_min, d_max = max(1, round(p / 2)), max(2, round(2 * p))
-            d = np.arange(d_max, d_min - 1, -1)  # lags, so that prev = t - d increases
-            entry = (d_min, d_max, -tightness * np.log(d / p) ** 2)
-            cache[q] = entry
-        d_min, d_max, pen = entry
-        lo = t - d_max
-        hi = t - d_min + 1
-        if hi <= 0:
-            score[t] = onset[t]
-            continue
-        if lo < 0:
-            cand = score[0:hi] + pen[-lo:]
-            offset = 0
-        else:
-            cand = score[lo:hi] + pen
-            offset = lo
-        j = int(np.argmax(cand))
-        if cand[j] > 0:
-            score[t] = onset[t] + cand[j]
-            back[t] = offset + j
-        else:
-            score[t] = onset[t]
+    frame_min = d_min[which]
+    # frames t … t+L-1 with L no longer than their shortest lag look back only at frames before t, so they
+    # are scored in one vectorised step (the same maximisation as frame by frame, in ~p/2 times fewer steps)
+    t = 0
+    while t < n:
+        span = int(frame_min[t])
+        length = max(1, min(span, int(frame_min[t : t + span].min())))
+        u = np.arange(t, min(n, t + length))
+        k = which[u]
+        prev = u[:, None] - lags[k]
+        cand = padded[pad + prev] + pens[k]
+        j = np.argmax(cand, axis=1)
+        rows = np.arange(u.size)
+        best = cand[rows, j]
+        take = best > 0
+        score[u] = onset[u] + np.where(take, best, 0.0)
+        back[u] = np.where(take, prev[rows, j], -1)
+        t += u.size
     # end on the best-scoring frame within the last beat period
     tail = max(1, round(period[-1]))
     t = n - tail + int(np.argmax(score[n - tail :]))
