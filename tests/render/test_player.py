@@ -161,11 +161,40 @@ _DELETE = object()
         (("tempo", "bpm"), [1.0], "tempo.bpm must have length"),
         (("loudness", "t"), "x", "loudness.t must be numeric"),
         (("beats",), [], "malformed field"),
+        (("patterns",), {}, "patterns must be a list"),
+        (("patterns",), [{"start_s": 0.0}], "needs a time_signature"),
+        (
+            ("patterns",),
+            [{"start_s": 0.0, "time_signature": "3/4", "outline": [[0.0]]}],
+            "outline must be finite",
+        ),
     ],
 )
 def test_validate_refuses_bad_documents(doc, path, value, match):
     with pytest.raises(FormatError, match=match):
         validate_performance(_mutate(doc, path, value))
+
+
+def test_patterns_per_meter_section(trajectory):
+    square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1], [-0.1, -0.1]])
+    sections = [
+        {
+            "start_s": 0.0,
+            "time_signature": "4/4",
+            "model": "built-in 4/4",
+            "outline": square,
+            "goal_points": square[:4],
+        },
+        {"start_s": 3.0, "time_signature": "3/4", "model": "built-in 3/4"},
+    ]
+    doc = validate_performance(performance_json(trajectory, model="m", patterns=sections))
+    assert [p["time_signature"] for p in doc["patterns"]] == ["4/4", "3/4"]
+    assert np.array(doc["patterns"][0]["goal_points"]).shape == (4, 2) and "outline" not in doc["patterns"][1]
+    assert performance_json(trajectory, model="m")["patterns"] == []  # none known: none listed
+    with pytest.raises(ParameterError, match="pattern 1 must be a mapping"):
+        performance_json(trajectory, model="m", patterns=[{"time_signature": "3/4"}])
+    with pytest.raises(DataError, match="pattern 1 outline must have shape"):
+        performance_json(trajectory, model="m", patterns=[{**sections[0], "outline": [[1.0], [2.0]]}])
 
 
 # -- the folder ------------------------------------------------------------------------------------------------

@@ -320,6 +320,32 @@ def test_model_switcher_switches(open_page, url, data):
     assert p.errors == []
 
 
+def test_the_pattern_in_use_is_shown_per_meter_section(open_page, tmp_path_factory):
+    base = tmp_path_factory.mktemp("patterns")
+    beats = accelerating_beats()
+    wav = write_wav(base / "song.wav", beats)
+    gesture = four_beat_gesture()
+    triangle = [[0.0, 0.2], [0.17, -0.1], [-0.17, -0.1]]
+    sections = [
+        {"start_s": 0.0, "time_signature": "4/4", "model": "four", "goal_points": gesture.position(gesture.goal_times)},
+        {"start_s": 3.0, "time_signature": "3/4", "model": "three", "outline": triangle + triangle[:1],
+         "goal_points": triangle},
+    ]  # fmt: skip
+    doc = performance_json(conduct(gesture, beats), model="m", gesture=gesture, patterns=sections)
+    write_player(base / "player", [doc], audio_path=wav, title="two meters")
+    p = open_page((base / "player" / "index.html").as_uri())
+    p.seek_and_draw(1.0)
+    assert p.js("ictusTest.pattern()") == {"label": "4/4", "goals": 4}
+    assert p.js("document.getElementById('counter').children.length") == 4
+    assert "4/4" in p.js("document.getElementById('status').textContent")
+    p.seek_and_draw(4.0)
+    assert p.js("ictusTest.pattern()") == {"label": "3/4", "goals": 3}
+    assert p.js("document.getElementById('counter').children.length") == 3
+    assert "3/4" in p.js("document.getElementById('status').textContent")
+    screenshot(p, "two-patterns")
+    assert p.errors == []
+
+
 def test_loop_a_bar(open_page, http_url, data):
     p = open_page(http_url)
     beats = data[MODELS[0]]["beats"]

@@ -87,3 +87,22 @@ def test_audio_file_without_audio_stream(tmp_path: Path) -> None:
     bogus.write_bytes(b"this is not audio at all")
     with pytest.raises(FormatError, match="no audio stream"):
         render_video(tmp_path / "x.mp4", circle_trajectory(duration=1.0), audio=bogus)
+
+
+def test_each_meter_section_draws_its_own_pattern_and_time_signature() -> None:
+    traj = circle_trajectory()
+    square = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
+    triangle = np.array([[0.0, 0.25], [0.22, -0.13], [-0.22, -0.13]])
+    patterns = [(0.0, "4/4", square, square), (1.5, "3/4", triangle, triangle)]
+    fr = FrameRenderer(traj, duration=3.0, fps=20, size=(240, 240), patterns=patterns)
+    assert [fr.pattern_at(t) for t in (0.0, 1.49, 1.5, 2.9)] == [0, 0, 1, 1]
+    a, b = fr.backgrounds
+    assert (np.abs(a.astype(int) - b).sum(axis=2) > 60).sum() > 100  # two different outlines
+    np.testing.assert_array_equal(fr.to_pixels(square), fr.to_pixels(square))  # one transform for both
+    # the label under the clock: the frames of the two sections differ there though the hand is elsewhere
+    top = slice(0, int(0.35 * 240)), slice(0, int(0.45 * 240))
+    f1 = fr.frame(10)[top].astype(int)  # 0.5 s, "4/4"
+    f2 = fr.frame(40)[top].astype(int)  # 2.0 s, "3/4"
+    f1_again = fr.frame(12)[top].astype(int)  # 0.6 s, still "4/4"
+    assert (np.abs(f1 - f2).sum(axis=2) > 100).sum() > 20
+    assert (np.abs(f1 - f1_again).sum(axis=2) > 100).sum() < (np.abs(f1 - f2).sum(axis=2) > 100).sum()

@@ -86,11 +86,28 @@ class Performance:
         """Length of the music in seconds."""
         return float(self.audio.duration)
 
-    def outline(self, n_samples: int = 240) -> np.ndarray:
-        """One bar of the gesture at the median gain, about the pattern centre, shape (n_samples, n_spatial)."""
-        t = np.arange(n_samples) * self.gesture.period / n_samples
-        c = pattern_centre(self.gesture)
-        return c + float(np.median(self.trajectory.gain)) * (self.gesture.position(t) - c)
+    def outline(self, n_samples: int = 240, gesture: GeneralisedGesture | None = None) -> np.ndarray:
+        """One bar of the gesture (default: the first section's) at the median gain, about the pattern centre,
+        shape (n_samples, n_spatial)."""
+        g = self.gesture if gesture is None else gesture
+        t = np.arange(n_samples) * g.period / n_samples
+        c = pattern_centre(g)
+        return c + float(np.median(self.trajectory.gain)) * (g.position(t) - c)
+
+    def pattern_outlines(self, n_samples: int = 240) -> list[dict[str, Any]]:
+        """Every pattern conducted with its drawing: :attr:`patterns` entries plus ``outline`` (n_samples,
+        n_spatial) and ``goal_points`` (meter, n_spatial), at the median gain like :meth:`outline`."""
+        out = []
+        for p in self.patterns:
+            g = self.gestures.get(p["time_signature"], self.gesture)
+            out.append(
+                {
+                    **p,
+                    "outline": self.outline(n_samples, gesture=g),
+                    "goal_points": self.goal_points(gesture=g),
+                }
+            )
+        return out
 
     @property
     def patterns(self) -> list[dict[str, Any]]:
@@ -120,12 +137,12 @@ class Performance:
         )  # fmt: skip
         return g, replace(self.trajectory, beats=sub)
 
-    def goal_points(self) -> np.ndarray:
-        """Goal-point positions at the median gain, shape (meter, n_spatial)."""
-        c = pattern_centre(self.gesture)
-        return c + float(np.median(self.trajectory.gain)) * (
-            self.gesture.position(self.gesture.goal_times) - c
-        )
+    def goal_points(self, gesture: GeneralisedGesture | None = None) -> np.ndarray:
+        """Goal-point positions of the gesture (default: the first section's) at the median gain, shape
+        (meter, n_spatial)."""
+        g = self.gesture if gesture is None else gesture
+        c = pattern_centre(g)
+        return c + float(np.median(self.trajectory.gain)) * (g.position(g.goal_times) - c)
 
 
 def load_gesture(gesture: GeneralisedGesture | str | os.PathLike) -> GeneralisedGesture:

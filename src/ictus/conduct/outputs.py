@@ -52,9 +52,13 @@ def write_outputs(
         from ictus.render.video import render_video
 
         sound = load_audio(song, mono=False)  # the analysis' own decoder (in sync with the beats), in stereo
+        drawn = [
+            (p["start_s"], p["time_signature"], p["outline"][:, :2], p["goal_points"][:, :2])
+            for p in perf.pattern_outlines()
+        ]
         info = render_video(
             folder / VIDEO_MP4, traj, audio=sound, outline=perf.outline()[:, :2],
-            goal_points=perf.goal_points()[:, :2], fps=fps, title=title, progress=progress,
+            goal_points=perf.goal_points()[:, :2], fps=fps, title=title, patterns=drawn, progress=progress,
         )  # fmt: skip
     if html:
         from ictus.render.player import write_player

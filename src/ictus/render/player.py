@@ -63,6 +63,7 @@ def performance_json(
     duration: float | None = None,
     rate: float | None = 100.0,
     metadata: Mapping[str, Any] | None = None,
+    patterns: list[Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """Build the versioned performance document the page plays (schema ``ictus.performance`` v1).
 
@@ -91,6 +92,10 @@ def performance_json(
         (100 Hz is smooth at 60 frames/s); ``None`` keeps ``trajectory.rate``.
     metadata : mapping, optional
         Free JSON-serialisable information shown nowhere but kept in the file.
+    patterns : list of mapping, optional
+        The pattern of each meter section: ``start_s``, ``time_signature``, ``model`` and optionally its own
+        ``outline`` (m, 2) and ``goal_points`` (meter, 2); the page shows the one in use and draws its outline.
+        Default: ``trajectory.metadata["patterns"]`` (without drawings), else none.
 
     Returns
     -------
@@ -168,6 +173,25 @@ def performance_json(
     else:
         ring, goals = np.zeros((0, 2)), np.zeros((0, 2))
 
+    sections = []
+    for k, sec in enumerate(patterns if patterns is not None else trajectory.metadata.get("patterns") or []):
+        if not isinstance(sec, Mapping) or "start_s" not in sec or "time_signature" not in sec:
+            raise ParameterError(
+                f"pattern {k + 1} must be a mapping with start_s and time_signature, got {sec!r}"
+            )
+        entry: dict[str, Any] = {
+            "start_s": _r(float(sec["start_s"])),
+            "time_signature": str(sec["time_signature"]),
+            "model": str(sec.get("model", "")),
+        }
+        for key, what in (("outline", "outline"), ("goal_points", "goal_points")):
+            if sec.get(key) is not None:
+                arr = as_float_array(sec[key], f"pattern {k + 1} {what}", ndim=2)
+                if arr.shape[1] < 2:
+                    raise DataError(f"pattern {k + 1} {what} must have shape (m, 2), got {arr.shape}")
+                entry[key] = _r(arr[:, :2])
+        sections.append(entry)
+
     meta = dict(trajectory.metadata)
     meta.update(metadata or {})
     if gesture is not None:
@@ -199,6 +223,7 @@ def performance_json(
         "loudness": {"t": _r(loud_t), "value": _r(loud_v), "unit": str(loudness_unit)},
         "outline": _r(ring),
         "goal_points": _r(goals),
+        "patterns": sections,
         "metadata": _jsonable(meta, "metadata"),
     }
     return doc
@@ -257,6 +282,18 @@ def validate_performance(doc: Any, *, source: str = "performance") -> dict[str, 
         outline = np.asarray(doc["outline"], dtype=float)
         if outline.size and (outline.ndim != 2 or outline.shape[1] != 2 or not np.isfinite(outline).all()):
             raise FormatError(f"{source}: outline must be finite [[x, y], ...], got shape {outline.shape}")
+        patterns = doc.get("patterns", [])  # optional (older documents have none)
+        if not isinstance(patterns, list):
+            raise FormatError(f"{source}: patterns must be a list, got {type(patterns).__name__}")
+        for k, sec in enumerate(patterns):
+            if not isinstance(sec, dict) or not isinstance(sec.get("time_signature"), str):
+                raise FormatError(f"{source}: patterns[{k}] needs a time_signature string")
+            if not math.isfinite(float(sec["start_s"])):
+                raise FormatError(f"{source}: patterns[{k}].start_s must be a finite time")
+            for key in ("outline", "goal_points"):
+                arr = np.asarray(sec.get(key, []), dtype=float)
+                if arr.size and (arr.ndim != 2 or arr.shape[1] != 2 or not np.isfinite(arr).all()):
+                    raise FormatError(f"{source}: patterns[{k}].{key} must be finite [[x, y], ...]")
     except (TypeError, KeyError, ValueError) as exc:
         if isinstance(exc, FormatError):
             raise
@@ -401,13 +438,17 @@ def _as_document(item: Any, i: int) -> Any:
             loud, unit = (loud.t, loud.db), "dB"
         elif not (isinstance(loud, tuple | list) and len(loud) == 2):
             loud = None
-        outline = goals = None
+        outline = goals = patterns = None
         if callable(getattr(item, "outline", None)):  # drawn at the performance's own scale and centre
             outline = np.asarray(item.outline(), dtype=np.float64)
             if gesture is not None and gesture.periodic and outline.ndim == 2 and outline.shape[0]:
                 outline = np.vstack([outline, outline[:1]])  # close the loop
             if callable(getattr(item, "goal_points", None)):
                 goals = item.goal_points()
+        if callable(getattr(item, "pattern_outlines", None)):  # one pattern per meter section
+            patterns = [
+                {**p, "outline": np.vstack([p["outline"], p["outline"][:1]])} for p in item.pattern_outlines()
+            ]
         return performance_json(
             trajectory,
             model=name,
@@ -417,6 +458,7 @@ def _as_document(item: Any, i: int) -> Any:
             loudness=loud,
             loudness_unit=unit,
             duration=getattr(item, "duration", None),
+            patterns=patterns,
         )
     raise ParameterError(
         f"performance {i + 1} is a {type(item).__name__}; give performance_json() documents or Trajectories"

@@ -144,8 +144,12 @@ def _background(
     beat_in_bar: np.ndarray,
     duration: float,
     title: str,
+    fit: np.ndarray | None = None,
 ) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray], tuple[int, int, int, int]]:
-    """RGB background, data→pixel (row, col) transform, and the progress bar's pixel box (r0, r1, c0, c1)."""
+    """RGB background, data→pixel (row, col) transform, and the progress bar's pixel box (r0, r1, c0, c1).
+
+    The axes fit ``xy``, ``outline`` and ``fit`` (more points, shape (k, 2): the other sections' outlines, so
+    that every section's background has the same transform)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -154,6 +158,8 @@ def _background(
     ax = fig.add_axes((0.12, 0.28, 0.83, 0.63))
     bar = fig.add_axes((0.12, 0.105, 0.83, 0.045))
     pts = xy if outline is None else np.vstack([xy, outline])
+    if fit is not None and len(fit):
+        pts = np.vstack([pts, fit])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre, half = (lo + hi) / 2, max((hi - lo).max() / 2, 1e-6) * 1.12
     if outline is not None:
@@ -230,6 +236,7 @@ class FrameRenderer:
         trail: float = 0.6,
         flash: float = 0.25,
         title: str = "ictus — beating time",
+        patterns: list[tuple[float, str, np.ndarray, np.ndarray]] | None = None,
     ) -> None:
         self.fps = positive_float(fps, "fps")
         self.trail = positive_float(trail, "trail")
@@ -244,23 +251,30 @@ class FrameRenderer:
         self.beats = trajectory.beats
         outline_xy = None if outline is None else as_float_array(outline, "outline", shape=(None, 2))
         goals = None if goal_points is None else as_float_array(goal_points, "goal_points", shape=(None, 2))
-        bg, self.to_pixels, self.bar_box = _background(
-            width,
-            height,
-            xy,
-            outline_xy,
-            goals,
-            self.beats.times,
-            self.beats.beat_in_bar,
-            self.duration,
-            title,
-        )
-        if bg.shape[:2] != (height, width):  # Agg rounds the figure size; crop or pad to the even size
-            canvas = np.full((height, width, 3), 255, np.uint8)
-            h, w = min(height, bg.shape[0]), min(width, bg.shape[1])
-            canvas[:h, :w] = bg[:h, :w]
-            bg = canvas
-        self.background = bg
+        # one background per meter section, each with its own pattern (the same axes: they fit every outline)
+        sections = [(0.0, "", outline_xy, goals)]
+        if patterns:
+            sections = [
+                (float(t0), str(label), as_float_array(o, "pattern outline", shape=(None, 2)),
+                 as_float_array(gp, "pattern goal points", shape=(None, 2)))
+                for t0, label, o, gp in patterns
+            ]  # fmt: skip
+        fit = np.vstack([sec[2] for sec in sections if sec[2] is not None] or [np.zeros((0, 2))])
+        self.backgrounds = []
+        for _, _, sec_outline, sec_goals in sections:
+            bg, self.to_pixels, self.bar_box = _background(
+                width, height, xy, sec_outline, sec_goals, self.beats.times, self.beats.beat_in_bar,
+                self.duration, title, fit,
+            )  # fmt: skip
+            if bg.shape[:2] != (height, width):  # Agg rounds the figure size; crop or pad to the even size
+                canvas = np.full((height, width, 3), 255, np.uint8)
+                h, w = min(height, bg.shape[0]), min(width, bg.shape[1])
+                canvas[:h, :w] = bg[:h, :w]
+                bg = canvas
+            self.backgrounds.append(bg)
+        self.background = self.backgrounds[0]
+        self.pattern_starts = np.array([sec[0] for sec in sections])
+        self.pattern_labels = [sec[1] for sec in sections]
         self.frame_t = np.arange(self.n_frames) / self.fps
         n_trail = max(8, round(self.trail * 200))  # trail samples at 200 Hz
         trail_t = self.frame_t[:, None] - self.trail * (1.0 - np.arange(n_trail + 1) / n_trail)[None, :]
@@ -273,6 +287,7 @@ class FrameRenderer:
         self.hand_mask, self.ring_mask = _disc(7.0), _disc(13.0) - _disc(10.0, half=14)
         self.glyphs = _Glyphs("0123456789:/", 15)
         self.big = _Glyphs("".join(str(k) for k in range(1, 10)), 56)
+        self.sig = _Glyphs("0123456789/", 28)
         self.total = _fmt_time(self.duration)
         self._frame = np.empty_like(bg)
 
@@ -281,11 +296,16 @@ class FrameRenderer:
         row, col = self.trail_px[k, -1]
         return float(row), float(col)
 
+    def pattern_at(self, t: float) -> int:
+        """Index of the meter section (pattern) in use at time ``t`` (s)."""
+        return max(0, int(np.searchsorted(self.pattern_starts, t, side="right")) - 1)
+
     def frame(self, k: int) -> np.ndarray:
         """Frame ``k`` as uint8 RGB, shape (height, width, 3); the array is reused by the next call."""
         frame = self._frame
-        np.copyto(frame, self.background)
         t = self.frame_t[k]
+        section = self.pattern_at(t)
+        np.copyto(frame, self.backgrounds[section])
         br0, br1, bc0, bc1 = self.bar_box
         # progress fill up to the current time
         c = bc0 + round((bc1 - bc0) * min(t / self.duration, 1.0))
@@ -311,6 +331,11 @@ class FrameRenderer:
                 frame[br0:br1, max(bx - 1, 0) : bx + 2] = _FLASH_RGB.astype(np.uint8)
         label = self.glyphs.text(f"{_fmt_time(t)}/{self.total}")
         _blend(frame, label, 0.16 * self.height, 0.17 * self.width + label.shape[1] / 2, _TEXT_RGB, 1.0)
+        meter = self.pattern_labels[section]
+        if meter:  # the time signature of the pattern being beaten, under the clock
+            sig = self.sig.text(meter) if set(meter) <= set(self.sig.masks) else self.glyphs.text(meter)
+            _blend(frame, sig, 0.16 * self.height + 0.6 * sig.shape[0], 0.17 * self.width + sig.shape[1] / 2,
+                   _TEXT_RGB, 1.0)  # fmt: skip
         return frame
 
 
@@ -327,6 +352,7 @@ def render_video(
     trail: float = 0.6,
     flash: float = 0.25,
     title: str = "ictus — beating time",
+    patterns: list[tuple[float, str, np.ndarray, np.ndarray]] | None = None,
     crf: int = 23,
     preset: str = "veryfast",
     progress: Progress = None,
@@ -352,6 +378,12 @@ def render_video(
         Width and height in pixels (rounded down to even numbers for yuv420p).
     trail, flash : float
         Length of the fading trail and of a beat's flash, in seconds.
+    title : str
+        Title above the pattern.
+    patterns : list of (start_s, time_signature, outline (m, 2), goal_points (meter, 2)), optional
+        The pattern of each meter section (a piece that changes meter): from ``start_s`` on, its outline and
+        goal points are drawn instead of ``outline``/``goal_points``, and its time signature is shown under the
+        clock.
     crf, preset :
         libx264 quality (lower = better) and speed preset.
     progress : callable(description, completed, total), optional
@@ -379,7 +411,7 @@ def render_video(
         t0 = time.perf_counter()
         frames = FrameRenderer(
             trajectory, duration=duration, fps=fps, size=size, outline=outline, goal_points=goal_points,
-            trail=trail, flash=flash, title=title,
+            trail=trail, flash=flash, title=title, patterns=patterns,
         )  # fmt: skip
         info = encode_frames(
             path, frames.frame, n_frames=frames.n_frames, size=(frames.width, frames.height), fps=fps,

@@ -60,7 +60,17 @@
       gx: column(doc.goal_points || [], 0), gy: column(doc.goal_points || [], 1),
       unit: (doc.loudness && doc.loudness.unit) || "gain"
     };
-    p.xr = range([p.px, p.ox], 0); p.yr = range([p.py, p.oy], 0);
+    // the pattern of each meter section (its own outline and goal points when the document has them)
+    p.patterns = (doc.patterns || []).map(function (s) {
+      return {
+        start: +s.start_s, label: String(s.time_signature), model: String(s.model || ""),
+        ox: column(s.outline || [], 0), oy: column(s.outline || [], 1),
+        gx: column(s.goal_points || [], 0), gy: column(s.goal_points || [], 1)
+      };
+    });
+    p.patternStarts = Float64Array.from(p.patterns.map(function (s) { return s.start; }));
+    p.xr = range([p.px, p.ox].concat(p.patterns.map(function (s) { return s.ox; })), 0);
+    p.yr = range([p.py, p.oy].concat(p.patterns.map(function (s) { return s.oy; })), 0);
     p.posr = range([p.px, p.py], 0.08); p.velr = range([p.vx, p.vy], 0.08);
     p.bpmr = range([p.bpm], 0.15); p.loudr = range([p.lv], 0.05);
     if (p.unit === "gain") p.loudr[0] = Math.min(0, p.loudr[0]);
@@ -152,12 +162,20 @@
     c.font = "11px system-ui, sans-serif"; c.textBaseline = "bottom"; c.textAlign = "left";
     c.fillText((step * 100 >= 1 ? +(step * 100).toPrecision(2) + " cm" : +(step * 1000).toPrecision(2) + " mm"), 14, g.h - 18);
 
-    // the pattern's outline (one bar of the generalised gesture at unit gain)
-    if (p.ox.length > 1) {
+    // the pattern in use: its outline (one bar of the gesture) and goal points, else the document's
+    var pat = patternAt(p, now);
+    var ox = pat && pat.ox.length > 1 ? pat.ox : p.ox, oy = pat && pat.ox.length > 1 ? pat.oy : p.oy;
+    var gx = pat && pat.gx.length ? pat.gx : p.gx, gy = pat && pat.gx.length ? pat.gy : p.gy;
+    if (ox.length > 1) {
       c.strokeStyle = col.outline; c.lineWidth = 6; c.lineJoin = "round"; c.lineCap = "round"; c.globalAlpha = 0.55;
       c.beginPath();
-      for (i = 0; i < p.ox.length; i++) { q = L.toPx(p.ox[i], p.oy[i]); if (i) c.lineTo(q[0], q[1]); else c.moveTo(q[0], q[1]); }
+      for (i = 0; i < ox.length; i++) { q = L.toPx(ox[i], oy[i]); if (i) c.lineTo(q[0], q[1]); else c.moveTo(q[0], q[1]); }
       c.stroke(); c.globalAlpha = 1;
+    }
+    if (pat) {  // the meter and pattern being beaten (top left)
+      c.fillStyle = col.ink; c.textAlign = "left"; c.textBaseline = "top";
+      c.font = "bold 16px system-ui, sans-serif";
+      c.fillText(pat.label + (pat.model ? " · " + pat.model : ""), 14, 12);
     }
 
     var bi = lastLE(p.bt, now), age = bi >= 0 ? now - p.bt[bi] : Infinity;
@@ -165,8 +183,8 @@
 
     // goal points with their beat numbers; the current one flashes
     c.textAlign = "center"; c.textBaseline = "middle";
-    for (i = 0; i < p.gx.length; i++) {
-      q = L.toPx(p.gx[i], p.gy[i]);
+    for (i = 0; i < gx.length; i++) {
+      q = L.toPx(gx[i], gy[i]);
       var on = flashing && beatNo === i + 1, k = on ? 1 - age / FLASH_S : 0;
       c.fillStyle = on ? col.accent : col.panel; c.strokeStyle = on ? col.accent : col.muted; c.lineWidth = 2;
       c.beginPath(); c.arc(q[0], q[1], 11 + 6 * k, 0, 2 * Math.PI); c.fill(); c.stroke();
@@ -214,15 +232,21 @@
 
     // what was drawn, read back through the inverse transform (test hook)
     var back = L.toData(hp[0], hp[1]);
-    state.drawn = { t: now, px: hp[0], py: hp[1], x: back[0], y: back[1], beat: bi, beatInBar: beatNo, flashing: flashing };
-    updateCounter(bi, beatNo, flashing);
+    state.drawn = { t: now, px: hp[0], py: hp[1], x: back[0], y: back[1], beat: bi, beatInBar: beatNo, flashing: flashing,
+      pattern: pat ? pat.label : null, goals: gx.length };
+    updateCounter(bi, beatNo, flashing, gx.length || p.meter);
   }
 
-  function updateCounter(bi, beatNo, flashing) {
-    var p = state.perf;
-    if (el.counter.children.length !== p.meter) {
+  // the pattern (meter section) in use at time `now`, null if the document lists none
+  function patternAt(p, now) {
+    if (!p.patterns.length) return null;
+    return p.patterns[Math.max(0, lastLE(p.patternStarts, now))];
+  }
+
+  function updateCounter(bi, beatNo, flashing, meter) {
+    if (el.counter.children.length !== meter) {
       el.counter.textContent = "";
-      for (var k = 1; k <= p.meter; k++) { var li = document.createElement("li"); li.textContent = k; el.counter.appendChild(li); }
+      for (var k = 1; k <= meter; k++) { var li = document.createElement("li"); li.textContent = k; el.counter.appendChild(li); }
       state.lastCounterBeat = -2;
     }
     if (bi === state.lastCounterBeat && flashing === state.lastCounterOn) return;
@@ -353,8 +377,9 @@
     var bar = 0;
     for (var k = 0; k < p.downbeats.length && p.downbeats[k] <= now; k++) bar = k + 1;
     var bpm = p.tt.length ? interp(p.tt, p.bpm, now) : NaN;
+    var pat = patternAt(p, now);
     el.status.textContent = "bar " + Math.max(bar, 1) + " · beat " + (bi >= 0 ? p.bib[bi] : "–") + " · " +
-      (isFinite(bpm) ? Math.round(bpm) : "–") + " BPM";
+      (isFinite(bpm) ? Math.round(bpm) : "–") + " BPM" + (pat ? " · " + pat.label : "");
   }
 
   // ---------------------------------------------------------------------------------------------- clock
@@ -526,6 +551,8 @@
     model: function () { return state.perf ? state.perf.model : null; },
     models: function () { return state.perfs.map(function (p) { return p.model; }); },
     beat: function () { return { index: state.drawn.beat, beatInBar: state.drawn.beatInBar, flashing: state.drawn.flashing }; },
+    /** time signature of the pattern drawn in the last frame (null without patterns) and its goal points */
+    pattern: function () { return { label: state.drawn.pattern, goals: state.drawn.goals }; },
     loop: function () { return state.loop; },
     frames: function () { return state.frames; },
     /** smoothed time (ms) the page spends drawing one frame */
