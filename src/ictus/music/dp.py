@@ -36,7 +36,9 @@ def dp_beats(onset: np.ndarray, period: np.ndarray, *, tightness: float = 100.0)
     d_max = np.maximum(2, np.round(2 * p)).astype(np.int64)
     width = int((d_max - d_min).max()) + 1
     lags = d_max[:, None] - np.arange(width)[None, :]  # longest first: the earliest frame wins ties
-    pens = np.where(lags >= d_min[:, None], -tightness * np.log(np.maximum(lags, 1) / p[:, None]) ** 2, -np.inf)
+    pens = np.where(
+        lags >= d_min[:, None], -tightness * np.log(np.maximum(lags, 1) / p[:, None]) ** 2, -np.inf
+    )
     lags = np.maximum(lags, 1)
     pad = int(d_max.max())
     padded = np.full(pad + n, -np.inf)  # score of frame t at pad + t; before the start: -inf
