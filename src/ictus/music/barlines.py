@@ -37,11 +37,9 @@ TEMPLATES: dict[int, tuple[tuple[float, ...], ...]] = {
     ),
 }
 #: Cost (nats) of a meter change at a bar line: a piece changes meter rarely, and a section needs several
-#: bars of evidence to beat this.
-SWITCH_COST = 12.0
-#: 2 beats per bar must explain a section better than 4 by this much (nats), or it is read as 4/4. Off: 3 and
-#: 6 nats were measured on the tune part and did worse (meter right .716 and .642 against .768 at 0).
-TWO_OVER_FOUR_NATS = 0.0
+#: bars of evidence to beat this. Tune part (meter right / downbeat F): 4 → .874/.850, 6 and 8 → .874/.854,
+#: 10–16 → .853/.845 (the 4/4 → 3/4 concatenation was then read as 4/4 throughout).
+SWITCH_COST = 8.0
 #: Log-prior of each meter (4/4 and 3/4 are the commonest in the music conductors meet).
 METER_PRIOR = {2: -0.3, 3: 0.0, 4: 0.0}
 #: A section whose subdivision score (:func:`subdivision_score`) is above this is in threes: 2 beats per bar
@@ -245,9 +243,6 @@ def estimate_bars(
         ranked = sorted(scores, key=scores.get, reverse=True)
         m = ranked[0]
         margin = scores[ranked[0]] - scores[ranked[1]]
-        if m == 2 and scores[2] - scores[4] < TWO_OVER_FOUR_NATS:
-            # 2 and 4 beats per bar explain the beats about equally well: 4/4 is the commoner reading
-            m, margin = 4, scores[4] - max(scores[k] for k in scores if k != 4)
         seg_times = times[a:b]
         sub_score = subdivision_score(seg_times, features)
         compound = m in (2, 4) and sub_score > COMPOUND_THRESHOLD
