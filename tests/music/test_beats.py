@@ -309,3 +309,39 @@ def test_tempo_sections_cut_at_jumps_and_fast_glides_only():
     assert tempo_sections(jump, times, times, bins_per_octave=36) == [(-np.inf, 19.75), (19.75, np.inf)]
     late = np.r_[np.full(74, 40), np.full(6, 60)]  # the last section has 6 beats (< 16): merged
     assert len(tempo_sections(late, times, times, bins_per_octave=36)) == 1
+
+
+def test_beats_follow_rubato_where_nothing_sounds_between_them(monkeypatch):
+    """Legato strings with rubato and weak off-beats are placed with the loose tempo constraint, and no worse than
+    with the rigid one (the gain is measured on the development set: benchmarks/results/bench_beats.md); beats
+    with strong off-beats between them keep the rigid one."""
+    import ictus.music.beats as mb
+    from ictus.music.styles import synthesise_style
+
+    music = synthesise_style(
+        style="strings", meter="3/4", tempo=70.0, rubato=0.06, duration=24.0, random_state=42
+    )
+    loose = track_beats(y=music.y, sr=music.sr)
+    assert (
+        loose.metadata["tightness"] == mb.LOOSE_TIGHTNESS
+        and loose.metadata["subdivision_ratio"] < mb.LOOSE_BELOW
+    )
+    monkeypatch.setattr(mb, "LOOSE_BELOW", 0.0)
+    rigid = track_beats(y=music.y, sr=music.sr)
+    assert rigid.metadata["tightness"] == 400.0
+    f_loose = evaluate_beats(music.beats.times, loose.times)["f_measure"]
+    f_rigid = evaluate_beats(music.beats.times, rigid.times)["f_measure"]
+    assert f_loose >= f_rigid >= 0.9
+    monkeypatch.undo()
+    # the rule itself, on an onset envelope: beats every 20 frames, off-beats halfway of strength 0.9 or 0.2
+    from ictus.music.beats import _place_beats
+
+    n, fps = 1200, 22050 / 512
+    times, bpm = np.arange(0, n / fps, 0.5), np.full(int(n / fps / 0.5) + 1, 60 * fps / 20)
+    for off, loosened in ((0.9, False), (0.2, True)):
+        onset = np.zeros(n)
+        onset[5::20], onset[15::20] = 1.0, off
+        frames = np.arange(5, n, 20)
+        placed, ratio, used = _place_beats(onset, frames, bpm[: times.size], times, fps, 400.0)
+        assert ratio == pytest.approx(off) and (used == mb.LOOSE_TIGHTNESS) == loosened
+        np.testing.assert_array_equal(placed, frames)  # a steady pulse is placed the same either way

@@ -147,8 +147,10 @@ def register(app: typer.Typer) -> None:
         )
         con.print(describe_meter(beats))
         con.print(describe_octave(beats))
+        ratio = beats.metadata.get("subdivision_ratio", float("nan"))
         con.print(
-            f"bar phase {esc(beats.metadata.get('bar_phase_source'))}; "
+            f"bar phase {esc(beats.metadata.get('bar_phase_source'))}; beats placed with tightness "
+            f"{beats.metadata.get('tightness', 400.0):g} (off-beats/beats {ratio:.2f}); "
             f"{100 * beats.metadata.get('snapped_fraction', 0.0):.0f}% of beats snapped to an onset"
         )
         table = Table(title="beats" if limit == 0 or beats.n_beats <= limit else f"first {limit} beats")

@@ -38,6 +38,48 @@ LOW_CONFIDENCE = 0.3
 TEMPO_WINDOW_S = 8.0
 
 
+#: Where the onsets halfway between the beats are weaker than this fraction of the beats' own (no strong
+#: off-beats to be caught by), the beats are placed again with :data:`LOOSE_TIGHTNESS`, free to follow rubato
+#: (tune part of the development set: mean F .886 → .917, CMLt .794 → .809; 0.7 and 0.8 gave .903 and .913).
+LOOSE_BELOW = 0.75
+LOOSE_TIGHTNESS = 100.0
+
+
+def _place_beats(
+    onset: np.ndarray,
+    frames: np.ndarray,
+    bpm_path: np.ndarray,
+    path_times: np.ndarray,
+    fps: float,
+    tightness: float,
+    *,
+    double_frames: np.ndarray | None = None,
+) -> tuple[np.ndarray, float, float]:
+    """The beats at the chosen level, placed with a looser tempo constraint when nothing lies between them.
+
+    Returns ``(frames, ratio, tightness used)``: ``ratio`` is the alternate-beat ratio of beats tracked at twice
+    the chosen tempo (``double_frames`` if the octave decision tracked them, else tracked here;
+    :func:`ictus.music.octave.parity_ratio`: the off-beats' onsets over the beats').
+    """
+    from ictus.music.dp import dp_beats, period_frames
+    from ictus.music.octave import parity_ratio
+
+    if tightness <= LOOSE_TIGHTNESS:
+        return frames, float("nan"), tightness
+    n = onset.size
+    fast = double_frames
+    if fast is None:
+        fast = dp_beats(onset, period_frames(2 * bpm_path, path_times, n, fps), tightness=tightness)
+    ratio = parity_ratio(onset, fast)[0]
+    if not ratio < LOOSE_BELOW:  # NaN (too few beats) keeps the beats as they are
+        return frames, ratio, tightness
+    return (
+        dp_beats(onset, period_frames(bpm_path, path_times, n, fps), tightness=LOOSE_TIGHTNESS),
+        ratio,
+        LOOSE_TIGHTNESS,
+    )
+
+
 def trim_weak_ends(onset: np.ndarray, frames: np.ndarray, *, fraction: float = 0.25) -> np.ndarray:
     """Drop leading and trailing beats whose onset strength is below ``fraction`` × the median beat's.
 
@@ -119,7 +161,9 @@ def track_beats(
         Log-normal tempo prior (default centred at 90 BPM, σ 0.6 octave); ``None`` for a flat prior.
     tightness : float
         How strongly beats keep to the local tempo (Ellis's α; default 400, measured best on GTZAN country
-        among 50–1600 while still following the 90↔140 BPM glide).
+        among 50–1600 while still following the 90↔140 BPM glide). Where the onsets halfway between the beats
+        are weak (ratio below :data:`LOOSE_BELOW`), the beats are placed again with :data:`LOOSE_TIGHTNESS`
+        (chosen on the development set's tune part: legato rubato follows better, nothing to lock onto).
     refine : bool
         Snap beats to the sharpest energy onset within ±40 ms (makes clicks and metronomes exact).
     random_state : ignored
@@ -134,7 +178,7 @@ def track_beats(
         is from :func:`beat_confidence`; ``metadata``
         holds ``octave`` (the level decision: ``path``, ``doubled``, ``halved``, or one per tempo section
         joined by ``+`` such as ``path+halved`` when sections differ, see :func:`tempo_sections`),
-        ``bar_phase`` and ``snapped_fraction``.
+        ``bar_phase``, ``snapped_fraction``, ``subdivision_ratio`` and ``tightness`` (the one used).
 
     Raises
     ------
@@ -207,6 +251,9 @@ def track_beats(
         min_bpm=min_bpm, max_bpm=max_bpm, tightness=tightness,
     )  # fmt: skip
     frames, bpm_path, octave = decision.frames, decision.bpm_path, decision.label
+    frames, subdivision_ratio, used_tightness = _place_beats(
+        onset_n, frames, bpm_path, sal.times, fps, tightness
+    )
     if progress:
         progress("tracking beats", 3, 4)
     frames = trim_weak_ends(onset_n, frames)
@@ -287,6 +334,8 @@ def track_beats(
             "meter_section_confidence": [sec.confidence for sec in sections],
             "bar_phase_source": phase_source,
             "snapped_fraction": snapped_fraction,
+            "subdivision_ratio": subdivision_ratio,
+            "tightness": used_tightness,
             "median_bpm": float(np.median(bpm_path)),
             "coverage": coverage,
         },

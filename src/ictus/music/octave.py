@@ -217,6 +217,8 @@ class OctaveDecision:
         The choice of each section.
     evidence : list of dict
         The whole piece's measurements first, then each section's (see :func:`octave_choice`).
+    double_frames : array of int, optional
+        Beats tracked at twice ``bpm_path``, when the decision tracked them anyway (else ``None``).
     """
 
     frames: np.ndarray
@@ -225,6 +227,7 @@ class OctaveDecision:
     sections: list[tuple[float, float]]
     choices: list[str]
     evidence: list[dict[str, float]] = field(default_factory=list)
+    double_frames: np.ndarray | None = None
 
 
 def decide_octave(
@@ -299,16 +302,21 @@ def decide_octave(
             evidences.append(sec_evidence)
         logger.debug("octave by section %s: %s", [(round(a, 1), round(b, 1)) for a, b in sections], choices)
     label = "path"
+    double = (
+        fast if np.all(2 * bpm_path <= max_bpm * 1.0001) else None
+    )  # (the fast track is capped at max_bpm)
     if len(set(choices)) > 1:
         bpm_path = refine_path(sal, path, scale=factor)  # scaled before smoothing: a clean step at the cut
         frames = dp_beats(onset, period_frames(bpm_path, sal.times, n, fps), tightness=tightness)
-        label = "+".join(choices)
+        label, double = "+".join(choices), None
     elif choices[0] == "doubled":
-        frames, bpm_path, label = fast, 2 * bpm_path, "doubled"
+        frames, bpm_path, label, double = fast, 2 * bpm_path, "doubled", None
     elif choices[0] == "halved":
+        double = frames
         frames, bpm_path, label = frames[strong::2], bpm_path / 2, "halved"
     elif choices[0] == "thirded":
-        frames, bpm_path, label = frames[strong::3], bpm_path / 3, "thirded"
+        frames, bpm_path, label, double = frames[strong::3], bpm_path / 3, "thirded", None
     return OctaveDecision(
-        frames=frames, bpm_path=bpm_path, label=label, sections=sections, choices=choices, evidence=evidences
-    )
+        frames=frames, bpm_path=bpm_path, label=label, sections=sections, choices=choices, evidence=evidences,
+        double_frames=double,
+    )  # fmt: skip
