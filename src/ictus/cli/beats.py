@@ -21,19 +21,22 @@ def parse_meter(text: str | None):
 
 def describe_octave(beats) -> str:
     """The tempo-octave decision and the evidence it rests on, in one line."""
+    from ictus.music import octave
+
     meta = beats.metadata
     parts = []
     for i, ev in enumerate(meta.get("octave_evidence", [])):
-        where = (
-            "piece"
-            if i == 0
-            else "section {}–{} s".format(
-                *(("start" if not math.isfinite(x) else f"{x:.1f}") for x in meta["octave_sections"][i - 1])
-            )
-        )
+        where = "piece"
+        if i > 0:
+            a, b = meta["octave_sections"][i - 1]
+            where = f"section {'start' if not math.isfinite(a) else f'{a:.1f} s'}–{'end' if not math.isfinite(b) else f'{b:.1f} s'}"
         items = ", ".join(f"{k.replace('_', ' ')} {v:.2f}" for k, v in ev.items() if math.isfinite(v))
         parts.append(f"{where}: {items or 'too few beats to check'}")
-    rule = "doubled if double ratio >= 0.90, halved if parity ratio < 0.60 (unless a metronome)"
+    rule = (
+        f"doubled if double ratio >= {octave.DOUBLE_THRESHOLD:.2f}, halved if parity ratio < "
+        f"{octave.HALVE_THRESHOLD:.2f} (unless a metronome); a section leaves the piece's level only beyond these "
+        f"by {octave.SECTION_MARGIN:.2f}"
+    )
     return f"octave decision: {meta.get('octave')} ({'; '.join(parts)}; rule: {rule})"
 
 
