@@ -420,6 +420,17 @@ def _markdown(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _write(result: dict) -> None:
+    """The results as ``bench_beats.json`` and ``bench_beats.md`` (atomically)."""
+    from ictus.io.atomic import atomic_open
+
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with atomic_open(RESULTS / "bench_beats.json") as fh:
+        json.dump(result, fh, indent=2)
+    with atomic_open(RESULTS / "bench_beats.md") as fh:
+        fh.write(_markdown(result))
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -431,7 +442,10 @@ def main(argv: list[str] | None = None) -> dict:
         "--part", choices=("tune", "check", "both"), default="both",
         help="development-set part to run; one part only prints its summary (the results file keeps both)",
     )  # fmt: skip
-    parser.add_argument("--speed-only", action="store_true", help="only the speed measurements, printed")
+    parser.add_argument(
+        "--speed-only", action="store_true",
+        help="only the speed measurements: printed, and (unless --no-write) put into the recorded results",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     import librosa
 
@@ -442,6 +456,14 @@ def main(argv: list[str] | None = None) -> dict:
     if args.speed_only:
         sp = speed(args.repeats)
         print(json.dumps(sp, indent=2))
+        if args.no_write:
+            return sp
+        # re-timed at a quieter moment: the recorded development-set scores stay, the timings are replaced
+        result = json.loads((RESULTS / "bench_beats.json").read_text(encoding="utf-8"))
+        result["speed"] = sp
+        _write(result)
+        if args.readme:
+            write_readme(result, Path(__file__).resolve().parent.parent / "README.md")
         return sp
     if args.part != "both":
         dev = devset_results((args.part,))
@@ -457,16 +479,9 @@ def main(argv: list[str] | None = None) -> dict:
         "tempo_changes": tempo_changes(),
         "speed": speed(args.repeats),
     }
-    text = _markdown(result)
-    print(text)
+    print(_markdown(result))
     if not args.no_write:
-        from ictus.io.atomic import atomic_open
-
-        RESULTS.mkdir(parents=True, exist_ok=True)
-        with atomic_open(RESULTS / "bench_beats.json") as fh:
-            json.dump(result, fh, indent=2)
-        with atomic_open(RESULTS / "bench_beats.md") as fh:
-            fh.write(text)
+        _write(result)
     if args.readme:
         write_readme(result, Path(__file__).resolve().parent.parent / "README.md")
     if args.figure:
