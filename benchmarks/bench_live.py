@@ -162,7 +162,7 @@ def cost(minutes: float = 10.0) -> dict:
         c.process(y[i : i + 512])
         cpu_ms.append((time.process_time() - k0) * 1000)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    b = np.asarray(c.stats.block_s) * 1000
+    b = c.stats.block_s  # wall time per block (DurationLog)
     cb = np.asarray(cpu_ms)
     period_ms = 512 / sr * 1000
     # memory: a second run of the first 2 minutes under tracemalloc, peak sampled after each minute
@@ -179,9 +179,9 @@ def cost(minutes: float = 10.0) -> dict:
         "piece_s": y.size / sr, "sample_rate": sr, "block": 512, "block_period_ms": period_ms,
         "x_real_time": y.size / sr / wall, "x_real_time_cpu": y.size / sr / cpu,
         "cpu_block_ms_median": float(np.median(cb)), "cpu_block_ms_p99": float(np.percentile(cb, 99)),
-        "cpu_blocks_over_2ms": float(np.mean(cb > 2.0)), "block_ms_median": float(np.median(b)), "block_ms_p99": float(np.percentile(b, 99)),
-        "block_ms_max": float(b.max()), "blocks_over_2ms": float(np.mean(b > 2.0)),
-        "blocks_over_period": float(np.mean(b > period_ms)), "peak_traced_mib_2min": peak, "peak_by_minute_mib": peaks,
+        "cpu_blocks_over_2ms": float(np.mean(cb > 2.0)), "block_ms_median": 1000 * b.percentile(50), "block_ms_p99": 1000 * b.percentile(99),
+        "block_ms_max": 1000 * b.max, "blocks_over_2ms": b.fraction_above(2e-3),
+        "blocks_over_period": b.fraction_above(period_ms / 1000), "peak_traced_mib_2min": peak, "peak_by_minute_mib": peaks,
         "tracker_state_entries": len(c.tracker.state.beats),
     }  # fmt: skip
 
@@ -218,12 +218,12 @@ def realtime(seconds: float = 30.0) -> dict:
         os.unlink(path)
         server.shutdown()
         server.server_close()
-    lat = np.asarray(c.stats.latency_s) * 1000
+    lat = c.stats.latency_s
     t = np.asarray(got)
     t = t[t < t[0] + seconds - 1.0] if t.size else t  # the real-time part (not the final rest, sent at once)
     rate = (t.size - 1) / (t[-1] - t[0]) if t.size > 1 else float("nan")
-    return {"seconds": seconds, "wall_s": s.wall_s, "latency_ms_median": float(np.median(lat)),
-            "latency_ms_p99": float(np.percentile(lat, 99)), "latency_ms_max": float(lat.max()),
+    return {"seconds": seconds, "wall_s": s.wall_s, "latency_ms_median": 1000 * lat.percentile(50),
+            "latency_ms_p99": 1000 * lat.percentile(99), "latency_ms_max": 1000 * lat.max,
             "hand_messages_received": len(got), "hand_rate_hz_received": float(rate)}  # fmt: skip
 
 

@@ -11,6 +11,7 @@ stepper, and hands every control tick to a list of sinks (OSC, the live page, a 
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -67,6 +68,16 @@ class _Piece:
             return tau, rate
         acc = (2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))) / h**2
         return tau, rate, np.where(after, 0.0, acc)
+
+    def at1(self, t: float) -> tuple[float, float]:
+        """:meth:`at` for one time, in plain floats (a control tick's cost: no array is made)."""
+        h = self.t1 - self.t0
+        if h <= 0 or t >= self.t1:
+            return self.tau1 + self.r1 * (t - self.t1), self.r1
+        s = min(max((t - self.t0) / h, 0.0), 1.0)
+        c0, c1, c2, c3, c4, c5 = self.coefs
+        tau = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+        return tau, (c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))) / h
 
 
 def _quintic(t0: float, tau0: float, r0: float, a0: float, t1: float, tau1: float, r1: float) -> _Piece:
@@ -150,6 +161,8 @@ class LiveGesture:
         n = _TABLE_SAMPLES
         self._phase = np.arange(n + 1) * gesture.period / n
         self._table = np.hstack([gesture.position(self._phase), gesture.velocity(self._phase)])
+        self._dtable = np.diff(self._table, axis=0)  # row i → i + 1, for the linear interpolation
+        self._per_sample = n / gesture.period
         # at rest on the last beat's goal point, so that the first beat (a downbeat) is one beat ahead: the
         # conductor's preparation
         self._piece = _rest_piece(0.0, -self.step_tau)
@@ -233,16 +246,24 @@ class LiveGesture:
         if t[0] < self._t - 1e-12 or (t.size > 1 and (np.diff(t) < 0).any()):
             raise ParameterError(f"step times must not decrease: {t[0]} after {self._t}")
         self._t = float(t[-1])
-        tau, rate = self._piece.at(t)
-        for ti, ta, ra in zip(t, tau, rate, strict=True):
-            self._record_crossings(float(ta), float(ra), float(ti))
+        # τ per tick in plain floats (a block carries one or a few ticks: arrays of that size cost more in
+        # numpy's call overhead than the arithmetic), then one table look-up for all of them
+        tau = np.empty(t.size)
+        rate = np.empty(t.size)
+        at1 = self._piece.at1
+        for i, ti in enumerate(t.tolist()):
+            ta, ra = at1(ti)
+            tau[i], rate[i] = ta, ra
+            self._record_crossings(ta, ra, ti)
         g = np.ones_like(t) if gain is None else np.clip(gain, *self.gain_limits)
         dg = np.zeros_like(t) if dgain is None else np.asarray(dgain, dtype=np.float64)
-        phase = np.mod(tau, self.gesture.period)
+        # linear interpolation in the bar table (as np.interp, one call for every column)
+        x = np.mod(tau, self.gesture.period) * self._per_sample
+        i = np.minimum(x.astype(np.intp), _TABLE_SAMPLES - 1)
+        rows = self._table[i] + (x - i)[:, None] * self._dtable[i]
         n_sp = self.gesture.n_spatial
-        cols = [np.interp(phase, self._phase, self._table[:, j]) for j in range(2 * n_sp)]
-        rel = np.column_stack(cols[:n_sp]) - self.centre
-        vel = np.column_stack(cols[n_sp:]) * rate[:, None]
+        rel = rows[:, :n_sp] - self.centre
+        vel = rows[:, n_sp:] * rate[:, None]
         return self.centre + g[:, None] * rel, g[:, None] * vel + dg[:, None] * rel
 
     def advance(self, dt: float, gain: float = 1.0, dgain: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -250,9 +271,9 @@ class LiveGesture:
         return self.step(self._t + float(dt), gain, dgain)
 
     def _record_crossings(self, tau: float, rate: float, t: float) -> None:
-        k = int(np.floor(tau / self.step_tau + 1e-9))
         if rate <= 1e-9:
             return  # standing still on a goal point is not reaching it
+        k = math.floor(tau / self.step_tau + 1e-9)
         while self._next_goal_check <= k:
             goal_tau = self._next_goal_check * self.step_tau
             # interpolate the crossing time back from this tick at the current rate
@@ -275,12 +296,64 @@ class Sink(Protocol):
     def close(self) -> None: ...
 
 
+class DurationLog:
+    """Durations (s) of a stream of events in fixed memory, however long it runs: count, exact maximum, and
+    a histogram of 1 %-wide logarithmic bins from 1 µs to 100 s for percentiles (read off within 0.5 %).
+
+    Examples
+    --------
+    >>> log = DurationLog()
+    >>> for ms in (1.0, 2.0, 3.0, 4.0, 100.0):
+    ...     log.append(ms / 1000)
+    >>> len(log), round(log.percentile(50) * 1000, 1), log.max * 1000
+    (5, 3.0, 100.0)
+    """
+
+    _LO, _BINS_PER_DECADE, _DECADES = 1e-6, 230, 8
+
+    def __init__(self) -> None:
+        self._counts = np.zeros(self._BINS_PER_DECADE * self._DECADES + 2, dtype=np.int64)
+        self._n = 0
+        self.max = 0.0
+        self._scale = self._BINS_PER_DECADE / math.log(10.0)
+
+    def append(self, seconds: float) -> None:
+        if seconds > self._LO:
+            k = min(int(math.log(seconds / self._LO) * self._scale) + 1, self._counts.size - 1)
+        else:
+            k = 0
+        self._counts[k] += 1
+        self._n += 1
+        self.max = max(self.max, seconds)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def percentile(self, q: float) -> float:
+        """The ``q``-th percentile (s): the geometric centre of the bin holding it (nan when empty)."""
+        if self._n == 0:
+            return float("nan")
+        rank = max(1, math.ceil(q / 100.0 * self._n))
+        k = int(np.searchsorted(np.cumsum(self._counts), rank))
+        if k == 0:
+            return self._LO
+        centre = self._LO * 10.0 ** ((k - 0.5) / self._BINS_PER_DECADE)
+        return min(centre, self.max)
+
+    def fraction_above(self, seconds: float) -> float:
+        """Share of the events longer than ``seconds`` (to the bin; 0 when empty)."""
+        if self._n == 0:
+            return 0.0
+        k = min(int(math.log(seconds / self._LO) * self._scale) + 1, self._counts.size - 1)
+        return float(self._counts[k + 1 :].sum()) / self._n
+
+
 @dataclass
 class LiveStats:
-    """What the loop measured (wall-clock costs in seconds)."""
+    """What the loop measured (wall-clock costs in seconds), in memory that does not grow with the piece."""
 
-    block_s: list[float] = field(default_factory=list)
-    latency_s: list[float] = field(default_factory=list)
+    block_s: DurationLog = field(default_factory=DurationLog)
+    latency_s: DurationLog = field(default_factory=DurationLog)
     n_ticks: int = 0
     jerk_peak: float = 0.0
 
@@ -360,7 +433,7 @@ class LiveConductor:
         beats = self.tracker.process(frames)
         if self.gain is not None and frames.power.size:
             # from the last tick sent on (the block's ticks are all computed now, after it has arrived)
-            self.gain.update(self.hand.time, power=float(frames.power.mean()))
+            self.gain.update(self.hand.time, power=float(frames.power.sum()) / frames.power.size)
         for ev in beats:
             for sink in self.sinks:
                 sink.beat(ev)
@@ -405,7 +478,7 @@ class LiveConductor:
         if self.gain is None:
             g, dg = np.ones_like(t), np.zeros_like(t)
         else:
-            g, dg = self.gain.at(t)
+            g, dg = self.gain.at_many(t)
         pos, vel = self.hand.step_many(t, g, dg)
         for i in range(t.size):
             for sink in self.sinks:
@@ -421,12 +494,16 @@ class LiveConductor:
     def _track_jerk(self, pos: np.ndarray) -> None:
         """Running peak of the third difference of the streamed positions (m/s³), in bounded memory."""
         recent = self._recent
-        for row in pos:
+        peak = self.stats.jerk_peak
+        scale = self.rate**3
+        for row in pos.tolist():
             if len(recent) == 3:
-                d = row - 3 * recent[2] + 3 * recent[1] - recent[0]
-                self.stats.jerk_peak = max(self.stats.jerk_peak, float(np.sqrt(d @ d)) * self.rate**3)
+                a, b, c = recent
+                d2 = sum((x - 3 * z + 3 * y - w) ** 2 for x, z, y, w in zip(row, c, b, a, strict=True))
+                peak = max(peak, math.sqrt(d2) * scale)
                 recent.pop(0)
             recent.append(row)
+        self.stats.jerk_peak = peak
 
     def finish(self, *, settle_s: float = 4.0) -> None:
         """End of input: finish the bar and come to rest (ticks go on until the hand stands still)."""

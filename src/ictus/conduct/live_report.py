@@ -116,22 +116,33 @@ def live_scores(reference: np.ndarray, beats: np.ndarray, goals: np.ndarray) -> 
     }
 
 
-def cost_scores(block_s: list[float], latency_s: list[float], jerk_peak: float) -> dict[str, Any]:
-    """Per-block compute time (ms: median, p99, max), latency (ms: median, p99) and the streamed peak jerk."""
-    b = np.asarray(block_s) * 1000.0
-    lat = np.asarray(latency_s) * 1000.0
+def cost_scores(block_s, latency_s, jerk_peak: float) -> dict[str, Any]:
+    """Per-block compute time (ms: median, p99, max), latency (ms: median, p99) and the streamed peak jerk.
 
-    def q(a: np.ndarray, p: float) -> float | None:
-        return float(np.percentile(a, p)) if a.size else None
+    ``block_s`` and ``latency_s`` are :class:`~ictus.conduct.live.DurationLog` (what a live run keeps) or
+    sequences of seconds.
+    """
 
+    def summary(x) -> tuple[float | None, float | None, float | None, int]:
+        if hasattr(x, "percentile"):
+            if not len(x):
+                return None, None, None, 0
+            return 1000 * x.percentile(50), 1000 * x.percentile(99), 1000 * x.max, len(x)
+        a = np.asarray(x, dtype=np.float64) * 1000.0
+        if not a.size:
+            return None, None, None, 0
+        return float(np.percentile(a, 50)), float(np.percentile(a, 99)), float(a.max()), int(a.size)
+
+    b_med, b_p99, b_max, n_blocks = summary(block_s)
+    l_med, l_p99, _, _ = summary(latency_s)
     return {
-        "block_ms_median": q(b, 50),
-        "block_ms_p99": q(b, 99),
-        "block_ms_max": float(b.max()) if b.size else None,
-        "latency_ms_median": q(lat, 50),
-        "latency_ms_p99": q(lat, 99),
+        "block_ms_median": b_med,
+        "block_ms_p99": b_p99,
+        "block_ms_max": b_max,
+        "latency_ms_median": l_med,
+        "latency_ms_p99": l_p99,
         "jerk_peak": float(jerk_peak),
-        "n_blocks": int(b.size),
+        "n_blocks": n_blocks,
     }
 
 

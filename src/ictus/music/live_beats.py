@@ -11,6 +11,7 @@ docs/live.md compares the two phase trackers.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -265,7 +266,9 @@ class LiveBeatTracker:
             self._score.push(onset_value)
             return
         v, w = self._score_window(p)
-        best = float(np.max(w * self._score.view[-v]))  # score[t - v]
+        # score[t - v] for v = lo … hi is the contiguous stretch view[n - hi : n - lo + 1], reversed
+        n = self.n_hist
+        best = float((w[::-1] * self._score.view[n - v[-1] : n - v[0] + 1]).max())
         self._score.push((1 - SCORE_ALPHA) * onset_value + SCORE_ALPHA * best)
 
     def _score_window(self, p: float) -> tuple[np.ndarray, np.ndarray]:
@@ -288,8 +291,12 @@ class LiveBeatTracker:
         score = self._score.view
         ext = np.concatenate([score, np.zeros(horizon)])
         base = score.size
-        for j in range(horizon):
-            ext[base + j] = SCORE_ALPHA * float(np.max(w * ext[base + j - v]))
+        # the recursion reaches back at least v[0] frames, so v[0] future frames at a time are independent
+        # of each other: a few 2-D steps instead of one Python step per frame
+        lo = int(v[0])
+        for j0 in range(0, horizon, lo):
+            j = np.arange(j0, min(j0 + lo, horizon))
+            ext[base + j] = SCORE_ALPHA * (w * ext[base + j[:, None] - v[None, :]]).max(axis=1)
         future = ext[base:]
         centre = (self._last_beat + p) - now if np.isfinite(self._last_beat) else p
         k = np.arange(1, horizon + 1)
@@ -379,14 +386,15 @@ class LiveBeatTracker:
     def process(self, frames: OnsetFrames) -> list[BeatEvent]:
         """Consume the frames of one block; return the beats declared meanwhile (at their predicted times)."""
         new: list[BeatEvent] = []
-        for t, o, lo, pw in zip(frames.times, frames.onset, frames.low, frames.power, strict=True):
+        cols = (frames.times.tolist(), frames.onset.tolist(), frames.low.tolist(), frames.power.tolist())
+        for t, o, lo, pw in zip(*cols, strict=True):
             if self._frame_time0 is None:
                 self._frame_time0 = float(t)
+            db = 10 * math.log10(max(pw, 1e-12))
             self._onset.push(o)
             self._low.push(lo)
-            self._db.push(10 * np.log10(max(pw, 1e-12)))
+            self._db.push(db)
             self._n += 1
-            db = 10 * np.log10(max(pw, 1e-12))
             self._peak_db = max(self._peak_db, db)
             self._quiet_frames = self._quiet_frames + 1 if db < self._peak_db - SILENCE_DB else 0
             self._onset_norm = max(0.999 * self._onset_norm, 1e-9) if o < self._onset_norm else o
@@ -397,21 +405,21 @@ class LiveBeatTracker:
             self._score_update(o / max(self._onset_norm, 1e-9))
             now = self._n - 1
             p = self._period
-            stopped = np.isfinite(p) and self._quiet_frames > STOP_BEATS * p
+            stopped = math.isfinite(p) and self._quiet_frames > STOP_BEATS * p
             if stopped:
                 self.state.stopped = self.state.active or self.state.stopped
                 self.state.active = False
                 self._next = float("nan")
                 self._last_beat = float("nan")
                 continue
-            if not np.isfinite(p):
+            if not math.isfinite(p):
                 continue
-            if not np.isfinite(self._next):
+            if not math.isfinite(self._next):
                 self._next = self._predict_score() if self.method == "score" else now + p
                 self._predicted = self.method == "pll"
             if self.method == "score" and not self._predicted and now >= self._next - p / 2:
                 # half a beat before the predicted beat: refine it on the score so far
-                if not np.isfinite(self._last_beat) or now >= self._last_beat + p / 2:
+                if not math.isfinite(self._last_beat) or now >= self._last_beat + p / 2:
                     self._next = self._predict_score()
                     self._predicted = True
             if now >= self._next - 1e-9:

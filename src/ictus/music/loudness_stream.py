@@ -9,10 +9,12 @@ steps when the music gets louder; and the value at time ``t`` depends only on bl
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ictus.errors import ParameterError
-from ictus.music.loudness import soft_clip
+from ictus.music.loudness import SOFT_CLIP_WIDTH, soft_clip
 
 #: Natural frequencies (rad/s) of the level and of the reference (loudest so far) filters.
 LEVEL_OMEGA = 3.0
@@ -42,13 +44,32 @@ class _CriticalLowPass:
         decay = np.exp(-w * s)
         return self.u + (e0 + c * s) * decay, (self.dy0 - w * s * c) * decay
 
+    def at1(self, t: float) -> tuple[float, float]:
+        """:meth:`at` for one time, in plain floats."""
+        w = self.omega
+        s = max(t - self.t0, 0.0)
+        e0 = self.y0 - self.u
+        c = self.dy0 + w * e0
+        decay = math.exp(-w * s)
+        return self.u + (e0 + c * s) * decay, (self.dy0 - w * s * c) * decay
+
     def update(self, t: float, u: float) -> None:
         """From time ``t`` on, the input is ``u``."""
-        if np.isnan(self.t0):
+        if math.isnan(self.t0):
             self.t0, self.y0, self.dy0, self.u = float(t), float(u), 0.0, float(u)
             return
-        y, dy = self.at(t)
-        self.t0, self.y0, self.dy0, self.u = float(t), float(y), float(dy), float(u)
+        y, dy = self.at1(float(t))
+        self.t0, self.y0, self.dy0, self.u = float(t), y, dy, float(u)
+
+
+def _soft_clip1(x: float, w: float = SOFT_CLIP_WIDTH) -> tuple[float, float]:
+    """:func:`~ictus.music.loudness.soft_clip` and its slope at one point, in plain floats."""
+    y = min(max(x, -w), 1.0 + w)
+    if y < w:
+        return (y + w) ** 2 / (4 * w), (y + w) / (2 * w)
+    if y > 1.0 - w:
+        return 1.0 - (1.0 + w - y) ** 2 / (4 * w), (1.0 + w - y) / (2 * w)
+    return y, 1.0
 
 
 class CausalGain:
@@ -91,11 +112,11 @@ class CausalGain:
         The power is first averaged over about :data:`POWER_AVERAGE_S` (an exponential moving average, so single
         hits and the silence between clicks do not swing the level by tens of dB from one block to the next).
         """
-        dt = t - self._t_last if np.isfinite(self._t_last) else 0.0
+        dt = t - self._t_last if math.isfinite(self._t_last) else 0.0
         self._t_last = t
-        a = float(np.exp(-max(dt, 0.0) / POWER_AVERAGE_S))
+        a = math.exp(-max(dt, 0.0) / POWER_AVERAGE_S)
         self._power = float(power) if self._power is None else a * self._power + (1 - a) * float(power)
-        db = max(10.0 * np.log10(max(self._power, 1e-12)), FLOOR_DBFS)
+        db = max(10.0 * math.log10(max(self._power, 1e-12)), FLOOR_DBFS)
         self._peak = max(self._peak, db)
         self._level.update(t, db)
         self._reference.update(t, self._peak)
@@ -111,3 +132,19 @@ class CausalGain:
         x = (y - r - self.floor) / span
         scale = self.max_gain - self.min_gain
         return self.min_gain + scale * soft_clip(x), scale * soft_clip(x, nu=1) * (dy - dr) / span
+
+    def at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`at` at the few times of one block, computed point by point in plain floats (the same
+        formulas; numpy's per-call overhead dominates arrays this short)."""
+        ts = np.asarray(t, dtype=np.float64).ravel()
+        if math.isnan(self._level.t0):
+            return np.full(ts.shape, self.max_gain), np.zeros(ts.shape)
+        g, dg = np.empty(ts.size), np.empty(ts.size)
+        span = self.ceiling - self.floor
+        scale = self.max_gain - self.min_gain
+        for i, ti in enumerate(ts.tolist()):
+            y, dy = self._level.at1(ti)
+            r, dr = self._reference.at1(ti)
+            v, slope = _soft_clip1((y - r - self.floor) / span)
+            g[i], dg[i] = self.min_gain + scale * v, scale * slope * (dy - dr) / span
+        return g, dg
