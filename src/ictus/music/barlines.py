@@ -153,6 +153,16 @@ def _best_single(ll: np.ndarray, states: list[tuple[int, int]], m: int) -> float
     return best + METER_PRIOR.get(m, 0.0)
 
 
+def template_fit(times: np.ndarray, features: SpectralFeatures) -> float:
+    """Per-beat log-likelihood of ``times`` under the best-fitting meter template (any phase), or ``-inf`` for
+    fewer than :data:`MIN_METER_BEATS` beats."""
+    times = np.asarray(times, dtype=float)
+    if times.size < MIN_METER_BEATS:
+        return -np.inf
+    states, ll = _emissions(beat_accents(times, features))
+    return max(_best_single(ll, states, m) for m in TEMPLATES) / times.size
+
+
 def template_phase(ll: np.ndarray, states: list[tuple[int, int]], m: int) -> int:
     """The bar phase (0-based index mod ``m`` of the first downbeat) under which beats ``ll`` fit the templates
     of meter ``m`` best (the position sequence k = (i - phase) mod m)."""

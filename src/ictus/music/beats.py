@@ -45,6 +45,33 @@ LOOSE_BELOW = 0.75
 LOOSE_TIGHTNESS = 100.0
 
 
+#: Beats at twice the path's tempo whose accents fit the bar templates better by this much per beat (nats) …
+BAR_FIT_DOUBLE = 0.5
+#: … and whose off-beats are real onsets (alternate-beat ratio at least this), are the beat: the path was
+#: following the bars (tune part: the five versions of a legato 2/4 piece at 154 BPM and a 2/4 glide to 164 BPM;
+#: no right-level version there gains more than 0.45 with off-beats that strong).
+BAR_FIT_MIN_RATIO = 0.3
+#: … unless the faster level would be above this tempo (BPM), where conductors beat in two (the tested choice for
+#: a 200 BPM metronome with a 12 dB accent every other click, whose accents fit a 2-beat bar by 0.55).
+BAR_FIT_MAX_BPM = 180.0
+
+
+def bar_fit_gain(frames: np.ndarray, double: np.ndarray, onset: np.ndarray, features) -> dict[str, float]:
+    """How much better beats at twice the tempo fit a bar of 2, 3 or 4 beats than the beats themselves.
+
+    Returns ``{"bar_fit_gain": per-beat log-likelihood gain (nats) of the best meter template at the faster
+    level over the slower, "double_ratio": alternate-beat ratio at the faster level}`` (gain ``-inf`` with too few
+    beats). Bars are made of beats: a level whose accents fall into a bar pattern much better is the beat.
+    """
+    from ictus.music.barlines import template_fit
+    from ictus.music.octave import parity_ratio
+
+    t1 = np.maximum(frames / features.fps - ONSET_LATENCY_S, 0.0)
+    t2 = np.maximum(double / features.fps - ONSET_LATENCY_S, 0.0)
+    gain = template_fit(t2, features) - template_fit(t1, features)
+    return {"bar_fit_gain": float(gain), "double_ratio": float(parity_ratio(onset, double)[0])}
+
+
 def _place_beats(
     onset: np.ndarray,
     frames: np.ndarray,
@@ -251,8 +278,18 @@ def track_beats(
         min_bpm=min_bpm, max_bpm=max_bpm, tightness=tightness,
     )  # fmt: skip
     frames, bpm_path, octave = decision.frames, decision.bpm_path, decision.label
+    double = decision.double_frames
+    if features is not None and octave == "path" and double is not None:
+        fit = bar_fit_gain(frames, double, onset_n, features)
+        decision.evidence[0].update(fit)
+        if (
+            fit["bar_fit_gain"] >= BAR_FIT_DOUBLE
+            and fit["double_ratio"] >= BAR_FIT_MIN_RATIO
+            and 2 * float(np.median(bpm_path)) <= BAR_FIT_MAX_BPM
+        ):
+            frames, bpm_path, octave, double = double, 2 * bpm_path, "doubled (bars)", None
     frames, subdivision_ratio, used_tightness = _place_beats(
-        onset_n, frames, bpm_path, sal.times, fps, tightness
+        onset_n, frames, bpm_path, sal.times, fps, tightness, double_frames=double
     )
     if progress:
         progress("tracking beats", 3, 4)
