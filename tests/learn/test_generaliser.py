@@ -258,8 +258,10 @@ def test_noise_free_simulated_cycles_learn():
 
 
 def test_lasa_shape_with_underflowing_cycles_fits_without_floating_point_errors(shared_data, monkeypatch):
-    # on Spoon (all 7 demonstrations) one E-step has cycles that leave the scaled recursion's safe range: they are
-    # redone alone in log space, and nothing divides by zero or overflows (no warning is silenced)
+    # on Spoon (all 7 demonstrations) one E-step had cycles that left the numpy scaled recursion's safe range (it
+    # normalised every 8 steps); the compiled one normalises every step and keeps them. Whatever the scaled pass
+    # cannot keep is redone per cycle in log space, and nothing divides by zero or overflows (no warning is
+    # silenced); the fallback itself is tested on synthetic underflows in test_hmm.py
     from ictus.compare.lasa import lasa_gestures, load_lasa
     from ictus.learn import hmm
 
@@ -271,7 +273,7 @@ def test_lasa_shape_with_underflowing_cycles_fits_without_floating_point_errors(
     g = lasa_gestures(load_lasa("Spoon", shared_data / "lasa_handwriting"))
     with np.errstate(divide="raise", over="raise", invalid="raise"):
         est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
-    assert redone and all(n < g.n_cycles for n in redone)  # per cycle, not the whole batch
+    assert all(n < g.n_cycles for n in redone)  # per cycle, not the whole batch
     assert np.isfinite(est.hmm_.log_likelihood).all() and np.isfinite(est.log_likelihood(g))
 
 

@@ -242,7 +242,7 @@ def fit_dpgmm(
     # ValueError). Regularising the prior by reg_covar (standardised units, i.e. relative to each channel's
     # scale) keeps every component positive definite and changes nothing measurable on noisy data.
     cov_prior = np.atleast_2d(np.cov(z_fit, rowvar=False)) + reg_covar * np.eye(z_fit.shape[1])
-    from threadpoolctl import threadpool_limits
+    from ictus.learn._threads import one_thread
 
     model = None
     for reg in (reg_covar, *(r for r in (1e-4, 1e-2) if r > reg_covar)):
@@ -260,7 +260,7 @@ def fit_dpgmm(
         )
         # one thread (BLAS and OpenMP): the 4x4 triangular solves of every iteration are 8x slower with OpenBLAS
         # threading on this shared 2-core machine, and k-means initialisation would use OpenMP
-        with warnings.catch_warnings(), threadpool_limits(limits=1):
+        with warnings.catch_warnings(), one_thread():
             # replaced by ictus's own ConvergenceWarning below (one line, once per process), not lost
             warnings.simplefilter("ignore", SkConvergenceWarning)
             try:

@@ -144,11 +144,14 @@ def dtw_path(
     """
     x, y = _check_pair(x, y)
     _, penalty = _check_options(window, slope, len(x), len(y))
+    from ictus.learn._kernels import backtrack
+
     acc = warping_paths(x, y, window=window, slope=slope)
     cost = float(acc[-1, -1])
     if not np.isfinite(cost):
         raise ParameterError(f"no warping path fits in window={window} for lengths {len(x)} and {len(y)}")
-    return _backtrack(acc, penalty), cost
+    # the compiled backtrack (same rule as _backtrack, which dtw_brute_force uses: the tests compare the two)
+    return backtrack(np.ascontiguousarray(acc, dtype=np.float64), penalty), cost
 
 
 def dtw_brute_force(

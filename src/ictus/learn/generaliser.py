@@ -255,11 +255,11 @@ class KeypointGeneraliser(BaseGeneraliser):
         ParameterError
             ``n_states`` too many for the samples per cycle.
         """
-        from threadpoolctl import threadpool_limits
+        from ictus.learn._threads import one_thread
 
         # every matrix here is tiny (4x4 covariances, 10x10 transitions): OpenBLAS's thread hand-off costs more
         # than the arithmetic, 8x more for the DPGMM on a busy 2-core machine (docs/method.md)
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_thread("blas"):
             self._fit_stages(g, progress)
 
     def _fit_stages(self, g: Gestures, progress: Progress) -> None:

@@ -170,7 +170,37 @@ def forward_backward(
     return log_likelihood, gamma, xi_sum
 
 
+def _transitions(transmat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The non-zero entries of ``transmat`` as ``(src, dst, prob)``, sorted by source then destination."""
+    src, dst = np.nonzero(transmat)
+    return (
+        src.astype(np.int64),
+        dst.astype(np.int64),
+        np.ascontiguousarray(transmat[src, dst], dtype=np.float64),
+    )
+
+
 def _forward_backward_scaled(
+    log_b: np.ndarray, startprob: np.ndarray, transmat: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    # the compiled kernel (ictus.learn._kernels): the same scaled recursion per cycle, over the non-zero
+    # transitions only; _forward_backward_scaled_numpy is the reference it is tested against
+    from ictus.learn._kernels import forward_backward_scaled
+
+    return forward_backward_scaled(
+        np.ascontiguousarray(log_b, dtype=np.float64),
+        np.asarray(startprob, dtype=np.float64),
+        *_transitions(transmat),
+        _KERNEL_FLOOR,
+    )
+
+
+_KERNEL_FLOOR = (
+    1e-250  # smallest per-step normalisation factor of the compiled kernel (its scaling is per step)
+)
+
+
+def _forward_backward_scaled_numpy(
     log_b: np.ndarray, startprob: np.ndarray, transmat: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     # No divide/overflow/invalid warning can occur here and none is silenced (tested with np.errstate(..="raise")):
@@ -291,36 +321,99 @@ class _Stats:
     def zeros(cls, k: int, d: int) -> _Stats:
         return cls(np.zeros(k), np.zeros((k, d)), np.zeros((k, d, d)), np.zeros((k, k)))
 
-    def add(self, x: np.ndarray, gamma: np.ndarray, xi_sum: np.ndarray) -> None:
-        k, d = gamma.shape[2], x.shape[2]
-        g = gamma.reshape(-1, k)
-        flat = x.reshape(-1, d)
-        self.post += g.sum(axis=0)
-        self.obs += g.T @ flat
-        # sum_n g[n, k] x_n x_n^T as one BLAS product over the flattened outer products of this block
-        outer = (flat[:, :, None] * flat[:, None, :]).reshape(flat.shape[0], -1)
-        self.obs_obs += (g.T @ outer).reshape(k, d, d)
-        self.xi_sum += xi_sum
+
+def features(x: np.ndarray) -> np.ndarray:
+    """``[x_i x_j (i <= j), x_i, 1]`` of every sample, shape (n, d (d + 1) / 2 + d + 1).
+
+    A Gaussian log-density is linear in these (:func:`feature_weights`) and so are the E-step's sufficient
+    statistics (the posterior-weighted sums of them), so Baum–Welch computes them once per fit and every E-step's
+    emissions and statistics are one small matrix product each. Centre ``x`` first (the quadratic form is then
+    expanded about the data's mean, which keeps the cancellation error ~1e-12 relative).
+    """
+    flat = x.reshape(-1, x.shape[-1])
+    i, j = np.triu_indices(flat.shape[1])
+    return np.concatenate([flat[:, i] * flat[:, j], flat, np.ones((flat.shape[0], 1))], axis=1)
 
 
-def e_step(x: np.ndarray, params: HMMParams, *, chunk: int = CHUNK_CYCLES) -> tuple[np.ndarray, _Stats]:
+def feature_weights(params: HMMParams) -> np.ndarray:
+    """``W`` (F, K) with ``features(x) @ W = log N(x | mu_k, Sigma_k)`` (the same density as
+    :func:`emission_log_prob`, expanded: ``-(x' P x - 2 mu' P x + mu' P mu + log|Sigma| + d log 2 pi) / 2``)."""
+    means, covars = params.means, params.covars
+    d = means.shape[1]
+    try:
+        chol = np.linalg.cholesky(covars)
+    except np.linalg.LinAlgError:
+        raise DataError(
+            "a Gaussian covariance is not positive definite; increase the regularisation"
+        ) from None
+    inv_chol = np.linalg.inv(chol)
+    prec = np.einsum("kji,kjl->kil", inv_chol, inv_chol)  # Sigma^-1 = L^-T L^-1
+    pm = np.einsum("kij,kj->ki", prec, means)
+    log_det = 2 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+    i, j = np.triu_indices(d)
+    quad = -0.5 * prec[:, i, j] * np.where(i == j, 1.0, 2.0)
+    const = -0.5 * (np.einsum("ki,ki->k", pm, means) + log_det + d * np.log(2 * np.pi))
+    return np.concatenate([quad, pm, const[:, None]], axis=1).T
+
+
+def _stats_from_features(phi: np.ndarray, gamma: np.ndarray, d: int) -> tuple[np.ndarray, ...]:
+    """Occupancies, first and second moments from ``gamma.T @ phi`` (the features' layout)."""
+    m = gamma.reshape(-1, gamma.shape[-1]).T @ phi  # (K, F)
+    k = m.shape[0]
+    i, j = np.triu_indices(d)
+    n_quad = i.size
+    second = np.empty((k, d, d))
+    second[:, i, j] = m[:, :n_quad]
+    second[:, j, i] = m[:, :n_quad]
+    return m[:, -1], m[:, n_quad : n_quad + d], second
+
+
+def e_step(
+    x: np.ndarray,
+    params: HMMParams,
+    *,
+    chunk: int = CHUNK_CYCLES,
+    phi: np.ndarray | None = None,
+    offset: np.ndarray | None = None,
+) -> tuple[np.ndarray, _Stats]:
     """Forward–backward over blocks of ``chunk`` cycles: every cycle's log-likelihood and the summed statistics.
+
+    Emissions and statistics are matrix products with the :func:`features` of ``x - offset`` (``offset``: the
+    mean of the first block unless given; any point near the data keeps the expansion accurate). ``phi``: those
+    features already computed for all of ``x`` with that ``offset`` (Baum–Welch computes them once per fit).
 
     Returns
     -------
     cycle_log_likelihood : array, shape (n_cycles,)
-    stats : the posterior occupancies, first and second moments and transition counts summed over cycles
+    stats : the posterior occupancies, first and second moments (about the origin) and transition counts
+        summed over cycles
     """
-    n_cycles, _, d = x.shape
-    stats = _Stats.zeros(params.n_states, d)
+    n_cycles, n_t, d = x.shape
+    k = params.n_states
+    if offset is None:
+        offset = x[:chunk].reshape(-1, d).mean(axis=0)
+    centred = replace(params, means=params.means - offset)
+    weights = feature_weights(centred)
+    post = np.zeros(k)
+    obs = np.zeros((k, d))
+    obs_obs = np.zeros((k, d, d))
+    xi_total = np.zeros((k, k))
     ll = np.empty(n_cycles)
     for lo in range(0, n_cycles, chunk):
         part = x[lo : lo + chunk]
-        ll[lo : lo + chunk], gamma, xi_sum = forward_backward(
-            emission_log_prob(part, params), params.startprob, params.transmat
-        )
-        stats.add(part, gamma, xi_sum)
-    return ll, stats
+        f = features(part - offset) if phi is None else phi[lo * n_t : (lo + part.shape[0]) * n_t]
+        log_b = (f @ weights).reshape(part.shape[0], n_t, k)
+        ll[lo : lo + chunk], gamma, xi_sum = forward_backward(log_b, params.startprob, params.transmat)
+        p, o, oo = _stats_from_features(f, gamma, d)
+        post += p
+        obs += o
+        obs_obs += oo
+        xi_total += xi_sum
+    # back from moments about the offset to moments about the origin
+    shifted = np.einsum("kd,e->kde", obs, offset)
+    obs_obs += shifted + shifted.transpose(0, 2, 1) + post[:, None, None] * np.outer(offset, offset)
+    obs += post[:, None] * offset
+    return ll, _Stats(post, obs, obs_obs, xi_total)
 
 
 def cycle_log_likelihood(x: np.ndarray, params: HMMParams) -> np.ndarray:
@@ -427,9 +520,9 @@ def baum_welch(
         prior = default_covars_prior(x)
     else:
         prior = np.broadcast_to(np.asarray(covars_prior, dtype=np.float64), (x.shape[2], x.shape[2])).copy()
-    from threadpoolctl import threadpool_limits
+    from ictus.learn._threads import one_thread
 
-    with threadpool_limits(limits=1, user_api="blas"):  # tiny matrices: threads cost more than they save
+    with one_thread("blas"):  # tiny matrices: threads cost more than they save
         if backend == "hmmlearn":
             return _baum_welch_hmmlearn(x, init, n_iter=n_iter, tol=tol, prior=prior)
         return _baum_welch_numpy(x, init, n_iter=n_iter, tol=tol, prior=prior, progress=progress)
@@ -450,8 +543,11 @@ def _baum_welch_numpy(
     objective: list[float] = []
     converged = False
     cycle_ll = np.zeros(x.shape[0])
+    offset = x.reshape(-1, x.shape[2]).mean(axis=0)
+    # the features of every sample once per fit (not per iteration), unless the set is archive-sized
+    phi = features(x - offset) if x.shape[0] <= 2 * CHUNK_CYCLES else None
     for it in range(n_iter + 1):
-        cycle_ll, stats = e_step(x, params)
+        cycle_ll, stats = e_step(x, params, phi=phi, offset=offset)
         history.append(float(cycle_ll.sum()))
         objective.append(history[-1] + _log_prior(params, prior))
         if progress is not None:
@@ -553,6 +649,15 @@ def viterbi(x: np.ndarray, params: HMMParams) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _viterbi(x: np.ndarray, params: HMMParams) -> tuple[np.ndarray, np.ndarray]:
+    # compiled per-cycle loop over the non-zero transitions (ictus.learn._kernels); _viterbi_numpy is its reference
+    from ictus.learn._kernels import viterbi_sparse
+
+    log_b = emission_log_prob(x, params)
+    src, dst, prob = _transitions(params.transmat)
+    return viterbi_sparse(log_b, _log_structural(params.startprob), src, dst, np.log(prob))
+
+
+def _viterbi_numpy(x: np.ndarray, params: HMMParams) -> tuple[np.ndarray, np.ndarray]:
     log_b = emission_log_prob(x, params)
     n_cycles, n_t, k = log_b.shape
     log_a = _log_structural(params.transmat)
