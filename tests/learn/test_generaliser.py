@@ -345,3 +345,23 @@ def test_spread_along_the_gesture(fitted, simulated, tmp_path):
     plain = GeneralisedGesture(**{**gesture._fields(), "spread": None})
     assert plain.to_dict()["version"] == 1 and "spread" not in plain.to_dict()["gesture"]
     assert gesture.to_dict()["version"] == 2
+
+
+def test_default_smooths_with_a_jerk_penalty_and_the_paper_does_not():
+    from ictus.learn.generaliser import KeypointGeneraliser
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    g = preprocess(simulate(model=1, n_bars=12, random_state=3).recording)
+    default = KeypointGeneraliser(random_state=0).fit(g)
+    paper = KeypointGeneraliser(method="paper", random_state=0).fit(g)
+    plain = KeypointGeneraliser(smoothing=None, random_state=0).fit(g)
+    assert default.jerk_penalty_ > 0 and paper.jerk_penalty_ == 0 and plain.jerk_penalty_ == 0
+    assert default.gesture_.method == "keypoint" and "smoothing=None" in plain.gesture_.method
+    t = np.linspace(0, g.bar_duration, 400, endpoint=False)
+    from ictus import metrics
+
+    dt = t[1] - t[0]
+    assert metrics.jerk_ms(default.gesture_.position(t), dt=dt) < metrics.jerk_ms(
+        plain.gesture_.position(t), dt=dt
+    )

@@ -119,3 +119,55 @@ def test_periodic_fit_is_least_squares_on_all_cycles():
         solution, *_ = np.linalg.lstsq(design, cycles[..., dim].ravel(), rcond=None)
         np.testing.assert_allclose(coefs[:m, dim], solution, atol=1e-9)
         np.testing.assert_allclose(coefs[m:, dim], coefs[:3, dim], atol=1e-12)
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_smoothing_spline_without_penalty_is_the_least_squares_fit(periodic):
+    from ictus.learn.spline import fit_smoothing_spline
+
+    t = np.arange(120) / 120
+    rng = np.random.default_rng(3)
+    cycles = np.sin(2 * np.pi * t)[None, :, None] + 0.1 * rng.normal(size=(6, 120, 2))
+    knots = [0.1, 0.3, 0.45, 0.7, 0.9]
+    k1, c1 = fit_periodic_spline(t, cycles, knots, 1.0 if periodic else None, periodic=periodic)
+    k2, c2 = fit_smoothing_spline(t, cycles, knots, 1.0 if periodic else None, periodic=periodic, lam=0.0)
+    np.testing.assert_allclose(k2, k1, atol=1e-12)
+    np.testing.assert_allclose(c2, c1, atol=1e-10)
+
+
+def test_jerk_penalty_lowers_the_jerk_and_keeps_the_slow_shape():
+    from ictus.learn.spline import fit_smoothing_spline, jerk_penalty
+
+    t = np.arange(200) / 100  # 2 s bar at 100 Hz
+    rng = np.random.default_rng(5)
+    truth = np.sin(2 * np.pi * t / 2.0)
+    cycles = truth[None, :, None] + 0.05 * rng.normal(size=(20, 200, 1))
+    knots = np.arange(1, 100) * 0.02
+    jerk, err = [], []
+    for cutoff in (None, 16.0, 8.0, 4.0):  # harmonics per bar
+        lam = 0.0 if cutoff is None else jerk_penalty(cutoff / 2.0, 0.01)
+        k, c = fit_smoothing_spline(t, cycles, knots, 2.0, lam=lam)
+        jerk.append(float(np.mean(evaluate_spline(k, c, t, nu=3) ** 2)))
+        err.append(float(np.sqrt(np.mean((evaluate_spline(k, c, t)[:, 0] - truth) ** 2))))
+    assert jerk == sorted(jerk, reverse=True)  # more penalty, less jerk
+    assert err[-1] < err[0]  # the first harmonic passes: smoothing removes noise, not the shape
+
+
+def test_smoothing_spline_rejects_a_negative_penalty():
+    from ictus.learn.spline import fit_smoothing_spline
+
+    t = np.arange(50) / 50
+    with pytest.raises(ParameterError, match="lam"):
+        fit_smoothing_spline(t, np.sin(2 * np.pi * t), [0.5], 1.0, lam=-1.0)
+
+
+def test_fill_knots_keeps_the_given_knots_and_the_spacing():
+    from ictus.learn.generaliser import _fill_knots
+
+    given = np.array([0.1, 0.13, 0.5, 1.2])
+    out = _fill_knots(given, 2.0, 0.04)
+    assert set(given) <= set(out.round(12)) and out[0] > 0 and out[-1] < 2.0
+    gaps = np.diff(np.r_[0.0, out, 2.0])
+    assert gaps.max() < 2 * 0.04 + 1e-12  # every gap filled
+    added = np.setdiff1d(out.round(12), given)
+    assert np.min(np.abs(added[:, None] - np.r_[0.0, given, 2.0][None])) >= 0.04 - 1e-12

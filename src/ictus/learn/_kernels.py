@@ -20,6 +20,7 @@ __all__ = ["backtrack", "forward_backward_scaled", "viterbi_sparse"]
 #: (1e-200 of the largest) but as subnormal numbers they made the arithmetic ~30x slower (measured: 10 cycles took
 #: 31x the time of one)
 TINY = 1e-200
+LOG_TINY = float(np.log(TINY))
 
 
 @njit(cache=True, nogil=True)
@@ -73,7 +74,8 @@ def forward_backward_scaled(  # pragma: no cover - compiled; tested through its 
                 break
             shift += top
             for j in range(k):
-                bc[t, j] = np.exp(log_b[c, t, j] - top)
+                v = log_b[c, t, j] - top
+                bc[t, j] = np.exp(v) if v >= LOG_TINY else 0.0  # below TINY it would be flushed to 0 anyway
         if not ok:
             bad[c] = True
             continue

@@ -31,12 +31,21 @@ from ictus.learn.keypoints import (
     stretch_reference,
     time_vector,
 )
-from ictus.learn.spline import fit_periodic_spline, gesture_from_spline, spread_about
+from ictus.learn.spline import (
+    fit_periodic_spline,
+    fit_smoothing_spline,
+    gesture_from_spline,
+    jerk_penalty,
+    spread_about,
+)
 
 __all__ = ["KeypointGeneraliser", "as_gestures"]
 
 logger = logging.getLogger(__name__)
 STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
+#: the default's smoothing cut-off, harmonics per bar (``smoothing``); chosen on tuning takes (simulator seeds
+#: 100-101, subjects 1-2, models 1-7), never on the benchmark's seeds 0-2 (docs/method.md)
+SMOOTHING = 10.0
 HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
 
 
@@ -72,17 +81,39 @@ def _extrema_and_goal_times(mean: np.ndarray, g: Gestures, *, periodic: bool) ->
     return np.concatenate([*found, goals])
 
 
-def _gesture_method(paper: bool, retime: bool, extra_knots: bool, duration_model: str) -> str:
+def _gesture_method(
+    paper: bool, retime: bool, extra_knots: bool, duration_model: str, smoothing: Any = None
+) -> str:
     """The gesture's method name: ``keypoint`` (ictus's default), ``keypoint_paper`` or what was changed."""
-    if not paper and retime and extra_knots and duration_model == "hmm":
+    smooth = smoothing is not None
+    if not paper and retime and extra_knots and smoothing == SMOOTHING and duration_model == "hmm":
         return "keypoint"
-    if paper and not retime and not extra_knots and duration_model == "hmm":
+    if paper and not retime and not extra_knots and not smooth and duration_model == "hmm":
         return "keypoint_paper"
     parts = ["keypoint_paper" if paper else "keypoint"]
     parts += [f"{k}={v}" for k, v in (("retime", retime), ("extra_knots", extra_knots)) if v == paper]
+    if smooth == paper or (smooth and smoothing != SMOOTHING):
+        parts.append(f"smoothing={smoothing}")
     if duration_model != "hmm":
         parts.append(f"duration_model={duration_model}")
     return ",".join(parts)
+
+
+def _fill_knots(knots: np.ndarray, span: float, spacing: float) -> np.ndarray:
+    """``knots`` (s, inside ``[0, span)``) plus evenly spaced ones in every gap of at least 2 ``spacing`` (s).
+
+    The added knots are at least ``spacing`` apart and from the given ones, so the spline's minimum knot gap
+    (``clean_knots``) never drops a given knot (extrema, beats) for an added one.
+    """
+    import itertools
+
+    edges = np.unique(np.r_[0.0, np.asarray(knots, dtype=np.float64), span])
+    out = [edges[:-1]]
+    for a, b in itertools.pairwise(edges):
+        n = int(np.floor((b - a) / spacing + 1e-9))
+        if n > 1:
+            out.append(a + (b - a) * np.arange(1, n) / n)
+    return np.unique(np.concatenate(out))[1:]  # 0 (the bar line) is the spline's own boundary knot
 
 
 def _equal_segments(n_samples: int, n_states: int) -> tuple[np.ndarray, np.ndarray]:
@@ -148,6 +179,17 @@ class KeypointGeneraliser(BaseGeneraliser):
         Add knots at the prominent extrema of the aligned mean's position channels and at the goal points
         (beats), to the state-transition knots: HMM state changes do not fall on the extrema the paper wants
         the non-uniform knots to keep (``docs/method.md``).
+    smoothing : "auto", float or None
+        The spline fit. ``None``: least squares on the knots (the paper). A number ``h``: a penalty on the
+        integrated squared jerk that halves the ``h``-th harmonic of the bar and passes the lower ones
+        (:func:`~ictus.learn.spline.fit_smoothing_spline`, :func:`~ictus.learn.spline.jerk_penalty`; the HMM,
+        extrema and beat knots stay knots, ``knot_spacing`` adds more). ``"auto"`` (default) follows ``method``:
+        10 harmonics for ``"ictus"``, ``None`` for ``"paper"``. On tuning takes (not the benchmark's) 10 was the
+        best of 6-16 and, against the unpenalised fit, lowered the shape error 3.85 → 3.75 mm, the extrema timing
+        error 6.7 → 4.7 ms and the mean squared jerk 3.1 → 2.1 ×10³ m²/s⁶ (``docs/method.md``).
+    knot_spacing : int or None
+        With smoothing: knots added evenly in every gap between the key-point knots wider than this many samples
+        (default 2; the penalty, not the knot count, sets the smoothness). ``None``: the key-point knots only.
     random_state : None, int or numpy Generator
         Seeds the DPGMM (the only random step).
 
@@ -184,6 +226,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         Wall-clock seconds of the whole :meth:`fit` (the timing attribute every generaliser has).
     stage_seconds_ : dict of str to float
         Wall-clock seconds spent in each stage and ``total``.
+    jerk_penalty_ : float
+        The jerk-penalty weight of the spline fit (0 without smoothing).
     stage_cpu_seconds_ : dict of str to float
         The same in CPU seconds of this process (less sensitive to other jobs on a shared machine).
     """
@@ -204,6 +248,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         "duration_model": [StrOptions({"hmm", "hsmm"})],
         "refine": [Interval(Integral, 0, None, closed="left")],
         "extra_knots": ["boolean", None],
+        "smoothing": [StrOptions({"auto"}), Interval(Real, 0, None, closed="neither"), None],
+        "knot_spacing": [Interval(Integral, 2, None, closed="left"), None],
         "random_state": [Interval(Integral, 0, None, closed="left"), np.random.Generator, None],
     }
 
@@ -225,6 +271,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         duration_model: str = "hmm",
         refine: int = 0,
         extra_knots: bool | None = None,
+        smoothing: str | float | None = "auto",
+        knot_spacing: int | None = 2,
         random_state: Any = None,
     ) -> None:
         self.max_components = max_components
@@ -242,6 +290,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.duration_model = duration_model
         self.refine = refine
         self.extra_knots = extra_knots
+        self.smoothing = smoothing
+        self.knot_spacing = knot_spacing
         self.random_state = random_state
 
     # -- fitting ------------------------------------------------------------------------------------------
@@ -267,6 +317,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         paper = self.method == "paper"
         retime = (not paper) if self.retime is None else bool(self.retime)
         extra_knots = (not paper) if self.extra_knots is None else bool(self.extra_knots)
+        smoothing = (None if paper else SMOOTHING) if self.smoothing == "auto" else self.smoothing
         hmm_iter = int(self.hmm_iter)
         if self.n_states is not None:
             if self.n_states > g.n_samples // 2:
@@ -398,13 +449,27 @@ class KeypointGeneraliser(BaseGeneraliser):
         params = self.get_params(deep=False)
         if not isinstance(params["random_state"], int | None):
             params["random_state"] = None  # a Generator is not JSON
-        knots, coefs = fit_periodic_spline(
-            g.t,
-            fit_values,
-            spline_knots + g.t[0],
-            g.bar_duration if self.periodic else None,
-            periodic=self.periodic,
-        )
+        if smoothing is None:
+            knots, coefs = fit_periodic_spline(
+                g.t,
+                fit_values,
+                spline_knots + g.t[0],
+                g.bar_duration if self.periodic else None,
+                periodic=self.periodic,
+            )
+        else:
+            if self.knot_spacing is not None:
+                spline_knots = _fill_knots(spline_knots, period, int(self.knot_spacing) * dt)
+            lam = jerk_penalty(float(smoothing) / period, dt)
+            knots, coefs = fit_smoothing_spline(
+                g.t,
+                fit_values,
+                spline_knots + g.t[0],
+                g.bar_duration if self.periodic else None,
+                periodic=self.periodic,
+                lam=lam,
+            )
+        self.jerk_penalty_ = lam if smoothing is not None else 0.0
         # variance along the gesture: the aligned cycles' spread around the trajectory, per sample and channel
         spread = spread_about(g.t, fit_values, knots, coefs, periodic=self.periodic)
         gesture = gesture_from_spline(
@@ -417,7 +482,7 @@ class KeypointGeneraliser(BaseGeneraliser):
             keypoint_times=knot_times,
             periodic=self.periodic,
             velocity_source=self.velocity_source,
-            method=_gesture_method(paper, retime, extra_knots, self.duration_model),
+            method=_gesture_method(paper, retime, extra_knots, self.duration_model, smoothing),
             metadata={
                 "n_cycles": n_cycles,
                 "n_states": n_states,

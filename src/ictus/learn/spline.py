@@ -15,7 +15,14 @@ from ictus.data import CHANNELS_2D
 from ictus.errors import DataError, ParameterError
 from ictus.learn.gesture import DEFAULT_VELOCITY_SOURCE, GeneralisedGesture
 
-__all__ = ["clean_knots", "evaluate_spline", "fit_periodic_spline", "gesture_from_spline"]
+__all__ = [
+    "clean_knots",
+    "evaluate_spline",
+    "fit_periodic_spline",
+    "fit_smoothing_spline",
+    "gesture_from_spline",
+    "jerk_penalty",
+]
 
 DEGREE = 3
 
@@ -216,3 +223,127 @@ def spread_about(t: np.ndarray, cycles: np.ndarray, knots: np.ndarray, coefs: np
     """
     fit = evaluate_spline(knots, coefs, t, periodic=periodic)
     return np.sqrt(np.mean((np.asarray(cycles) - fit[None]) ** 2, axis=0))
+
+
+def _full_knots(inner: np.ndarray, start: float, end: float, periodic: bool) -> tuple[np.ndarray, int]:
+    """Full cubic knot vector over ``[start, end]`` and the number of free coefficients.
+
+    Periodic: the knots of one period (``start`` and ``inner``) extended by ``DEGREE`` (+1) knots on each side,
+    shifted by the period, as FITPACK's ``splrep(per=True)`` lays them out; the last ``DEGREE`` coefficients
+    repeat the first ones, so one period has ``len(inner) + 1`` free coefficients. Open: ``start`` and ``end``
+    repeated ``DEGREE + 1`` times (clamped), ``len(inner) + DEGREE + 1`` coefficients.
+    """
+    if periodic:
+        period = end - start
+        base = np.r_[start, inner]
+        m = base.size
+        knots = np.r_[base[m - DEGREE :] - period, base, base[: DEGREE + 1] + period]
+        return knots, m
+    knots = np.r_[[start] * (DEGREE + 1), inner, [end] * (DEGREE + 1)]
+    return knots, knots.size - DEGREE - 1
+
+
+def _basis(knots: np.ndarray, n_free: int, x: np.ndarray, *, nu: int = 0) -> np.ndarray:
+    """Values (or ``nu``-th derivatives) of every free basis function at ``x``, shape (x.size, n_free).
+
+    Periodic bases fold the repeated coefficients onto the first ones (coefficient ``j`` is ``j mod n_free``).
+    """
+    from scipy.interpolate import BSpline
+
+    n_coef = knots.size - DEGREE - 1
+    fold = np.zeros((n_coef, n_free))
+    fold[np.arange(n_coef), np.arange(n_coef) % n_free] = 1.0
+    return BSpline(knots, fold, DEGREE, extrapolate=False)(x, nu=nu)
+
+
+def fit_smoothing_spline(
+    t: Any,
+    values: Any,
+    interior_knots: Any,
+    period: float | None = None,
+    *,
+    periodic: bool = True,
+    lam: float,
+    min_gap: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cubic spline on the given knots with a jerk penalty: a smoothing spline for a robot to follow.
+
+    Minimises, per channel, ``sum_n (ybar[n] - s(t[n]))^2 + lam * integral (d^3 s / dt^3)^2 dt`` with ``ybar``
+    the mean of the cycles (the least-squares term equals :func:`fit_periodic_spline`'s over all cycles up to a
+    constant factor, so ``lam=0`` is that fit). Penalising the third derivative targets the jerk a robot
+    following the gesture feels. On samples ``dt`` apart the fit damps a sinusoid of frequency ``f`` by about
+    ``1 / (1 + lam dt (2 pi f)^6)``; :func:`jerk_penalty` turns a cut-off frequency into ``lam``. Solved for
+    every channel at once in the Demmler–Reinsch basis (one Cholesky factor and one eigendecomposition).
+
+    Parameters
+    ----------
+    t, values, interior_knots, period, periodic, min_gap
+        As :func:`fit_periodic_spline`.
+    lam : float
+        Penalty weight (s^5 times the units of the squared residual), >= 0.
+
+    Returns
+    -------
+    knots : array
+        Full knot vector in seconds (the layout of :func:`fit_periodic_spline`).
+    coefs : array, shape (len(knots) - 4, n_dims)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(100) / 100
+    >>> y = np.sin(2 * np.pi * t)
+    >>> knots, coefs = fit_smoothing_spline(t, y, [0.25, 0.5, 0.75], 1.0, lam=0.0)
+    >>> bool(np.allclose(coefs, fit_periodic_spline(t, y, [0.25, 0.5, 0.75], 1.0)[1]))
+    True
+    """
+    t = as_float_array(t, "t", ndim=1)
+    if t.size > 1 and (np.diff(t) <= 0).any():
+        raise DataError("t must be strictly increasing")
+    lam = float(lam)
+    if not np.isfinite(lam) or lam < 0:
+        raise ParameterError(f"lam must be a finite number >= 0, got {lam!r}")
+    cycles = _as_cycles(values, t.size)
+    n = cycles.shape[1]
+    step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    gap = 2 * step if min_gap is None else positive_float(min_gap, "min_gap")
+    if periodic:
+        if period is None:
+            raise ParameterError("period is required for a periodic spline; pass the bar duration in seconds")
+        end = t[0] + positive_float(period, "period")
+        if t[-1] >= end - 1e-12:
+            raise DataError(f"samples must lie in one period [{t[0]:g}, {end:g}), last is at {t[-1]:g}")
+    else:
+        end = float(t[-1])
+    if n < 2 * (DEGREE + 1):
+        raise DataError(f"need at least {2 * (DEGREE + 1)} samples for a cubic spline, got {n}")
+    inner = clean_knots(interior_knots, t[0], end, min_gap=gap)
+    knots, n_free = _full_knots(inner, float(t[0]), float(end), periodic)
+    design = _basis(knots, n_free, t)  # (n, n_free)
+    edges = np.unique(np.r_[t[0], inner, end])
+    third = _basis(knots, n_free, 0.5 * (edges[1:] + edges[:-1]), nu=3)  # constant on every knot interval
+    penalty = third.T @ (np.diff(edges)[:, None] * third)
+    try:  # Demmler–Reinsch: gram = L L', L^-1 penalty L^-T = U diag(s) U' → the penalty is a diagonal shrinkage
+        chol = np.linalg.cholesky(design.T @ design)
+    except np.linalg.LinAlgError:
+        raise DataError(f"the knots {inner.round(4).tolist()} leave a basis function without data") from None
+    inv_l = np.linalg.inv(chol)
+    s, u = np.linalg.eigh(inv_l @ penalty @ inv_l.T)
+    z = u.T @ (inv_l @ (design.T @ cycles.mean(axis=0)))  # (n_free, n_dims)
+    free = inv_l.T @ (u @ (z / (1.0 + lam * np.clip(s, 0.0, None)[:, None])))
+    n_coef = knots.size - DEGREE - 1
+    return knots, free[np.arange(n_coef) % n_free]
+
+
+def jerk_penalty(cutoff: float, sample_period: float) -> float:
+    """The :func:`fit_smoothing_spline` weight that halves a sinusoid of frequency ``cutoff`` (Hz).
+
+    ``lam = 1 / (dt (2 pi f_c)^6)``: components well below ``f_c`` pass, those above are damped as ``(f_c/f)^6``.
+
+    Examples
+    --------
+    >>> f"{jerk_penalty(5.0, 0.01):.3e}"
+    '1.040e-07'
+    """
+    dt = positive_float(sample_period, "sample_period")
+    return 1.0 / (dt * (2 * np.pi * positive_float(cutoff, "cutoff")) ** 6)
