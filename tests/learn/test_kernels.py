@@ -91,3 +91,26 @@ def test_compiled_backtrack_equals_the_python_one(shape, penalty):
     # ties (a constant series) take the same branch in both
     acc = dtw.warping_paths(np.zeros((shape[0], 1)), np.zeros((shape[1], 1)))
     np.testing.assert_array_equal(backtrack(acc, penalty), dtw._backtrack(acc, penalty))
+
+
+def test_compiled_dtw_matrix_equals_dtaidistances_to_the_bit():
+    from dtaidistance import dtw_ndim
+
+    from ictus.learn._kernels import dtw_cost
+
+    rng = np.random.default_rng(11)
+    x, y = rng.normal(size=(40, 4)), rng.normal(size=(35, 4))
+    for penalty in (0.0, 0.2):
+        _, ref = dtw_ndim.warping_paths(x, y, use_c=True, inner_dist="euclidean", penalty=penalty or None)
+        np.testing.assert_array_equal(dtw_cost(x, y, penalty), ref)
+
+
+def test_compiled_warp_equals_the_per_cycle_loop(problem):
+    x, _ = problem
+    reference = x[2]
+    warped, paths = dtw.warp_to_reference(x, reference)
+    # a band wider than the cycles constrains nothing but takes the per-cycle dtaidistance loop
+    loop_warped, loop_paths = dtw.warp_to_reference(x, reference, window=10 * x.shape[1])
+    np.testing.assert_array_equal(warped, loop_warped)
+    for a, b in zip(paths, loop_paths, strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["backtrack", "forward_backward_scaled", "viterbi_sparse"]
+__all__ = ["backtrack", "dtw_cost", "dtw_warp", "forward_backward_scaled", "viterbi_sparse"]
 
 #: relative values below this are set to 0 in the forward–backward recursions: they cannot change any result
 #: (1e-200 of the largest) but as subnormal numbers they made the arithmetic ~30x slower (measured: 10 cycles took
@@ -232,3 +232,70 @@ def backtrack(acc: np.ndarray, penalty: float) -> np.ndarray:  # pragma: no cove
         out[n, 1] = j - 1
         n += 1
     return out[:n][::-1].copy()
+
+
+@njit(cache=True, nogil=True)
+def dtw_cost(x: np.ndarray, y: np.ndarray, penalty: float) -> np.ndarray:  # pragma: no cover - compiled
+    """Accumulated-cost matrix (n + 1, m + 1) of the Euclidean DTW, no band (dtaidistance's layout and values).
+
+    ``acc[i + 1, j + 1] = ||x[i] - y[j]|| + min(acc[i, j], acc[i, j + 1] + penalty, acc[i + 1, j] + penalty)``,
+    with 0 at the origin and inf on the rest of row and column 0; the same operations in the same order as
+    dtaidistance's C code, so the values are equal to the bit (tested).
+    """
+    n, d = x.shape
+    m = y.shape[0]
+    acc = np.full((n + 1, m + 1), np.inf)
+    acc[0, 0] = 0.0
+    for i in range(n):
+        for j in range(m):
+            s = 0.0
+            for k in range(d):
+                v = x[i, k] - y[j, k]
+                s += v * v
+            best = acc[i, j]
+            up = acc[i, j + 1] + penalty
+            left = acc[i + 1, j] + penalty
+            if up < best:
+                best = up
+            if left < best:
+                best = left
+            acc[i + 1, j + 1] = np.sqrt(s) + best
+    return acc
+
+
+@njit(cache=True, nogil=True)
+def dtw_warp(
+    cycles: np.ndarray, reference: np.ndarray, penalty: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """DTW of every cycle onto the reference and the warped cycles (:func:`ictus.learn.dtw.warp_to_reference`).
+
+    Returns ``warped`` (C, m, d), the paths padded into (C, n + m - 1, 2) with their ``lengths`` (C,), and the
+    path costs (C,).
+    """
+    n_c, n, d = cycles.shape
+    m = reference.shape[0]
+    warped = np.zeros((n_c, m, d))
+    paths = np.zeros((n_c, n + m - 1, 2), dtype=np.int64)
+    lengths = np.zeros(n_c, dtype=np.int64)
+    cost = np.zeros(n_c)
+    counts = np.zeros(m)
+    for c in range(n_c):
+        x = cycles[c]
+        acc = dtw_cost(x, reference, penalty)
+        cost[c] = acc[n, m]
+        path = backtrack(acc, penalty)
+        k = path.shape[0]
+        lengths[c] = k
+        paths[c, :k] = path
+        counts[:] = 0.0
+        w = warped[c]
+        for s in range(k):
+            i = path[s, 0]
+            j = path[s, 1]
+            for e in range(d):
+                w[j, e] += x[i, e]
+            counts[j] += 1.0
+        for j in range(m):
+            for e in range(d):
+                w[j, e] /= counts[j]
+    return warped, paths, lengths, cost

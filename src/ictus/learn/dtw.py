@@ -68,6 +68,12 @@ def warping_paths(
 
     x, y = _check_pair(x, y)
     band, penalty = _check_options(window, slope, len(x), len(y))
+    if (
+        not band
+    ):  # no band: the compiled matrix, equal to dtaidistance's to the bit (tests), without its wrapper
+        from ictus.learn._kernels import dtw_cost
+
+        return dtw_cost(x, y, penalty)
     _, acc = dtw_ndim.warping_paths(
         x, y, use_c=True, inner_dist="euclidean", window=band or None, penalty=penalty or None
     )
@@ -213,6 +219,18 @@ def warp_to_reference(
     if cycles.shape[2] != reference.shape[1]:
         raise DataError(f"cycles have {cycles.shape[2]} channels but the reference has {reference.shape[1]}")
     m = reference.shape[0]
+    band, penalty = _check_options(window, slope, cycles.shape[1], m)
+    if not band:  # one compiled pass over every cycle: the same paths and averages as the loop below (tests)
+        from ictus.learn._kernels import dtw_warp
+
+        warped, padded, lengths, cost = dtw_warp(
+            np.ascontiguousarray(cycles), np.ascontiguousarray(reference), penalty
+        )
+        if not np.isfinite(cost).all():
+            raise ParameterError(f"no warping path fits for lengths {cycles.shape[1]} and {m}")
+        if progress is not None:
+            progress("DTW", cycles.shape[0], cycles.shape[0])
+        return warped, [padded[c, :k] for c, k in enumerate(lengths)]
     warped = np.empty((cycles.shape[0], m, cycles.shape[2]))
     counts = np.empty(m)
     paths = []
