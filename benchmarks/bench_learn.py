@@ -180,20 +180,45 @@ def archive_scale(n_cycles: int = 10_000) -> dict:
 
 
 def fresh_process_first_fit() -> dict:
-    """``import ictus.learn.generaliser`` and one 38-cycle fit in a fresh interpreter, as a CLI user pays it."""
+    """``import ictus.learn.generaliser`` and one 38-cycle fit in a fresh interpreter, as a CLI user pays it.
+
+    ``kernels_s`` is numba's import plus loading the compiled kernels from their on-disk cache (one call of each on
+    a tiny input), measured apart; ``first_fit_s`` is the fit after that (scikit-learn's and SciPy's lazy
+    imports and first calls included). Run four times: the first run in this benchmark may also have to compile the
+    kernels if their cache is missing (``first_run``); CPU times (``*_cpu_s``) next to the wall times.
+    """
     import subprocess
     import sys
 
     code = (
         f"import time; t0 = time.perf_counter(); import sys; sys.path.insert(0, {str(ROOT)!r})\n"
+        "c = [time.process_time()]\n"
+        "import numpy as np\n"
         "from benchmarks.bench_learn import _gestures; g = _gestures(38); t1 = time.perf_counter()\n"
+        "c.append(time.process_time())\n"
         "from ictus.learn.generaliser import KeypointGeneraliser; t2 = time.perf_counter()\n"
-        "KeypointGeneraliser(random_state=0).fit(g); t3 = time.perf_counter()\n"
-        "print(t2 - t1, t3 - t2)"
+        "c.append(time.process_time())\n"
+        "from ictus.learn import _kernels as K\n"
+        "K.backtrack(K.dtw_cost(np.zeros((2, 1)), np.zeros((2, 1)), 0.0), 0.0)\n"
+        "K.dtw_warp(np.zeros((1, 2, 1)), np.zeros((2, 1)), 0.0)\n"
+        "K.forward_backward_scaled(np.zeros((1, 2, 2)), np.ones(2) / 2, np.zeros(1, np.int64), "
+        "np.zeros(1, np.int64), np.ones(1), 1e-250)\n"
+        "K.viterbi_sparse(np.zeros((1, 2, 2)), np.zeros(2), np.zeros(1, np.int64), np.zeros(1, np.int64), "
+        "np.zeros(1))\n"
+        "t3 = time.perf_counter(); c.append(time.process_time())\n"
+        "KeypointGeneraliser(random_state=0).fit(g); t4 = time.perf_counter(); c.append(time.process_time())\n"
+        "print(t2 - t1, t3 - t2, t4 - t3, c[2] - c[1], c[3] - c[2], c[4] - c[3])"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
-    imp, fit = (float(v) for v in out.stdout.split())
-    return {"import_s": imp, "first_fit_s": fit}
+    keys = ("import_s", "kernels_s", "first_fit_s", "import_cpu_s", "kernels_cpu_s", "first_fit_cpu_s")
+    runs = []
+    for _ in range(4):
+        out = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+        )
+        runs.append(dict(zip(keys, (float(v) for v in out.stdout.split()), strict=True)))
+    # the first run may have had to compile the kernels (cache missing); the other three load them: their medians
+    warm = {k: float(np.median([r[k] for r in runs[1:]])) for k in keys}
+    return {**warm, "first_run": runs[0]}
 
 
 def main(repeats: int = 5) -> dict:

@@ -55,7 +55,8 @@ def at_extrema(gesture: GeneralisedGesture) -> GeneralisedGesture:
     """
     from ictus.learn.spline import fit_periodic_spline
 
-    lead = float(np.mean(extremum_leads(gesture)))
+    # rounded as stored in the metadata, so that the gesture is exactly the bar delayed by the lead it states
+    lead = round(float(np.mean(extremum_leads(gesture))), 4)
     n = 40 * gesture.coefs.shape[0]
     t = np.arange(n) * gesture.period / n
     values = gesture.evaluate(
@@ -66,10 +67,11 @@ def at_extrema(gesture: GeneralisedGesture) -> GeneralisedGesture:
     # anyway), so the shifted spline lies in the new spline space and the refit is exact
     interior = np.unique(np.r_[gesture.knots[k : -k - 1] + lead] % gesture.period)
     interior = interior[(interior > 1e-9) & (interior < gesture.period - 1e-9)]
-    knots, coefs = fit_periodic_spline(t, values, interior, gesture.period)
+    # every moved knot is kept (the default gesture has knots two samples apart, so one may land near the bar line)
+    knots, coefs = fit_periodic_spline(t, values, interior, gesture.period, min_gap=1e-9 * gesture.period)
     fields = {name: getattr(gesture, name) for name in ("period", "channels", "meter", "degree", "periodic",
                                                          "velocity_source", "method")}  # fmt: skip
     return GeneralisedGesture(
         knots=knots, coefs=coefs, keypoint_times=np.sort((gesture.keypoint_times + lead) % gesture.period),
-        metadata={**gesture.metadata, "goal_points": "extrema", "extremum_lead_s": round(lead, 4)}, **fields,
+        metadata={**gesture.metadata, "goal_points": "extrema", "extremum_lead_s": lead}, **fields,
     )  # fmt: skip
