@@ -61,6 +61,28 @@ def positive_float(value: Any, name: str) -> float:
     return out
 
 
+def finite_float(value: Any, name: str, *, minimum: float | None = None) -> float:
+    """Return ``value`` as a finite float (``>= minimum`` when given); strings, booleans and arrays are refused.
+
+    Examples
+    --------
+    >>> finite_float(0.25, "lag", minimum=0)
+    0.25
+    >>> finite_float("x", "lag")
+    Traceback (most recent call last):
+    ...
+    ictus.errors.ParameterError: lag must be a number, got 'x'
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ParameterError(f"{name} must be a number, got {value!r}")
+    out = float(value)
+    if not np.isfinite(out):
+        raise ParameterError(f"{name} must be a finite number, got {value!r}")
+    if minimum is not None and out < minimum:
+        raise ParameterError(f"{name} must be >= {minimum:g}, got {value!r}")
+    return out
+
+
 def positive_int(value: Any, name: str, *, minimum: int = 1, maximum: int | None = None) -> int:
     """Return ``value`` as an int, requiring ``minimum <= value`` (and ``value <= maximum`` when given)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):

@@ -114,6 +114,16 @@ def test_chest_needs_three_markers_and_no_overlap():
         select_markers(REAL, hand=" , ", chest="Marker_2,Marker_3,Marker_4")
 
 
+@pytest.mark.parametrize("bad", [0, 1.5, True, None, b"Marker_1", [1, 2], {"Marker_1"}])
+def test_hand_and_chest_must_be_names(bad):
+    # read_recording(hand=0) raised a bare TypeError (found by the bad-input sweep)
+    if bad is not None:
+        with pytest.raises(ParameterError, match="hand must be a marker or rigid-body name"):
+            select_markers(REAL, hand=bad, chest="Marker_2,Marker_3,Marker_4")
+    with pytest.raises(ParameterError, match="chest must be a marker or rigid-body name"):
+        select_markers(REAL, hand="Marker_1", chest=bad if bad is not None else 7)
+
+
 def test_available_names_truncates_long_lists():
     many = _take([f"M{i}" for i in range(40)])
     assert available_names(many, limit=5) == "marker groups: M; markers: M0, M1, M2, M3, M4 … (40 in all)"

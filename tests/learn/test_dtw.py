@@ -50,6 +50,17 @@ def test_window_zero_equal_lengths_is_diagonal():
     assert cost == pytest.approx(np.linalg.norm(x - y, axis=1).sum())
 
 
+def test_a_window_wider_than_both_sequences_is_no_window():
+    # --dtw-window 1e20 became a band beyond a C ssize_t (OverflowError, found by the bad-input sweep)
+    rng = np.random.default_rng(2)
+    x, y = rng.normal(size=(11, 2)), rng.normal(size=(14, 2))
+    free_path, free_cost = dtw_path(x, y)
+    for window in (14, 10**20):
+        path, cost = dtw_path(x, y, window=window)
+        np.testing.assert_array_equal(path, free_path)
+        assert cost == pytest.approx(free_cost, rel=1e-12)
+
+
 def test_slope_penalty_reduces_warping():
     t = np.linspace(0, 1, 60)
     x = np.sin(2 * np.pi * t**1.5)[:, None]

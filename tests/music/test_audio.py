@@ -115,6 +115,11 @@ def test_missing_file_and_bad_rate(tmp_path):
         (np.full(SR * 2, np.nan), SR, DataError, "NaN"),
         (np.ones(SR * 2), -1, ParameterError, "sr must be"),
         (np.ones((2, 2, SR)), SR, DataError, "shape"),
+        # tiny, infinite and NaN rates: a ZeroDivisionError, OverflowError, ValueError before (bad-input sweep)
+        (np.ones(SR * 2), 1e-6, ParameterError, "at least 1000 Hz"),
+        (np.ones(SR * 2), float("inf"), ParameterError, "finite sampling rate"),
+        (np.ones(SR * 2), float("nan"), ParameterError, "sr must be"),
+        (np.ones(SR * 2), 999, ParameterError, "at least 1000 Hz"),
     ],
 )
 def test_check_signal_rejects_bad_arrays(y, sr, error, match):

@@ -147,6 +147,10 @@ def test_noise_has_low_confidence():
         ({"y": np.zeros(22050 * 3), "sr": 22050}, DataError, "silent"),
         ({"y": np.ones(11025), "sr": 22050}, DataError, "shorter"),
         ({"y": np.ones(22050 * 3)}, ParameterError, "sr"),
+        *[
+            ({"y": np.ones(22050 * 3), "sr": sr}, ParameterError, "sr must be")
+            for sr in (1e-6, np.inf, np.nan)
+        ],
         ({"onset_envelope": np.ones(500), "min_bpm": 100, "max_bpm": 120}, ParameterError, "at least 1.5"),
         ({"onset_envelope": np.ones(500)}, DataError, "flat"),
         ({"onset_envelope": np.ones(500), "meter": 0}, ParameterError, "meter must be 2/4, 3/4, 4/4 or 6/8"),

@@ -154,6 +154,15 @@ def test_chest_frame_is_not_the_lab_frame():
         ({"noise": -1.0}, "noise must be >= 0"),
         ({"warp": 0.7}, "warp must be < 0.5"),
         ({"random_state": "x"}, "random_state"),
+        # non-numbers are named, not a bare float() error (found by the bad-input sweep)
+        ({"lag": "x"}, "lag must be a number, got 'x'"),
+        ({"lag": None}, "lag must be a number"),
+        ({"lag": float("nan")}, "lag must be a finite number"),
+        ({"noise": [1.0]}, "noise must be a number"),
+        ({"warp": b"x"}, "warp must be a number"),
+        ({"warp": complex(1, 1)}, "warp must be a number"),
+        ({"noise": {}}, "noise must be a number"),
+        ({"sway": True}, "sway must be a number"),
     ],
 )
 def test_bad_parameters(kwargs, match):

@@ -10,7 +10,25 @@ import os
 import stat
 from pathlib import Path
 
-from ictus.errors import FormatError
+from ictus.errors import FormatError, ParameterError
+
+
+def as_path(path: object, what: str = "file") -> Path:
+    """``path`` as a :class:`~pathlib.Path`; anything but a ``str`` or ``os.PathLike`` is a :class:`ParameterError`.
+
+    Examples
+    --------
+    >>> as_path(-1, "audio file")
+    Traceback (most recent call last):
+    ...
+    ictus.errors.ParameterError: the audio file must be a path (str or os.PathLike), got -1
+    """
+    if not isinstance(path, str | os.PathLike):
+        raise ParameterError(f"the {what} must be a path (str or os.PathLike), got {path!r:.60}")
+    try:
+        return Path(path)
+    except TypeError:  # an os.PathLike whose __fspath__ returns bytes
+        raise ParameterError(f"the {what} must be a path (str or os.PathLike), got {path!r:.60}") from None
 
 
 def require_file(path: str | os.PathLike, what: str = "file") -> Path:
@@ -18,6 +36,8 @@ def require_file(path: str | os.PathLike, what: str = "file") -> Path:
 
     Raises
     ------
+    ParameterError
+        ``path`` is not a ``str`` or ``os.PathLike`` (a number, ``None``, bytes).
     FormatError
         ``"<path>: no such <what>"``, ``"… is a folder; give a file"`` or ``"… is not a regular file (a pipe,
         socket or device); give a file"``.
@@ -29,7 +49,7 @@ def require_file(path: str | os.PathLike, what: str = "file") -> Path:
     ...
     ictus.errors.FormatError: /dev/null: is not a regular file (a pipe, socket or device); give a file
     """
-    p = Path(path)
+    p = as_path(path, what)
     try:
         mode = p.stat().st_mode
     except FileNotFoundError:

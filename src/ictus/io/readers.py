@@ -18,7 +18,7 @@ import numpy as np
 
 from ictus.data import Recording
 from ictus.errors import DataError, FormatError, ParameterError
-from ictus.io.inputs import require_file
+from ictus.io.inputs import as_path, require_file
 from ictus.io.kinds import wrong_kind
 from ictus.io.npz import load_recording, read_npz, recording_from_arrays
 from ictus.io.take import Take
@@ -324,7 +324,7 @@ def read_recording(
     >>> rec.n_frames, rec.sample_rate, rec.n_bars
     (2000, 100.0, 9)
     """
-    path = Path(path)
+    path = as_path(path, "recording")
     fmt = detect_format(path)
     if fmt == "npz":
         _, arrays = read_npz(path, "ictus.recording")

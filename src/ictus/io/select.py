@@ -76,9 +76,14 @@ def available_names(take: Take, *, limit: int = 12) -> str:
     return "; ".join(parts)
 
 
-def _split(names: str | Sequence[str]) -> list[str]:
-    items = [names] if isinstance(names, str) else list(names)
-    out = [part.strip() for item in items for part in str(item).split(",")]
+def _split(names: str | Sequence[str], role: str) -> list[str]:
+    items = [names] if isinstance(names, str) else names
+    if not isinstance(items, list | tuple) or not all(isinstance(item, str) for item in items):
+        raise ParameterError(
+            f"{role} must be a marker or rigid-body name, a comma-separated string or a list of names, "
+            f"got {names!r:.60}"
+        )
+    out = [part.strip() for item in items for part in item.split(",")]
     return [p for p in out if p]
 
 
@@ -86,7 +91,7 @@ def _resolve(take: Take, names: str | Sequence[str], role: str) -> tuple[tuple[s
     groups = marker_groups(take)
     markers = set(take.marker_names)
     chosen: list[str] = []
-    parts = _split(names)
+    parts = _split(names, role)
     if not parts:
         raise ParameterError(f"{role} names are empty; pass a rigid body or marker name")
     for name in parts:

@@ -36,7 +36,9 @@ def _check_options(window: int | None, slope: float | None, n: int, m: int) -> t
     else:
         if isinstance(window, bool) or not isinstance(window, int | np.integer) or window < 0:
             raise ParameterError(f"window must be a non-negative integer number of samples, got {window!r}")
-        band = int(window) + 1  # dtaidistance allows |i - j| < band + |n - m|
+        # dtaidistance allows |i - j| < band + |n - m|; a band wider than both sequences constrains nothing and
+        # is clamped (dtaidistance's C settings overflow beyond a ssize_t)
+        band = min(int(window), max(n, m)) + 1
     if slope is None:
         penalty = 0.0
     else:

@@ -21,6 +21,8 @@ logger = logging.getLogger(__name__)
 
 #: Shortest audio ictus accepts, in seconds: below this there are not two beats at 40 BPM to track.
 MIN_DURATION_S = 1.0
+#: Lowest sampling rate of an in-memory signal (Hz): telephone audio is 8 kHz; below 1 kHz no beat is audible.
+MIN_SAMPLE_RATE = 1000
 #: Peak amplitude (full scale = 1) below which a file counts as silent (-80 dBFS).
 SILENCE_PEAK = 1e-4
 #: Peak above which samples are not audio (+60 dBFS); float files may exceed 1 a little, not by 10³.
@@ -125,10 +127,9 @@ def load_audio(
     """
     import soundfile as sf
 
-    path = Path(path)
     if sr is not None and (isinstance(sr, bool) or not isinstance(sr, int | np.integer) or sr <= 0):
         raise ParameterError(f"sr must be a positive integer sampling rate in Hz or None, got {sr!r}")
-    require_file(path, "audio file")  # also refuses a FIFO, which would block the decoder for ever
+    path = require_file(path, "audio file")  # also refuses a FIFO, which would block the decoder for ever
     try:
         with _quiet_decoder():
             data, file_sr = sf.read(str(path), dtype="float32", always_2d=True)
@@ -183,8 +184,12 @@ def check_signal(y: np.ndarray, sr: int, *, name: str = "audio", min_duration: f
 
     Returns ``(y float32 (n,), sr int)``; raises :class:`DataError` / :class:`ParameterError`.
     """
-    if sr is None or isinstance(sr, bool) or not isinstance(sr, int | np.integer | float) or sr <= 0:
+    if sr is None or isinstance(sr, bool) or not isinstance(sr, int | np.integer | float) or not sr > 0:
         raise ParameterError(f"sr must be a positive sampling rate in Hz, got {sr!r}")
+    if not np.isfinite(sr) or sr < MIN_SAMPLE_RATE:
+        raise ParameterError(
+            f"sr must be a finite sampling rate of at least {MIN_SAMPLE_RATE} Hz, got {sr!r}"
+        )
     sr = int(sr)
     try:
         y = np.asarray(y, dtype=np.float32)

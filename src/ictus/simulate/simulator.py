@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ictus._validate import beats_per_bar, check_random_state, positive_float, positive_int
+from ictus._validate import beats_per_bar, check_random_state, finite_float, positive_float, positive_int
 from ictus.data import CHANNELS_2D, Recording
 from ictus.errors import ParameterError
 from ictus.simulate import body, variability
@@ -139,18 +139,13 @@ def _check_params(params: dict[str, Any]) -> dict[str, Any]:
     if unknown:
         raise ParameterError(f"unknown simulator parameter(s) {unknown}; known: {sorted(DEFAULTS)}")
     out = {**DEFAULTS, **params}
-    for key in ("warp", "beat_jitter", "scale", "drift_position", "drift_size", "shape", "style", "noise"):
-        out[key] = float(out[key])
-        if not np.isfinite(out[key]) or out[key] < 0:
-            raise ParameterError(f"simulator parameter {key} must be >= 0, got {params.get(key)!r}")
-    for key in ("sway", "chest_rotation", "wrist", "dropout_rate", "dropout_duration", "lead_in"):
-        out[key] = float(out[key])
-        if not np.isfinite(out[key]) or out[key] < 0:
-            raise ParameterError(f"simulator parameter {key} must be >= 0, got {params.get(key)!r}")
+    for key in ("warp", "beat_jitter", "scale", "drift_position", "drift_size", "shape", "style", "noise",
+                "sway", "chest_rotation", "wrist", "dropout_rate", "dropout_duration", "lead_in"):  # fmt: skip
+        out[key] = finite_float(out[key], f"simulator parameter {key}", minimum=0)
     if out["warp"] >= 0.5:
         raise ParameterError(f"warp must be < 0.5 (fraction of a bar) to stay monotone, got {out['warp']}")
     if out["heading"] is not None:
-        out["heading"] = float(out["heading"])
+        out["heading"] = finite_float(out["heading"], "simulator parameter heading")
     out["warm_up"] = bool(out["warm_up"])
     out["cool_down"] = bool(out["cool_down"])
     return out
@@ -287,9 +282,7 @@ def simulate(
     fs = positive_float(sample_rate, "sample_rate")
     if fs > MAX_SAMPLE_RATE:
         raise ParameterError(f"sample_rate must be at most {MAX_SAMPLE_RATE:g} Hz, got {sample_rate!r}")
-    lag = float(lag)
-    if not np.isfinite(lag) or lag < 0:
-        raise ParameterError(f"lag must be a finite number of seconds >= 0, got {lag!r}")
+    lag = finite_float(lag, "lag", minimum=0)
     p = _check_params(realism)
     seed = int(random_state) if isinstance(random_state, int | np.integer) else None
     rng = check_random_state(random_state)
