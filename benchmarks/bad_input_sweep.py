@@ -7,13 +7,20 @@ numbers …) and outputs drawn from good and impossible paths. A case *fails the
 - **traceback**: anything but one ``error:`` line on stderr when the exit code is 2, or a traceback at all;
 - **partial output**: an unsuccessful run left any file (or temporary file) in its folder, or a successful
   one left a hidden temporary file;
-- **hang**: it did not finish within the time limit;
+- **hang**: it did not finish within the time limit (``--timeout``, 60 s), and again not when run once more,
+  alone, with a ten times longer one (``--rerun-timeout``); a case that finishes on the re-run is a *long run*,
+  judged like every other case and listed with its wall and CPU time;
+- **crash**: the process died (a signal, no verdict);
 - **exit code**: it ended with a code other than 0, 1 (batch: some job failed), 2, 130 or 143;
 - **escape** (API cases): an exception outside :class:`ictus.errors.IctusError`.
 
-Inputs are hashed before and after: the sweep also fails if any input changed.
+Inputs are hashed before and after: the sweep also fails if any input changed. Every case runs in its own
+forked child (its own folder, process group and stdout/stderr files, so what a C library prints is judged too,
+and a hung case is killed without disturbing the others); the JSON records each case's CPU time next to wall
+time and the machine's load average while the sweep ran.
 
-    python -m benchmarks.bad_input_sweep --cases 2000 --api 600       # writes benchmarks/results/bad_input_sweep.json
+    nice -n 10 python -m benchmarks.bad_input_sweep --cases 2000 --api 600 --jobs 2
+    # → benchmarks/results/bad_input_sweep.json
 
 A small, fast sample of the same generator runs in the test suite (``tests/cli/test_sweep_sample.py``).
 """
@@ -34,15 +41,13 @@ import tempfile
 import time
 import warnings
 from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 RESULTS = Path(__file__).resolve().parent / "results" / "bad_input_sweep.json"
 OK_CODES = {0, 1, 2, 130, 143}
-
-
-class _Hang(BaseException):
-    """Raised by the alarm when a case runs past its time limit."""
 
 
 # -- the pool of inputs ----------------------------------------------------------------------------------------
@@ -191,7 +196,11 @@ OUTPUTS = {
 
 
 def _commands(pool: dict[str, list[Path]]) -> dict[str, dict[str, Any]]:
-    """For every command: its positional slot and its options, each with a good value first, then bad ones."""
+    """For every command: its positional slot and its options, each with a good value first, then bad ones.
+
+    ``must_fail`` commands (a server, a full benchmark or demo, a batch) always get a bad positional input, or
+    one of the options in ``one_bad_of``, whose values are all bad: their valid runs are long or never end.
+    """
     p = {k: [str(v) for v in vs] for k, vs in pool.items()}
     meters = ["4/4", "3/4", "6/8", "5/4", "7/8", "3/0", "4/4/4", "1", "four", "2"]
     return {
@@ -209,7 +218,8 @@ def _commands(pool: dict[str, list[Path]]) -> dict[str, dict[str, Any]]:
                   "--states": NUMBERS, "--components": NUMBERS, "--dtw-window": NUMBERS}},
         "benchmark": {"pos": None, "opts": {"--from-json": p["json"], "--markdown": OUTPUTS["md"],
                       "--json": OUTPUTS["json"], "--seeds": ["1000000000", "0", "-1", "abc"],
-                      "--models": ["1", "x", "", "99"], "--report": OUTPUTS["dir"]}, "must_fail": True},
+                      "--models": ["1", "x", "", "99"], "--report": OUTPUTS["dir"]}, "must_fail": True,
+                      "one_bad_of": ["--seeds"]},
         "beats": {"pos": p["audio"], "opts": {"--reference": p["beats"], "--meter": meters, "--limit": ["16", "-1", "0"],
                   "--out": OUTPUTS["beats"], "--first-downbeat": NUMBERS, "--min-bpm": NUMBERS, "--max-bpm": NUMBERS}},
         "conduct": {"pos": p["audio"], "opts": {"--gesture": p["gesture"], "--out": ["outdir", *OUTPUTS["dir"]],
@@ -220,7 +230,8 @@ def _commands(pool: dict[str, list[Path]]) -> dict[str, dict[str, Any]]:
         "serve": {"pos": p["player"] + p["recording"][-9:], "opts": {"--port": ["-1", "70000", "abc", "1"]},
                   "must_fail": True},
         "demo": {"pos": None, "opts": {"--out": OUTPUTS["dir"], "--bars": ["0", "-1", "abc", "2"],
-                 "--music-seconds": ["0.9", "nan", "1e9", "-1"], "--seed": ["-1", "abc"]}, "must_fail": True},
+                 "--music-seconds": ["0.9", "nan", "1e9", "-1"], "--seed": ["-1", "abc"]}, "must_fail": True,
+                 "one_bad_of": ["--bars", "--music-seconds", "--seed"]},
         "live": {"pos": p["audio"], "opts": {"--gesture": p["gesture"], "--out": OUTPUTS["dir"], "--rate": NUMBERS,
                  "--meter": meters, "--reference": p["beats"], "--block": NUMBERS, "--seconds": ["2", *NUMBERS],
                  "--method": ["score", "pll", "x"], "--osc": ["127.0.0.1:9", "nohost", "1.2.3.4:99999"]},
@@ -267,6 +278,12 @@ def generate_cli(pool: dict[str, list[Path]], n: int, seed: int) -> list[list[st
             else:
                 value = rng.choice(values)
             argv += [opt] if value is None else [opt, value]
+        # a command without a positional input (demo, benchmark) must fail too: with every option left out it
+        # would run its full-length job (a minute or more of valid work, not a bad-input case)
+        bad_only = spec.get("one_bad_of", [])
+        if bad_only and not any(opt in argv for opt in bad_only):
+            opt = rng.choice(bad_only)
+            argv += [opt, rng.choice(spec["opts"][opt])]
         argv += spec.get("always", [])
         cases.append(argv)
     return cases
@@ -287,45 +304,30 @@ def _hashes(paths: list[Path]) -> dict[str, str]:
     return out
 
 
-@contextlib.contextmanager
-def _alarm(seconds: float):
-    def fire(signum, frame):
-        raise _Hang
+def judge_cli_case(argv: list[str], case: Path) -> dict[str, Any] | None:
+    """Run one command line in the fresh folder ``case`` (in this process); a finding, or ``None`` if it behaved.
 
-    previous = signal.signal(signal.SIGALRM, fire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-def run_cli_case(argv: list[str], work: Path, timeout: float) -> dict[str, Any] | None:
-    """Run one command line in a fresh folder under ``work``; return a finding, or ``None`` when it behaved."""
+    stdout and stderr are the process's own file descriptors 1 and 2 (redirected by :func:`_child`), so what C
+    libraries print there is judged too.
+    """
     from ictus.cli.main import main
 
-    case = Path(tempfile.mkdtemp(dir=work))
     (case / "existing_dir").mkdir()
     (case / "afile").write_text("a file, not a folder\n")
     before = _listing(case)
-    out, err = io.StringIO(), io.StringIO()
-    cwd = os.getcwd()
     os.chdir(case)
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _alarm(timeout):
-            code = main(list(argv))
-    except _Hang:
-        return {"kind": "hang", "argv": argv}
+        code = main(list(argv))
     except SystemExit as exc:  # main never exits itself; a command that does is a finding
         code = exc.code if isinstance(exc.code, int) else 1
     except BaseException as exc:
         return {"kind": "traceback", "argv": argv, "error": f"{type(exc).__name__}: {exc}"[:300]}
     finally:
-        os.chdir(cwd)
+        os.chdir(case.parent)
+        sys.stdout.flush()
+        sys.stderr.flush()
     after = _listing(case)
-    shutil.rmtree(case, ignore_errors=True)
-    stderr = err.getvalue()
+    stderr = Path(os.readlink("/proc/self/fd/2")).read_text(errors="replace")  # the file _child opened
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     if "Traceback" in stderr:
         return {"kind": "traceback", "argv": argv, "error": stderr[-300:]}
@@ -342,6 +344,116 @@ def run_cli_case(argv: list[str], work: Path, timeout: float) -> dict[str, Any] 
     if stray:
         return {"kind": "partial_output", "argv": argv, "code": code, "left": sorted(stray)[:5]}
     return None
+
+
+def judge_api_case(label: str, call) -> dict[str, Any] | None:
+    """Call ``call()``; a finding when it raises anything but an :class:`ictus.errors.IctusError`."""
+    from ictus.errors import IctusError
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the sweep judges errors; warnings are checked in the test suite
+            call()
+    except IctusError:
+        return None
+    except BaseException as exc:
+        return {"kind": "escape", "call": label, "error": f"{type(exc).__name__}: {exc}"[:200]}
+    return None
+
+
+def _child(job: Callable[[], dict[str, Any] | None], result: Path, out: Path) -> None:
+    """In a forked child: own process group, fds 1 and 2 into ``out``/``out.err``, the finding into ``result``."""
+    code = 0
+    try:
+        os.setpgid(0, 0)  # the parent kills the whole group (a command's own subprocesses too) on a hang
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        for fd, path in ((1, out), (2, Path(f"{out}.err"))):
+            target = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            os.dup2(target, fd)
+            os.close(target)
+        sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", closefd=False), write_through=True)
+        sys.stderr = io.TextIOWrapper(os.fdopen(2, "wb", closefd=False), write_through=True)
+        found = job()
+        result.write_text(json.dumps({"finding": found}, default=str))
+    except BaseException as exc:  # the judge itself failed: reported, never silent
+        with contextlib.suppress(BaseException):
+            result.write_text(json.dumps({"finding": {"kind": "sweep_error", "error": repr(exc)[:300]}}))
+        code = 1
+    finally:
+        os._exit(code)
+
+
+@dataclass
+class _Running:
+    index: int
+    case: Path
+    result: Path
+    start: float = field(default_factory=time.perf_counter)
+    killed: bool = False
+
+
+def run_forked(
+    jobs: list[Callable[[Path], dict[str, Any] | None]],
+    work: Path,
+    *,
+    limit: float,
+    parallel: int,
+    on_tick: Callable[[], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every job in its own forked child (given a fresh folder), ``parallel`` at a time, killed after ``limit`` s.
+
+    Returns one record per job: ``finding`` (or None), ``status`` (``done``, ``killed`` or ``died``), and its wall
+    and CPU seconds (the child's own user + system time, from :func:`os.wait4`).
+    """
+    records: list[dict[str, Any]] = [{} for _ in jobs]
+    pending = list(range(len(jobs)))[::-1]
+    running: dict[int, _Running] = {}
+    (work / "runs").mkdir(parents=True, exist_ok=True)
+    while pending or running:
+        while pending and len(running) < parallel:
+            i = pending.pop()
+            run = _Running(
+                i, Path(tempfile.mkdtemp(dir=work, prefix=f"case{i}-")), work / "runs" / f"{i}.json"
+            )
+            run.result.unlink(missing_ok=True)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            pid = os.fork()
+            if pid == 0:
+                _child(lambda run=run: jobs[run.index](run.case), run.result, work / "runs" / f"{i}.out")
+            running[pid] = run
+        pid, status, usage = os.wait4(-1, os.WNOHANG)
+        if pid == 0:
+            now = time.perf_counter()
+            for child, run in running.items():
+                if now - run.start > limit and not run.killed:
+                    with contextlib.suppress(ProcessLookupError):
+                        os.killpg(child, signal.SIGKILL)
+                    run.killed = True
+            if on_tick is not None:
+                on_tick()
+            time.sleep(0.02)
+            continue
+        run = running.pop(pid, None)
+        if run is None:
+            continue
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(pid, signal.SIGKILL)  # what the command left running (a server, a worker) ends with it
+        rec: dict[str, Any] = {
+            "wall": round(time.perf_counter() - run.start, 2), "cpu": round(usage.ru_utime + usage.ru_stime, 2)
+        }  # fmt: skip
+        if run.killed:
+            rec |= {"status": "killed", "finding": None}
+        elif os.WIFSIGNALED(status) or not run.result.exists():
+            rec |= {
+                "status": "died",
+                "finding": {"kind": "crash", "status": os.waitstatus_to_exitcode(status)},
+            }
+        else:
+            rec |= {"status": "done", "finding": json.loads(run.result.read_text())["finding"]}
+        records[run.index] = rec
+        shutil.rmtree(run.case, ignore_errors=True)
+    return records
 
 
 def _api_cases(pool: dict[str, list[Path]], n: int, seed: int) -> list[tuple[str, Any]]:
@@ -429,47 +541,72 @@ def _api_cases(pool: dict[str, list[Path]], n: int, seed: int) -> list[tuple[str
     return [makers[i % len(makers)]() for i in range(n)]
 
 
-def run_api_case(label: str, call, timeout: float) -> dict[str, Any] | None:
-    from ictus.errors import IctusError
+class _Load:
+    """Samples of the 1-minute load average while the sweep runs (the machine is shared)."""
 
-    try:
-        with warnings.catch_warnings(), _alarm(timeout):
-            warnings.simplefilter("ignore")  # the sweep judges errors; warnings are checked in the test suite
-            call()
-    except _Hang:
-        return {"kind": "hang", "call": label}
-    except IctusError:
-        return None
-    except BaseException as exc:
-        return {"kind": "escape", "call": label, "error": f"{type(exc).__name__}: {exc}"[:200]}
-    return None
+    def __init__(self) -> None:
+        self.samples: list[float] = []
+        self.last = 0.0
+
+    def tick(self) -> None:
+        if time.perf_counter() - self.last >= 10.0:
+            self.last = time.perf_counter()
+            self.samples.append(os.getloadavg()[0])
+
+    def summary(self) -> dict[str, float]:
+        s = self.samples or [os.getloadavg()[0]]
+        return {"min": round(min(s), 2), "mean": round(sum(s) / len(s), 2), "max": round(max(s), 2)}
 
 
-def sweep(n_cli: int, n_api: int, *, seed: int = 0, timeout: float = 120.0, root: Path | None = None) -> dict:
-    """Run the sweep; return the counts and the findings."""
+def sweep(
+    n_cli: int,
+    n_api: int,
+    *,
+    seed: int = 0,
+    timeout: float = 60.0,
+    rerun_timeout: float = 600.0,
+    jobs: int = 1,
+    root: Path | None = None,
+) -> dict:
+    """Run the sweep; return the counts and the findings.
+
+    Every case runs in its own forked child (:func:`run_forked`). A case still running after ``timeout`` s is
+    killed and run again, alone, with ``rerun_timeout``: one that then finishes is a *long run* (judged like any
+    other, and listed with its time); one that does not is a *hang*.
+    """
     work = Path(tempfile.mkdtemp(prefix="ictus-sweep-")) if root is None else root
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+    load = _Load()
     pool = build_inputs(work / "inputs")
     inputs = [p for paths in pool.values() for p in paths if "fifo" not in p.name]
     before = _hashes(inputs)
-    findings = []
     cli = generate_cli(pool, n_cli, seed)
-    per_command: Counter = Counter()
-    codes: Counter = Counter()
-    for argv in cli:
-        per_command[argv[0]] += 1
-        found = run_cli_case(argv, work, timeout)
-        if found:
-            findings.append(found)
     api = _api_cases(pool, n_api, seed + 1)
-    for label, call in api:
-        found = run_api_case(label, call, timeout)
-        if found:
-            findings.append(found)
+    cases: list[Callable[[Path], dict[str, Any] | None]] = [
+        (lambda case, argv=argv: judge_cli_case(argv, case)) for argv in cli
+    ] + [(lambda case, label=label, call=call: judge_api_case(label, call)) for label, call in api]
+    labels = [" ".join(argv) for argv in cli] + [label for label, _ in api]
+    records = run_forked(cases, work, limit=timeout, parallel=jobs, on_tick=load.tick)
+    slow = [i for i, r in enumerate(records) if r["status"] == "killed"]
+    long_runs = []
+    if slow:
+        again = run_forked([cases[i] for i in slow], work, limit=rerun_timeout, parallel=1, on_tick=load.tick)
+        for i, rec in zip(slow, again, strict=True):
+            first = records[i]
+            records[i] = rec
+            if rec["status"] == "killed":
+                rec["finding"] = {"kind": "hang", "case": labels[i], "limit": rerun_timeout,
+                                  "cpu_in_first_limit": first["cpu"]}  # fmt: skip
+            else:
+                long_runs.append({"case": labels[i], "wall": rec["wall"], "cpu": rec["cpu"]})
+    slowest = sorted(range(len(records)), key=lambda i: -records[i]["wall"])[:10]
+    findings = [r["finding"] for r in records if r.get("finding")]
     changed = sorted(k for k, v in _hashes(inputs).items() if before.get(k) != v)
     kinds = Counter(f["kind"] for f in findings)
+    per_command = Counter(argv[0] for argv in cli)
+    walls = [r["wall"] for r in records]
+    cpus = [r["cpu"] for r in records]
     shutil.rmtree(work, ignore_errors=True)
-    del codes
     return {
         "cli_cases": len(cli),
         "api_cases": len(api),
@@ -479,11 +616,39 @@ def sweep(n_cli: int, n_api: int, *, seed: int = 0, timeout: float = 120.0, root
         "hangs": kinds["hang"],
         "escapes": kinds["escape"],
         "unexpected_exit_codes": kinds["exit_code"],
+        "crashes": kinds["crash"],
+        "sweep_errors": kinds["sweep_error"],
         "inputs_changed": changed,
+        "timeout_s": timeout,
+        "rerun_timeout_s": rerun_timeout,
+        "long_runs": long_runs,
+        "case_seconds": {
+            "wall_max": max(walls, default=0.0),
+            "wall_total": round(sum(walls), 1),
+            "cpu_max": max(cpus, default=0.0),
+            "cpu_total": round(sum(cpus), 1),
+        },
+        "slowest_cases": [
+            {"case": labels[i], "wall": records[i]["wall"], "cpu": records[i]["cpu"]} for i in slowest
+        ],
         "seconds": round(time.perf_counter() - t0, 1),
+        "parent_cpu_seconds": round(time.process_time() - c0, 1),
+        "parallel": jobs,
+        "load_average_1min": load.summary(),
         "seed": seed,
         "findings": findings[:100],
     }
+
+
+BAD = (
+    "tracebacks",
+    "partial_outputs",
+    "hangs",
+    "escapes",
+    "unexpected_exit_codes",
+    "crashes",
+    "sweep_errors",
+)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -491,26 +656,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", type=int, default=2000, help="generated command lines")
     parser.add_argument("--api", type=int, default=600, help="generated Python API calls")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--timeout", type=float, default=60.0, help="seconds before a case counts as a hang")
+    parser.add_argument(
+        "--timeout", type=float, default=60.0, help="seconds before a case is killed and re-run"
+    )
+    parser.add_argument(
+        "--rerun-timeout", type=float, default=600.0, help="seconds before a re-run is a hang"
+    )
+    parser.add_argument("--jobs", type=int, default=2, help="cases run side by side")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     os.environ.setdefault("MPLBACKEND", "Agg")
-    result = sweep(args.cases, args.api, seed=args.seed, timeout=args.timeout)
+    result = sweep(
+        args.cases, args.api, seed=args.seed, timeout=args.timeout, rerun_timeout=args.rerun_timeout,
+        jobs=args.jobs,
+    )  # fmt: skip
     import platform
 
     result["machine"] = {
         "platform": platform.platform(),
         "cpu_count": os.cpu_count(),
         "python": sys.version.split()[0],
+        "nice": os.nice(0),
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1, default=str) + "\n")
-    summary = {k: v for k, v in result.items() if k not in ("findings", "per_command")}
+    summary = {
+        k: v for k, v in result.items() if k not in ("findings", "per_command", "long_runs", "slowest_cases")
+    }
     print(json.dumps(summary, indent=1, default=str))
-    bad = sum(
-        result[k] for k in ("tracebacks", "partial_outputs", "hangs", "escapes", "unexpected_exit_codes")
-    )
-    return 1 if bad or result["inputs_changed"] else 0
+    return 1 if sum(result[k] for k in BAD) or result["inputs_changed"] else 0
 
 
 if __name__ == "__main__":

@@ -76,6 +76,38 @@ def test_plot(rec_path, tmp_path):
     assert (tmp_path / "subj.png").stat().st_size > 10_000
 
 
+def test_plot_a_failing_later_figure_leaves_no_earlier_one(rec_path, tmp_path, monkeypatch, capsys):
+    # the heat-map is drawn first, Fig. 4 and Fig. 3 after it: all three are committed together, or none
+    from ictus.errors import DataError
+    from ictus.render import preprocess_figures
+
+    g, out = tmp_path / "g.npz", tmp_path / "figs"
+    assert main(["preprocess", str(rec_path), "--out", str(g)]) == 0
+    out.mkdir()
+
+    def fails(*args, **kwargs):
+        raise DataError("Fig. 4 could not be drawn")
+
+    monkeypatch.setattr(preprocess_figures, "plot_file", fails)
+    capsys.readouterr()
+    argv = ["plot", str(g), "--heatmap", str(out / "heat.png"), "--out", str(out / "fig.png")]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip() == "error: Fig. 4 could not be drawn"
+    assert sorted(p.name for p in out.iterdir()) == []  # no heat-map, no hidden temporary file
+    monkeypatch.undo()
+    assert main(argv) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["fig-normalisation.png", "fig.png", "heat.png"]
+
+
+def test_plot_without_raw_cycles_writes_no_fig3(rec_path, tmp_path, capsys):
+    g, out = tmp_path / "g.npz", tmp_path / "figs"
+    assert main(["preprocess", str(rec_path), "--out", str(g), "--normalisation", "none"]) == 0
+    capsys.readouterr()
+    assert main(["plot", str(g), "--out", str(out / "fig.png")]) == 0
+    assert "Fig. 3 needs the raw cycles" in capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == ["fig.png"]  # the reserved Fig. 3 is released, not empty
+
+
 def test_preprocess_reports_and_drops_outliers(rec_path, tmp_path, capsys):
     capsys.readouterr()
     kept = tmp_path / "kept.npz"
@@ -162,6 +194,7 @@ def test_plot_heatmap(rec_path, tmp_path, capsys):
         (["preprocess", "{rec}", "--out", "{out}", "--meter", "3"], "is in 4/4 but meter 3 was asked"),
         (["preprocess", "{rec}", "--out", "{out}", "--up", "w"], "up must be one of x, y, z"),
         (["plot", "--subjects", "1,a", "--out", "{png}"], "--subjects must be comma-separated integers"),
+        (["plot", "--models", "--out", "{png}", "--heatmap", "{png}"], "it does not go with --models"),
         (["plot", "--subjects", "1", "--model", "9", "--out", "{png}"], "model must be one of"),
         (["simulate", "--param", "wobble=1", "--out", "{out}"], "unknown simulator parameter"),
         (["preprocess", "{missing}", "--out", "{out}"], "no such file"),

@@ -40,7 +40,7 @@ def register(app: typer.Typer) -> None:
         --heatmap draws a local feature along every cycle."""
         from ictus.cli._progress import console, esc
         from ictus.errors import ParameterError
-        from ictus.io.atomic import refuse_overwrite_inputs
+        from ictus.io.atomic import atomic_outputs
         from ictus.render import preprocess_figures as figs
 
         con = console()
@@ -53,9 +53,13 @@ def register(app: typer.Typer) -> None:
         check_output_file(heatmap, "--heatmap")
         if out is None and heatmap is None:
             raise ParameterError("give --out FIG.png and/or --heatmap HEAT.png")
-        if subjects is not None:
+        if subjects is not None or models:
+            flag = "--subjects" if subjects is not None else "--models"
             if out is None:
-                raise ParameterError("--subjects needs --out FIG.png")
+                raise ParameterError(f"{flag} needs --out FIG.png")
+            if heatmap is not None:
+                raise ParameterError(f"--heatmap draws gestures from a file; it does not go with {flag}")
+        if subjects is not None:
             try:
                 chosen = [int(v) for v in subjects.split(",") if v.strip()]
             except ValueError:
@@ -67,13 +71,13 @@ def register(app: typer.Typer) -> None:
             from ictus.simulate.models import get_model
 
             mdl = get_model(int(model) if model.strip().isdigit() else model)
-            figs.plot_subjects(out, model=mdl.number, subjects=chosen)
+            with atomic_outputs() as staged:
+                figs.plot_subjects(staged.file(out), model=mdl.number, subjects=chosen)
             con.print(f"wrote {esc(out)}")
             return
         if models:
-            if out is None:
-                raise ParameterError("--models needs --out FIG.png")
-            figs.plot_models(out)
+            with atomic_outputs() as staged:
+                figs.plot_models(staged.file(out))
             con.print(f"wrote {esc(out)}")
             return
         if source is None:
@@ -86,9 +90,9 @@ def register(app: typer.Typer) -> None:
                 "plot gestures.npz"
             )
         inputs = [source] + ([gesture] if gesture is not None else [])
-        targets = [] if out is None else [out, figs.normalisation_path(out)]
-        for target in targets[1:]:
-            check_output_file(target, "Fig. 3 (beside --out)")
+        fig3 = None if out is None else figs.normalisation_path(out)
+        if fig3 is not None:
+            check_output_file(fig3, "Fig. 3 (beside --out)")
         if heatmap is not None:
             from ictus.render.heatmap import check_feature
 
@@ -97,9 +101,7 @@ def register(app: typer.Typer) -> None:
                 raise ParameterError(
                     f"--outlier-threshold must be a positive z-score, got {outlier_threshold:g}"
                 )
-            targets.append(heatmap)
-        for target in targets:
-            refuse_overwrite_inputs(target, inputs)
+        targets = [t for t in (out, fig3, heatmap) if t is not None]
         if len({t.resolve() for t in targets}) < len(targets):
             raise ParameterError("--out, its Fig. 3 and --heatmap must be different files")
         if gesture is not None:
@@ -108,19 +110,29 @@ def register(app: typer.Typer) -> None:
             loaded_gesture = GeneralisedGesture.load(gesture)  # fail on a bad gesture before drawing
         else:
             loaded_gesture = None
-        if heatmap is not None:
-            from ictus.render.heatmap import plot_heatmap_file
+        lines = []
+        # every figure is staged and committed together: a failure in a later one leaves no earlier one behind
+        with atomic_outputs(inputs=inputs) as staged:
+            staged_out = None if out is None else staged.file(out)
+            staged_fig3 = None if fig3 is None else staged.file(fig3)
+            staged_heat = None if heatmap is None else staged.file(heatmap)
+            if staged_heat is not None:
+                from ictus.render.heatmap import plot_heatmap_file
 
-            path, bars = plot_heatmap_file(
-                source, heatmap, feature=feature, gesture=loaded_gesture, threshold=outlier_threshold
-            )
-            flagged = ", ".join(str(b) for b in bars) or "none"
-            con.print(f"wrote {esc(path)} ({esc(feature)}; outlier bars flagged: {flagged})")
-        if out is not None:
-            written = figs.plot_file(source, out)
-            for path in written:
-                con.print(f"wrote {esc(path)}")
-            if len(written) == 1:
-                con.print(
-                    "[yellow]note:[/] Fig. 3 needs the raw cycles (cycle-mean gestures or a recording); skipped"
+                _, bars = plot_heatmap_file(
+                    source, staged_heat, feature=feature, gesture=loaded_gesture, threshold=outlier_threshold
                 )
+                flagged = ", ".join(str(b) for b in bars) or "none"
+                lines.append(f"wrote {esc(heatmap)} ({esc(feature)}; outlier bars flagged: {flagged})")
+            if staged_out is not None:
+                written = figs.plot_file(source, staged_out, normalisation=staged_fig3)
+                lines.append(f"wrote {esc(out)}")
+                if len(written) == 1:
+                    staged.release(staged_fig3)
+                    lines.append(
+                        "[yellow]note:[/] Fig. 3 needs the raw cycles (cycle-mean gestures or a recording); skipped"
+                    )
+                else:
+                    lines.append(f"wrote {esc(fig3)}")
+        for line in lines:
+            con.print(line)

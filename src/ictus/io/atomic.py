@@ -173,6 +173,19 @@ class StagedOutputs:
                 self._files.append((Path(tmp), target))
         return Path(tmp)
 
+    def release(self, tmp: str | os.PathLike) -> None:
+        """Give up an output reserved with :meth:`file` (its temporary path ``tmp``): nothing is committed for it.
+
+        For an output that turns out not to apply (``ictus plot``'s Fig. 3 when the raw cycles are unknown).
+        """
+        for pair in self._files:
+            if pair[0] == Path(tmp):
+                self._files.remove(pair)
+                with contextlib.suppress(OSError):
+                    pair[0].unlink()
+                return
+        raise ParameterError(f"{tmp} is not a reserved output")
+
     def folder(self, path: str | os.PathLike, *, command: str) -> Path:
         """Reserve an output folder; return an empty temporary folder to write its contents into.
 

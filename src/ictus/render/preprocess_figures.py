@@ -281,11 +281,14 @@ def _draw_model(ax, model) -> None:
     ax.set_title(f"model {model.number} ({model.key}): {model.name}")
 
 
-def plot_file(source: str | os.PathLike, path: str | os.PathLike) -> list[Path]:
+def plot_file(
+    source: str | os.PathLike, path: str | os.PathLike, *, normalisation: str | os.PathLike | None = None
+) -> list[Path]:
     """Figures of an ictus ``.npz``: Fig. 4 at ``path`` and, when the raw cycles are known, Fig. 3 beside it.
 
     A recording is preprocessed with the defaults; cycle-mean gestures give back their raw cycles from the
-    ``cycle_means`` stored in their metadata; other gestures get Fig. 4 only.
+    ``cycle_means`` stored in their metadata; other gestures get Fig. 4 only. Fig. 3 goes to ``normalisation``
+    (default :func:`normalisation_path` of ``path``).
     """
     from ictus.io.npz import load_any
     from ictus.preprocess import extract_cycles, preprocess
@@ -311,7 +314,12 @@ def plot_file(source: str | os.PathLike, path: str | os.PathLike) -> list[Path]:
     if raw is not None:
         written.append(
             plot_normalisation(
-                raw, t=t, bars=bars, bar_duration=dur, path=normalisation_path(path), title=sub
+                raw,
+                t=t,
+                bars=bars,
+                bar_duration=dur,
+                title=sub,
+                path=normalisation_path(path) if normalisation is None else normalisation,
             )
         )
     return written
