@@ -65,6 +65,7 @@ def test_quickstart_runs_verbatim(after_make_demo):
             time.sleep(0.2)
             proc.send_signal(signal.SIGINT)
             proc.communicate(timeout=30)
+            assert proc.returncode == 130  # the README says so, as for every command
             continue
         done = subprocess.run(
             argv, cwd=after_make_demo, env=_env(), capture_output=True, text=True, timeout=600

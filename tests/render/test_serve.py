@@ -233,6 +233,29 @@ def test_ictus_serve_prints_the_url_and_serves(site):
     assert Path(site).is_dir()
 
 
+@pytest.mark.parametrize("sig, code, name", [("SIGINT", 130, "Ctrl+C"), ("SIGTERM", 143, "SIGTERM")])
+def test_ictus_serve_stops_on_ctrl_c_with_exit_130_and_one_line(site, sig, code, name):
+    # every command exits 130 on Ctrl+C (143 on SIGTERM) with one line; serve exited 0 with "Stopped."
+    import signal
+
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    cmd = [sys.executable, "-c", "from ictus.cli.main import run; run()", "serve", str(site), "--port", "0"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        line = proc.stdout.readline()  # blocks until the socket listens
+        assert line.startswith(f"Serving {site} at http://127.0.0.1:"), line + proc.stderr.read()
+        url = line.split(" at ")[1].split()[0]
+        os.kill(proc.pid, getattr(signal, sig))
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == code, err
+    assert err.splitlines() == [f"error: stopped serving {site} at {url} ({name})"]
+    assert out == ""
+
+
 def _raw(server, request: bytes) -> bytes:
     import socket
 

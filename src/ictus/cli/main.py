@@ -86,6 +86,7 @@ def _on_sigterm(signum, frame) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit code (2 for bad input, 130 for Ctrl+C, 143 for SIGTERM)."""
     previous = None
+    _state.STOPPED = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     shown = warnings.showwarning
@@ -167,7 +168,10 @@ def _usage_error(exc: Exception, exit_code: int) -> int:
 
 def _interrupted(code: int) -> int:
     name = "Ctrl+C" if code == 130 else "SIGTERM"
-    _print_error(f"interrupted ({name}); nothing half-written was left behind", colour="yellow")
+    if _state.STOPPED is not None:
+        _print_error(f"{_state.STOPPED} ({name})", colour="yellow")
+    else:
+        _print_error(f"interrupted ({name}); nothing half-written was left behind", colour="yellow")
     return code
 
 

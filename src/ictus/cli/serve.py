@@ -17,7 +17,8 @@ def register(app: typer.Typer) -> None:
         ),
         port: int = typer.Option(0, "--port", "-p", help="TCP port on 127.0.0.1 (0 picks a free one)."),
     ) -> None:
-        """Serve a player folder on 127.0.0.1 only (files inside DIR only, with seeking audio); Ctrl+C stops."""
+        """Serve a player folder on 127.0.0.1 only (files inside DIR only, with seeking audio); Ctrl+C stops
+        (exit 130)."""
         from ictus.errors import ParameterError
         from ictus.render.serve import serve as serve_folder
 
@@ -27,10 +28,11 @@ def register(app: typer.Typer) -> None:
                 f"{directory} has no index.html; give the folder written by ictus conduct --html"
             )
 
+        from ictus.cli import _state
+
         def ready(url: str) -> None:
+            # from now on Ctrl+C is the designed stop: exit 130 (SIGTERM 143) like every command, with this line
+            _state.STOPPED = f"stopped serving {directory} at {url}"
             typer.echo(f"Serving {directory} at {url}  (Ctrl+C to stop)")
 
-        try:
-            serve_folder(directory, port=port, ready=ready)
-        except KeyboardInterrupt:
-            typer.echo("Stopped.")
+        serve_folder(directory, port=port, ready=ready)
