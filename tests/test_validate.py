@@ -1,4 +1,4 @@
-"""The shared parameter checks: time signatures."""
+"""The shared parameter checks: time signatures, numbers, named choices."""
 
 import numpy as np
 import pytest
@@ -21,3 +21,31 @@ def test_meters_ictus_conducts(value, beats):
 def test_other_meters_are_refused_by_name(value):
     with pytest.raises(ParameterError, match=r"^--meter must be 2/4, 3/4, 4/4 or 6/8"):
         parse_meter(value, "--meter")
+
+
+@pytest.mark.parametrize("bad", [np.array([1.0, 2.0]), ["linear"], {"a": 1}, 3])
+def test_a_named_choice_given_a_non_string_names_the_parameter(bad):
+    # `timing in ("linear", "smooth")` with an array raised numpy's "truth value … is ambiguous" (bad-input sweep)
+    from ictus.conduct import conduct
+    from ictus.simulate import simulate
+
+    with pytest.raises(ParameterError, match="timing must be one of"):
+        conduct("song.wav", "gesture.json", timing=bad)
+    with pytest.raises(ParameterError, match="goal_points must be one of"):
+        conduct("song.wav", "gesture.json", goal_points=bad)
+    with pytest.raises(ParameterError, match="lab_up must be 'z' or 'y'"):
+        simulate(n_bars=3, lab_up=bad)
+
+
+def test_finite_float_refuses_non_numbers_and_infinities():
+    from ictus._validate import finite_float
+
+    assert finite_float(np.float32(0.5), "x") == 0.5
+    for bad, match in (
+        (True, "must be a number"),
+        ("1", "must be a number"),
+        (np.inf, "finite"),
+        (-1, ">= 0"),
+    ):
+        with pytest.raises(ParameterError, match=match):
+            finite_float(bad, "x", minimum=0)

@@ -196,7 +196,11 @@ class Gestures:
         duration = positive_float(self.bar_duration, "bar_duration")
         if t[0] < 0 or t[-1] >= duration + 1e-9:
             raise DataError(f"t must lie in [0, bar_duration={duration:g}), got [{t[0]:g}, {t[-1]:g}]")
-        if self.normalisation not in ("cycle_mean", "detrend_scale", "none"):
+        if not isinstance(self.normalisation, str) or self.normalisation not in (
+            "cycle_mean",
+            "detrend_scale",
+            "none",
+        ):
             raise ParameterError(
                 f"normalisation must be 'cycle_mean', 'detrend_scale' or 'none', got {self.normalisation!r}"
             )

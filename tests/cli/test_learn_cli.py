@@ -73,6 +73,8 @@ def test_learn_from_gestures_with_forced_states(files):
         (["--out", "{root}/g.json", "--csv", "{root}/t.txt"], "must end in .csv"),
         (["--out", "{root}/g.json", "--velocity", "guess"], "velocity_source"),
         (["--out", "{root}/g.json", "--states", "1"], "n_states"),
+        # was an OverflowError traceback (found by the bad-input sweep)
+        (["--out", "{root}/g.json", "--dtw-window", "1e20"], "is longer than the bar (2 s)"),
     ],
 )
 def test_learn_errors(files, capsys, args, message):
@@ -80,6 +82,7 @@ def test_learn_errors(files, capsys, args, message):
     code = main(["learn", str(ges), *[a.format(root=root) for a in args]])
     assert code == 2
     assert message in capsys.readouterr().err
+    assert not (root / "g.json").exists()
 
 
 def test_learn_refuses_to_overwrite_its_input(files, capsys):

@@ -154,6 +154,7 @@ def test_one_component_needs_n_states():
         ({"n_states": 150}, "too many"),
         ({"min_segment": 0}, "min_segment"),
         ({"hmm_backend": "torch"}, "backend"),
+        ({"dtw_window": 10**20}, "dtw_window"),  # its metadata would be an integer no reader accepts
     ],
 )
 def test_bad_parameters(kwargs, match):

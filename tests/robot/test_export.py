@@ -66,10 +66,17 @@ def test_json_round_trip(tmp_path: Path) -> None:
         ('{"schema": "ictus.gesture", "version": 1}', "not an ictus targets file"),
         ('{"schema": "ictus.targets", "version": 99}', "version 99 is not supported"),
         ('{"schema": "ictus.targets", "version": 1, "channels": ["pos_x"]}', "malformed targets file"),
+        # strict JSON like every file ictus reads (a 5,000-digit integer was a ValueError traceback in `robot`)
+        ('{"version": ' + "9" * 5000 + "}", "has 5000 digits"),
+        ('{"schema": "ictus.targets", "t": [0, NaN]}', "NaN is not a JSON number"),
+        ("[" * 100_000, "nested 100000 levels deep"),
     ],
 )
 def test_json_refuses_bad_files(tmp_path: Path, content: str, match: str) -> None:
+    from ictus.robot.targets import load_targets
+
     path = tmp_path / "bad.json"
     path.write_text(content)
-    with pytest.raises(FormatError, match=match):
-        read_targets_json(path)
+    for reader in (read_targets_json, load_targets):
+        with pytest.raises(FormatError, match=match):
+            reader(path)

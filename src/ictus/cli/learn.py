@@ -109,10 +109,14 @@ def register(app: typer.Typer) -> None:
         if window is not None:
             from ictus._validate import positive_float
 
+            seconds = positive_float(window, "--dtw-window")
+            if seconds > gestures.bar_duration:
+                raise ParameterError(
+                    f"--dtw-window {window:g} s is longer than the bar ({gestures.bar_duration:g} s), so it would "
+                    "not constrain DTW; give at most the bar, or leave it out for no band"
+                )
             # [s] * [samples/bar] / [s/bar]: the band in samples of the resampled cycles
-            band = max(
-                1, round(positive_float(window, "--dtw-window") * gestures.n_samples / gestures.bar_duration)
-            )
+            band = max(1, round(seconds * gestures.n_samples / gestures.bar_duration))
         est = KeypointGeneraliser(
             max_components=components,
             n_states=states,

@@ -50,6 +50,6 @@ def make_variant(name: str, *, periodic: bool = True, random_state: Any = None) 
     """
     from ictus.learn.generaliser import KeypointGeneraliser
 
-    if name not in VARIANTS:
+    if not isinstance(name, str) or name not in VARIANTS:
         raise ParameterError(f"unknown key-point variant {name!r}; known: {', '.join(VARIANTS)}")
     return KeypointGeneraliser(periodic=periodic, random_state=random_state, **VARIANTS[name])

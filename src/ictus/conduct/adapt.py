@@ -49,9 +49,9 @@ class TimeMap:
     edges: str = "extrapolate"
 
     def __post_init__(self) -> None:
-        if self.timing not in TIMINGS:
+        if not isinstance(self.timing, str) or self.timing not in TIMINGS:
             raise ParameterError(f"timing must be one of {TIMINGS}, got {self.timing!r}")
-        if self.edges not in EDGES:
+        if not isinstance(self.edges, str) or self.edges not in EDGES:
             raise ParameterError(f"edges must be one of {EDGES}, got {self.edges!r}")
         bt = as_float_array(self.beat_times, "beat_times", ndim=1)
         gt = as_float_array(self.gesture_times, "gesture_times", shape=(bt.size,))

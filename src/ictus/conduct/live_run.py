@@ -62,11 +62,14 @@ class FileSource:
     def __post_init__(self) -> None:
         import soundfile as sf
 
+        from ictus.music.audio import quiet_decoder
+
         p = os.fspath(self.path)
         if not os.path.isfile(p):
             raise ParameterError(f"{p}: not a regular file; give an audio file (WAV, FLAC, OGG, MP3)")
         try:
-            self._file = sf.SoundFile(p)
+            with quiet_decoder():  # a damaged MP3's resync chatter is not printed: the error line says it
+                self._file = sf.SoundFile(p)
         except (RuntimeError, sf.LibsndfileError) as exc:
             raise FormatError(f"{p}: cannot decode audio ({exc})") from None
         self.sr = int(self._file.samplerate)

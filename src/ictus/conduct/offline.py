@@ -237,7 +237,7 @@ def conduct(
     from ictus.conduct.meters import conduct_sections, gestures_by_meter
     from ictus.music.audio import load_audio
 
-    if timing not in TIMINGS:
+    if not isinstance(timing, str) or timing not in TIMINGS:
         raise ParameterError(f"timing must be one of {TIMINGS}, got {timing!r}")
     rate = positive_float(rate, "rate")
     if not MIN_RATE <= rate <= MAX_RATE:
@@ -254,7 +254,7 @@ def conduct(
             raise ParameterError(f"first_downbeat must be a time >= 0 s, got {first_downbeat!r}")
     if not isinstance(loudness, bool | np.bool_):
         raise ParameterError(f"loudness must be True or False, got {loudness!r}")
-    if goal_points not in GOAL_POINTS:
+    if not isinstance(goal_points, str) or goal_points not in GOAL_POINTS:
         raise ParameterError(f"goal_points must be one of {GOAL_POINTS}, got {goal_points!r}")
     source = gesture
     if _single_gesture(gesture):

@@ -63,7 +63,7 @@ def as_gestures(gestures: Any, *, bar_duration: float | None = None, meter: int 
 def _metric(name: str) -> Callable[..., float]:
     from ictus import metrics
 
-    if name not in SCORE_METRICS:
+    if not isinstance(name, str) or name not in SCORE_METRICS:
         raise ParameterError(f"metric must be one of {SCORE_METRICS}, got {name!r}")
     return getattr(metrics, name)
 

@@ -37,6 +37,8 @@ __all__ = ["KeypointGeneraliser", "as_gestures"]
 
 logger = logging.getLogger(__name__)
 STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
+#: Widest DTW band (samples of a bar) accepted: far beyond any bar's length, and an integer every reader accepts.
+MAX_DTW_WINDOW = 10**6
 HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
 
 
@@ -192,7 +194,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         "max_components": [Interval(Integral, 1, None, closed="left")],
         "n_states": [Interval(Integral, 2, None, closed="left"), None],
         "min_segment": [Interval(Integral, 1, None, closed="left")],
-        "dtw_window": [Interval(Integral, 0, None, closed="left"), None],
+        "dtw_window": [Interval(Integral, 0, MAX_DTW_WINDOW, closed="both"), None],
         "dtw_slope": [Interval(Real, 0, None, closed="left"), None],
         "velocity_source": [StrOptions(set(VELOCITY_SOURCES))],
         "periodic": ["boolean"],

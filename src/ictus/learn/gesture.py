@@ -117,7 +117,7 @@ class GeneralisedGesture:
             raise DataError(
                 f"keypoint_times must lie within the bar, 0 to {period:g} s; got {kp[0]:g} to {kp[-1]:g} s"
             )
-        if self.velocity_source not in VELOCITY_SOURCES:
+        if not isinstance(self.velocity_source, str) or self.velocity_source not in VELOCITY_SOURCES:
             raise ParameterError(
                 f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
             )

@@ -421,7 +421,7 @@ def baum_welch(
     """
     x = as_float_array(x, "cycles", ndim=3)
     n_iter = positive_int(n_iter, "n_iter")
-    if backend not in BACKENDS:
+    if not isinstance(backend, str) or backend not in BACKENDS:
         raise ParameterError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if covars_prior is None:
         prior = default_covars_prior(x)

@@ -30,7 +30,7 @@ MAX_PEAK = 1e3
 
 
 @contextlib.contextmanager
-def _quiet_decoder():
+def quiet_decoder():
     """Silence what the C decoders print on stderr (mpg123's resync chatter on a damaged MP3) while decoding.
 
     The file's problem is reported as one FormatError instead. Only in the main thread, where the CLI runs.
@@ -131,7 +131,7 @@ def load_audio(
         raise ParameterError(f"sr must be a positive integer sampling rate in Hz or None, got {sr!r}")
     path = require_file(path, "audio file")  # also refuses a FIFO, which would block the decoder for ever
     try:
-        with _quiet_decoder():
+        with quiet_decoder():
             data, file_sr = sf.read(str(path), dtype="float32", always_2d=True)
     except (sf.LibsndfileError, RuntimeError, TypeError, ValueError) as exc:
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__

@@ -150,7 +150,7 @@ class LiveBeatTracker:
         prior: TempoPrior | None = None,
         method: str = "score",
     ) -> None:
-        if method not in METHODS:
+        if not isinstance(method, str) or method not in METHODS:
             raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
         if not (0 < min_bpm < max_bpm):
             raise ParameterError(f"need 0 < min_bpm < max_bpm, got {min_bpm!r}, {max_bpm!r}")

@@ -130,7 +130,7 @@ def synthesise_style(
     >>> music.beats.meter, music.beats.metadata["time_signature"], music.beats.times[:3].tolist()
     (2, '6/8', [0.5, 1.5, 2.5])
     """
-    if style not in STYLES:
+    if not isinstance(style, str) or style not in STYLES:
         raise ParameterError(f"style must be one of {', '.join(STYLES)}, got {style!r}")
     ts = parse_meter(meter)
     duration = positive_float(duration, "duration")

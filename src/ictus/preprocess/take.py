@@ -163,7 +163,7 @@ def preprocess_take(
     from ictus.io.readers import detect_format, read_recording, read_take, recording_from_take
     from ictus.preprocess.pipeline import too_few_bars
 
-    if outliers not in OUTLIER_MODES:
+    if not isinstance(outliers, str) or outliers not in OUTLIER_MODES:
         raise ParameterError(f"outliers must be one of {', '.join(OUTLIER_MODES)}, got {outliers!r}")
     bpm = parse_bpm(bpm)
     meter_n = parse_meter(meter)

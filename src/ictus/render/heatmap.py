@@ -197,7 +197,7 @@ def plot_heatmap(
 
 def check_feature(feature: str, gesture: object | None) -> str:
     """Validate a feature name (and that ``deviation`` has its gesture) before any work; returns it."""
-    if feature not in FEATURES:
+    if not isinstance(feature, str) or feature not in FEATURES:
         raise ParameterError(f"feature must be one of {', '.join(FEATURES)}, got {feature!r}")
     if feature == "deviation" and gesture is None:
         raise ParameterError(

@@ -86,13 +86,10 @@ def write_targets_json(path: str | os.PathLike, trajectory: Trajectory, *, rate:
 
 def read_targets_json(path: str | os.PathLike) -> Trajectory:
     """Read a file written by :func:`write_targets_json` back into a :class:`Trajectory`."""
+    from ictus.io.jsonfile import read_json
+
     path = Path(path)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FormatError(f"{path}: no such file") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"{path}: not valid JSON ({exc})") from None
+    doc = read_json(path)  # strict and bounded, like every JSON ictus reads
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
         raise FormatError(f"{path}: not an ictus targets file")
     if not isinstance(doc.get("version"), int) or doc["version"] > SCHEMA_VERSION:

@@ -115,7 +115,7 @@ def plan_within_limits(
         Out of reach, or (``on_limit="refuse"``) a joint too fast: the message names the first beat, the joint
         and its speed.
     """
-    if on_limit not in ON_LIMIT:
+    if not isinstance(on_limit, str) or on_limit not in ON_LIMIT:
         raise ParameterError(f"--on-limit must be scale or refuse, got {on_limit!r}")
     if not 0 < speed_margin <= 1:
         raise ParameterError(f"speed margin must be in (0, 1], got {speed_margin!r}")

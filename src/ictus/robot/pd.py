@@ -118,7 +118,7 @@ def simulate_pd(
     if dt <= 0 or np.abs(np.diff(t) - dt).max() > 1e-6 * max(dt, 1.0):
         raise DataError("t must be uniformly spaced and increasing for the PD simulation")
     kp, kv = positive_float(kappa_p, "kappa_p"), positive_float(kappa_v, "kappa_v")
-    if initial not in ("target", "rest"):
+    if not isinstance(initial, str) or initial not in ("target", "rest"):
         raise DataError(f"initial must be 'target' or 'rest', got {initial!r}")
     ad, g0, g1 = _foh_matrices(kp, kv, dt)
     # transfer functions from each state-input component w_j to position and velocity: s₊ = Ad s + w

@@ -55,7 +55,7 @@ class Placement:
     plane: str = "frontal"
 
     def __post_init__(self) -> None:
-        if self.plane not in PLANES:
+        if not isinstance(self.plane, str) or self.plane not in PLANES:
             raise ParameterError(f"--plane must be one of {', '.join(PLANES)}; got {self.plane!r}")
         if not (np.isfinite(self.scale) and 0 < self.scale <= 10):
             raise ParameterError(f"--scale must be in (0, 10], got {self.scale!r}")

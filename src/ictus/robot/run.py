@@ -98,7 +98,7 @@ def run_robot(
     spec = get_robot(robot)
     if not (np.isfinite(rate) and MIN_RATE <= rate <= MAX_RATE):
         raise ParameterError(f"--rate must be {MIN_RATE:g}..{MAX_RATE:g} Hz, got {rate!r}")
-    if controller not in CONTROLLERS:
+    if not isinstance(controller, str) or controller not in CONTROLLERS:
         raise ParameterError(f"--controller must be one of {', '.join(CONTROLLERS)}; got {controller!r}")
     kp = KAPPA_P if kappa_p is None else float(kappa_p)
     kv = KAPPA_V if kappa_v is None else float(kappa_v)

@@ -106,7 +106,7 @@ def simulate_robot(
     -------
     RobotRun
     """
-    if controller not in CONTROLLERS:
+    if not isinstance(controller, str) or controller not in CONTROLLERS:
         raise ParameterError(f"--controller must be one of {', '.join(CONTROLLERS)}; got {controller!r}")
     if not (np.isfinite(kappa_p) and kappa_p > 0 and np.isfinite(kappa_v) and kappa_v > 0):
         raise ParameterError(f"gains must be positive, got κp={kappa_p!r}, κv={kappa_v!r}")

@@ -39,15 +39,11 @@ def targets_path(perf: str | os.PathLike) -> Path:
 
 def load_targets(perf: str | os.PathLike) -> Trajectory:
     """The trajectory in ``perf`` (folder or file), checked: finite values, strictly increasing time."""
-    import json
-
+    from ictus.io.jsonfile import read_json
     from ictus.robot.export import read_targets_json
 
     path = targets_path(perf)
-    try:
-        raw = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError, OSError) as exc:
-        raise FormatError(f"{path}: not valid JSON ({exc})") from None
+    raw = read_json(path)  # strict and bounded: no NaN, no 5,000-digit integers, no deep nesting
     if isinstance(raw, dict):  # say *where* time goes backwards or a value is missing, before parsing it all
         t = np.asarray(raw.get("t", []), dtype=object)
         try:

@@ -271,7 +271,7 @@ def simulate(
             raise ParameterError(f"no simulator model has {meter} beats per bar; meters: 4, 3, 2")
         model = choices[0]
     mdl = get_model(model, meter=meter)
-    if lab_up not in ("z", "y"):
+    if not isinstance(lab_up, str) or lab_up not in ("z", "y"):
         raise ParameterError(f"lab_up must be 'z' or 'y', got {lab_up!r}")
     n_beats = mdl.meter
     subject = positive_int(subject, "subject", minimum=0)
