@@ -429,6 +429,15 @@ def test_warnings_are_one_line_and_decoder_chatter_is_silenced(tmp_path):
     )
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert proc.stderr.startswith("error:") and "possibly a pipe" not in proc.stderr
+    # `ictus live` opens its file through another path: the same one line, no mpg123 resync notes
+    from ictus.conduct.builtin import builtin_gesture
+
+    builtin_gesture("4/4").save(tmp_path / "g.json")
+    live = [sys.executable, "-m", "ictus.cli.main", "live", str(junk), "-g", str(tmp_path / "g.json"), "--replay",
+            "--no-osc", "--mute", "--seconds", "1"]  # fmt: skip
+    proc = subprocess.run(live, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "is not a readable audio file" in proc.stderr and "possibly a pipe" not in proc.stderr
     code = (
         "import warnings, sys\n"
         "import ictus.simulate\n"

@@ -74,7 +74,9 @@ def test_bad_input_is_one_line_and_nothing_written(files, tmp_path, capsys):
     not_audio = tmp_path / "notes.wav"
     not_audio.write_text("not audio at all\n")
     _one_error_line(
-        capsys, ["live", not_audio, "-g", files["gesture"], "--replay", "--no-osc"], "cannot decode audio"
+        capsys,
+        ["live", not_audio, "-g", files["gesture"], "--replay", "--no-osc"],
+        "is not a readable audio file",
     )
     _one_error_line(
         capsys, ["live", tmp_path, "-g", files["gesture"], "--replay", "--no-osc"], "not a regular file"

@@ -62,7 +62,7 @@ class FileSource:
     def __post_init__(self) -> None:
         import soundfile as sf
 
-        from ictus.music.audio import quiet_decoder
+        from ictus.music.audio import decode_error, quiet_decoder
 
         p = os.fspath(self.path)
         if not os.path.isfile(p):
@@ -71,7 +71,7 @@ class FileSource:
             with quiet_decoder():  # a damaged MP3's resync chatter is not printed: the error line says it
                 self._file = sf.SoundFile(p)
         except (RuntimeError, sf.LibsndfileError) as exc:
-            raise FormatError(f"{p}: cannot decode audio ({exc})") from None
+            raise decode_error(p, exc) from None
         self.sr = int(self._file.samplerate)
         if not 8000 <= self.sr <= 192000:
             raise FormatError(f"{p}: sampling rate {self.sr} Hz is outside 8000..192000 Hz")

@@ -57,6 +57,16 @@ def quiet_decoder():
         os.close(saved)
 
 
+def decode_error(path: str | os.PathLike, exc: BaseException) -> FormatError:
+    """The one-line error for a file the decoder cannot open as audio (libsndfile's message, made plain)."""
+    detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    if "possibly a pipe" in detail:  # libsndfile's words for any file it cannot open as audio
+        detail = "not a recognised audio format, or damaged"
+    return FormatError(
+        f"{path} is not a readable audio file ({detail}); use WAV, FLAC, OGG or MP3{wrong_kind(path, 'audio')}"
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class Audio:
     """A decoded audio signal.
@@ -134,12 +144,7 @@ def load_audio(
         with quiet_decoder():
             data, file_sr = sf.read(str(path), dtype="float32", always_2d=True)
     except (sf.LibsndfileError, RuntimeError, TypeError, ValueError) as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        if "possibly a pipe" in detail:  # libsndfile's words for any file it cannot open as audio
-            detail = "not a recognised audio format, or damaged"
-        raise FormatError(
-            f"{path} is not a readable audio file ({detail}); use WAV, FLAC, OGG or MP3{wrong_kind(path, 'audio')}"
-        ) from None
+        raise decode_error(path, exc) from None
     y = data.T  # (n_channels, n_samples)
     if y.shape[1] == 0:
         raise DataError(f"{path} holds no audio samples; use a file at least {min_duration:g} s long")
