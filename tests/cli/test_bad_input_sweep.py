@@ -451,3 +451,21 @@ def test_warnings_are_one_line_and_decoder_chatter_is_silenced(tmp_path):
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.stderr == "warning: a long gap in marker [b]Hand[/b]\n", proc.stderr
+
+
+def test_conduct_refuses_a_gesture_whose_meter_was_edited(capsys, tmp_path, clicks):
+    # the reproducer: a 4/4 gesture (10 key points) edited to meter 3 with its checksum recomputed
+    import json
+
+    from ictus.conduct.builtin import builtin_gesture
+    from ictus.learn.gesture import _checksum
+
+    doc = builtin_gesture("4/4").to_dict()
+    doc["gesture"]["meter"] = 3
+    doc["checksum"] = _checksum(doc["gesture"])
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(doc))
+    out = tmp_path / "performance"
+    _fails(capsys, ["conduct", clicks, "--gesture", edited, "--out", out, "--no-video"],
+           "meter 3 disagrees with its time signature 4/4: 4 beats per bar")  # fmt: skip
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["edited.json"]

@@ -1,10 +1,11 @@
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 from scipy.interpolate import splrep
 
-from ictus.errors import FormatError
+from ictus.errors import DataError, FormatError
 from ictus.learn.gesture import GeneralisedGesture
 
 
@@ -104,6 +105,46 @@ def _tampered(tmp_path, change):
 def test_content_is_validated_on_load_not_only_the_checksum(tmp_path, change, match):
     with pytest.raises(FormatError, match=match):
         GeneralisedGesture.load(_tampered(tmp_path, change))
+
+
+def test_a_meter_that_disagrees_with_the_file_is_refused_on_load(tmp_path):
+    # "meter 3 with 10 key points": a learned 4/4 gesture relabelled meter 3 put its goal points k·T/3 off its
+    # strokes; the file's own record of its beats (simulator model, time signature) must agree with the meter
+    from ictus.conduct.builtin import builtin_gesture
+    from ictus.learn.gesture import _checksum
+
+    four = builtin_gesture("4/4")
+    assert four.keypoint_times.size == 10
+    cases = [
+        ({"meter": 3}, r"meter 3 disagrees with its time signature 4/4: 4 beats per bar"),
+        ({"meter": 3, "metadata": {"model": 1, "model_name": "classical"}}, r"simulator model 1 \(4/4-1\)"),
+        ({"metadata": {"time_signature": "3/4"}}, r"meter 4 disagrees with its time signature 3/4"),
+        ({"metadata": {"time_signature": "5/4"}}, "is not a time signature"),
+        ({"metadata": {"goal_points": "nowhere"}}, "goal_points must be 'beats' or 'extrema'"),
+        (
+            {"metadata": {"goal_points": "extrema", "extremum_lead_s": 0.9}},
+            "extremum_lead_s must be a time from 0",
+        ),
+    ]
+    for change, match in cases:
+        doc = four.to_dict()
+        meta = change.pop("metadata", None)
+        if meta is not None:
+            doc["gesture"]["metadata"] = {"method": "x", **meta}
+        doc["gesture"].update(change)
+        doc["checksum"] = _checksum(doc["gesture"])
+        path = tmp_path / "edited.json"
+        path.write_text(json.dumps(doc))
+        with pytest.raises(DataError, match=f"^{path}: .*{match}"):
+            GeneralisedGesture.load(path)
+    # the model alone (no model_name of that simulator model) is no claim: a user's own metadata stays free
+    doc = four.to_dict()
+    doc["gesture"].update(meter=3, metadata={"model": 1})
+    doc["checksum"] = _checksum(doc["gesture"])
+    path.write_text(json.dumps(doc))
+    assert GeneralisedGesture.load(path).meter == 3
+    with pytest.raises(DataError, match="the gesture: meter 3 disagrees with its time signature 4/4"):
+        dataclasses.replace(four, meter=3)  # the constructor checks too, so ictus never writes such a file
 
 
 @pytest.mark.parametrize("text", ['{"a": NaN}', '{"a": Infinity}', '{"a": -Infinity}', '{"a": 1e400}'])

@@ -140,6 +140,7 @@ class GeneralisedGesture:
         object.__setattr__(self, "channels", channels)
         object.__setattr__(self, "period", period)
         object.__setattr__(self, "meter", positive_int(self.meter, "meter", maximum=MAX_METER))
+        _check_meter({"meter": self.meter, "period": period, "metadata": self.metadata}, "the gesture")
         object.__setattr__(self, "periodic", bool(self.periodic))
         object.__setattr__(self, "metadata", dict(self.metadata))
 
@@ -299,6 +300,7 @@ class GeneralisedGesture:
         if doc.get("checksum") != _checksum(payload):
             raise FormatError(f"{source}: checksum mismatch; the file was modified or corrupted")
         _check_payload(payload, source)
+        _check_meter(payload, source)
         try:
             payload = dict(payload)
             payload["channels"] = tuple(payload["channels"])
@@ -381,6 +383,56 @@ def _check_payload(payload: dict[str, Any], source: str) -> None:
     for key in ("knots", "coefs", "period"):
         if key not in payload:
             raise FormatError(f"{source}: gesture field {key!r} is missing")
+
+
+def _check_meter(payload: dict[str, Any], source: str) -> None:
+    """Refuse a gesture whose meter disagrees with what the rest of its file says about the bar's beats.
+
+    The goal points are not stored: they are the meter's beat instants ``k * period / meter``. So a file whose
+    meter was edited (a 4/4 gesture, its 10 key points and its strokes, relabelled meter 3) would put its goal
+    points off its strokes without a word. What the file itself records about its beats must agree: the
+    ``time_signature`` in its metadata (built-in gestures), the simulator model it was learned from
+    (``simulator_model``, or ``model`` with that model's ``model_name``), and the goal-point mode of an
+    ``extrema`` gesture (its ``extremum_lead_s`` shorter than a beat).
+    """
+    from ictus.meter import parse_meter
+    from ictus.simulate.models import ALL_MODELS, get_model
+
+    meter, meta = payload.get("meter", 4), payload.get("metadata") or {}
+    claims = []
+    if "time_signature" in meta:
+        label = meta["time_signature"]
+        try:
+            claims.append((parse_meter(label).beats, f"its time signature {label}"))
+        except ParameterError:
+            raise DataError(
+                f"{source}: metadata time_signature {label!r:.30} is not a time signature"
+            ) from None
+    for key in ("simulator_model", "model"):
+        number = meta.get(key)
+        if isinstance(number, int) and not isinstance(number, bool) and number in ALL_MODELS:
+            model = get_model(number)
+            if key == "simulator_model" or meta.get("model_name") == model.name:
+                claims.append(
+                    (model.meter, f"simulator model {number} ({model.key}), which it was learned from")
+                )
+    for beats, what in claims:
+        if beats != meter:
+            raise DataError(
+                f"{source}: meter {meter!r:.30} disagrees with {what}: {beats} beats per bar, so its goal points would "
+                "miss the strokes; the file was edited, learn the gesture again"
+            )
+    goal = meta.get("goal_points")
+    if goal is not None and goal not in ("beats", "extrema"):
+        raise DataError(f"{source}: metadata goal_points must be 'beats' or 'extrema', got {goal!r:.30}")
+    if goal == "extrema":
+        lead, period = meta.get("extremum_lead_s"), payload.get("period")
+        beat = period / meter if _is_number(period) and isinstance(meter, int) and meter > 0 else None
+        if not _is_number(lead) or lead < 0 or (beat is not None and lead >= beat):
+            raise DataError(
+                f"{source}: an extrema gesture's extremum_lead_s must be a time from 0 to one beat "
+                f"({beat if beat is not None else '?'} s), got {lead!r:.30}"
+            )
 
 
 def _checksum(payload: dict[str, Any]) -> str:
