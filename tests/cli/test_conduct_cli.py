@@ -187,6 +187,34 @@ def test_html_player(song, gesture_file: Path, tmp_path: Path) -> None:
     ]  # fmt: skip
 
 
+@pytest.mark.parametrize("mode", ["beats", "extrema"])
+def test_the_lead_note_is_shown_only_when_it_applies(
+    song, gesture_file: Path, tmp_path: Path, monkeypatch, mode
+):
+    # "the beat falls ~0.25 s after the stroke's lowest point" is the paper's goal points; with
+    # --goal-points extrema the beat falls on the lowest point, and the page and the video say that instead
+    from ictus.render import player, video
+
+    notes = []
+
+    def fake_video(path, trajectory, **kwargs):  # the MP4 itself is tested in tests/render/test_video.py
+        notes.append(kwargs["note"])
+        Path(path).write_bytes(b"")
+        return video.VideoInfo(Path(path), 1, 30.0, 1.0, 0.1, 480, 540)
+
+    monkeypatch.setattr(video, "render_video", fake_video)
+    wav, beat_file, _ = song
+    out = tmp_path / "web"
+    assert main(["conduct", str(wav), "--gesture", str(gesture_file), "--out", str(out), "--beats", str(beat_file),
+                 "--html", "--goal-points", mode]) == 0  # fmt: skip
+    page = (out / "index.html").read_text()
+    lead, extrema = mode == "beats", mode == "extrema"
+    assert notes == [video.LEAD_NOTE if lead else video.EXTREMA_NOTE]
+    assert (player.LEAD_NOTE_HTML in page) == lead and (player.EXTREMA_NOTE_HTML in page) == extrema
+    assert "0.25 s after each stroke" in notes[0] if lead else "0.25 s after each stroke" not in notes[0]
+    assert "{{" not in page
+
+
 def test_a_failing_run_leaves_the_earlier_folder(
     song, gesture_file: Path, tmp_path: Path, monkeypatch, capsys
 ):

@@ -87,3 +87,17 @@ def test_audio_file_without_audio_stream(tmp_path: Path) -> None:
     bogus.write_bytes(b"this is not audio at all")
     with pytest.raises(FormatError, match="no audio stream"):
         render_video(tmp_path / "x.mp4", circle_trajectory(duration=1.0), audio=bogus)
+
+
+def test_the_note_under_the_picture_is_the_one_given() -> None:
+    # LEAD_NOTE for the paper's goal points, EXTREMA_NOTE with --goal-points extrema, None for no line
+    from ictus.render.video import EXTREMA_NOTE, LEAD_NOTE
+
+    traj = circle_trajectory()
+    strips = {}
+    for name, note in (("lead", LEAD_NOTE), ("extrema", EXTREMA_NOTE), ("none", None)):
+        fr = FrameRenderer(traj, duration=3.0, fps=20, size=(480, 540), note=note)
+        strips[name] = fr.frame(0)[-14:]  # the bottom line of the picture
+    assert (strips["none"] > 250).all()  # nothing written there
+    assert (strips["lead"] < 200).any() and (strips["extrema"] < 200).any()
+    assert not np.array_equal(strips["lead"], strips["extrema"])

@@ -49,12 +49,14 @@ def write_outputs(
     info = None
     if video:
         from ictus.music.audio import load_audio
-        from ictus.render.video import render_video
+        from ictus.render.video import EXTREMA_NOTE, LEAD_NOTE, render_video
 
         sound = load_audio(song, mono=False)  # the analysis' own decoder (in sync with the beats), in stereo
+        extrema = perf.gesture.metadata.get("goal_points") == "extrema"
         info = render_video(
             folder / VIDEO_MP4, traj, audio=sound, outline=perf.outline()[:, :2],
             goal_points=perf.goal_points()[:, :2], fps=fps, title=title, progress=progress,
+            note=EXTREMA_NOTE if extrema else LEAD_NOTE,
         )  # fmt: skip
     if html:
         from ictus.render.player import write_player

@@ -172,6 +172,8 @@ def performance_json(
     meta.update(metadata or {})
     if gesture is not None:
         meta.setdefault("method", gesture.method)
+        # where the beats fall on the strokes: after the extremum (the paper, the default) or on it
+        meta.setdefault("goal_points", gesture.metadata.get("goal_points", "beats"))
     doc = {
         "schema": SCHEMA,
         "version": SCHEMA_VERSION,
@@ -356,7 +358,10 @@ def write_player(
     if out.exists() and not out.is_dir():
         raise ParameterError(f"output {out} exists and is not a folder; choose another --out")
 
-    page = _index_html(title=title, audio_name=audio_name, data_files=[f"trajectory-{s}.js" for s in slugs])
+    page = _index_html(
+        title=title, audio_name=audio_name, data_files=[f"trajectory-{s}.js" for s in slugs],
+        note=goal_point_note([doc.get("metadata", {}).get("goal_points", "beats") for doc in docs]),
+    )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     web = resources.files("ictus.render") / "web"
     for name in ASSETS:
@@ -429,12 +434,41 @@ def _is_gesture(obj: Any) -> bool:
     return isinstance(obj, GeneralisedGesture)
 
 
-def _index_html(*, title: str, audio_name: str, data_files: list[str]) -> str:
+#: The page's note on where the beat falls, for goal points at the beats (the paper) and at the extrema.
+LEAD_NOTE_HTML = (
+    "The beat falls about 0.25 s after each stroke's lowest point, as people conduct (paper §4) — not a delay of "
+    "the player. <code>ictus conduct --goal-points extrema</code> puts the beat at the lowest point instead."
+)
+EXTREMA_NOTE_HTML = (
+    "The beat falls on each stroke's lowest point (<code>--goal-points extrema</code>, a departure from the "
+    "paper, where people beat about 0.25 s after it)."
+)
+
+
+def goal_point_note(modes: list[str]) -> str:
+    """The page's note for performances whose goal points are at the ``"beats"`` (paper) or the ``"extrema"``.
+
+    Examples
+    --------
+    >>> goal_point_note(["extrema"]) == EXTREMA_NOTE_HTML, goal_point_note(["beats"]) == LEAD_NOTE_HTML
+    (True, True)
+    """
+    kinds = {"extrema" if m == "extrema" else "beats" for m in modes}
+    if kinds == {"extrema"}:
+        return EXTREMA_NOTE_HTML
+    if kinds == {"beats"}:
+        return LEAD_NOTE_HTML
+    extrema = ", ".join(html.escape(str(i + 1)) for i, m in enumerate(modes) if m == "extrema")
+    return f"{LEAD_NOTE_HTML} Model(s) {extrema} of this page were conducted that way."
+
+
+def _index_html(*, title: str, audio_name: str, data_files: list[str], note: str = LEAD_NOTE_HTML) -> str:
     template = (resources.files("ictus.render") / "web" / "index.html").read_text(encoding="utf-8")
     scripts = "\n".join(f'  <script src="{html.escape(name)}"></script>' for name in data_files)
     return (
         template.replace("{{TITLE}}", html.escape(str(title)))
         .replace("{{AUDIO}}", html.escape(audio_name))
+        .replace("{{GOAL_POINT_NOTE}}", note)
         .replace("  <!-- {{DATA_SCRIPTS}} -->", scripts)
     )
 

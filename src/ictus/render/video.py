@@ -32,7 +32,9 @@ Progress = Callable[[str, int, int], None] | None
 _TRAIL_RGB = np.array([31, 119, 180], dtype=np.float32)
 _HAND_RGB = np.array([200, 30, 30], dtype=np.float32)
 #: Printed under the picture: the beat lands about 0.25 s after each stroke's extremum, as in people (paper §4).
-_LEAD_NOTE = "The beat falls ~0.25 s after each stroke's lowest point, as people conduct (not a delay)."
+LEAD_NOTE = "The beat falls ~0.25 s after each stroke's lowest point, as people conduct (not a delay)."
+#: Printed instead when the goal points were moved to the extrema (``ictus conduct --goal-points extrema``).
+EXTREMA_NOTE = "The beat falls on each stroke's lowest point (--goal-points extrema, not the paper's timing)."
 _FLASH_RGB = np.array([255, 127, 14], dtype=np.float32)
 _BAR_RGB = np.array([44, 160, 44], dtype=np.float32)
 _TEXT_RGB = np.array([40, 40, 40], dtype=np.float32)
@@ -144,6 +146,7 @@ def _background(
     beat_in_bar: np.ndarray,
     duration: float,
     title: str,
+    note: str | None = LEAD_NOTE,
 ) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray], tuple[int, int, int, int]]:
     """RGB background, data→pixel (row, col) transform, and the progress bar's pixel box (r0, r1, c0, c1)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -187,7 +190,8 @@ def _background(
     ]
     fig.legend(handles=handles, loc="center", bbox_to_anchor=(0.5, 0.195), ncol=3, fontsize=6.5,
                frameon=False, handlelength=1.2, columnspacing=1.0)  # fmt: skip
-    fig.text(0.5, 0.005, _LEAD_NOTE, ha="center", va="bottom", fontsize=6.5, color="0.35")
+    if note:
+        fig.text(0.5, 0.005, note, ha="center", va="bottom", fontsize=6.5, color="0.35")
     canvas.draw()
     rgb = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     h_px = rgb.shape[0]
@@ -230,6 +234,7 @@ class FrameRenderer:
         trail: float = 0.6,
         flash: float = 0.25,
         title: str = "ictus — beating time",
+        note: str | None = LEAD_NOTE,
     ) -> None:
         self.fps = positive_float(fps, "fps")
         self.trail = positive_float(trail, "trail")
@@ -254,6 +259,7 @@ class FrameRenderer:
             self.beats.beat_in_bar,
             self.duration,
             title,
+            note,
         )
         if bg.shape[:2] != (height, width):  # Agg rounds the figure size; crop or pad to the even size
             canvas = np.full((height, width, 3), 255, np.uint8)
@@ -327,6 +333,7 @@ def render_video(
     trail: float = 0.6,
     flash: float = 0.25,
     title: str = "ictus — beating time",
+    note: str | None = LEAD_NOTE,
     crf: int = 23,
     preset: str = "veryfast",
     progress: Progress = None,
@@ -352,6 +359,9 @@ def render_video(
         Width and height in pixels (rounded down to even numbers for yuv420p).
     trail, flash : float
         Length of the fading trail and of a beat's flash, in seconds.
+    note : str or None
+        One line under the picture: :data:`LEAD_NOTE` (the beat ~0.25 s after the stroke's lowest point, the
+        paper's goal points) by default, :data:`EXTREMA_NOTE` for goal points at the extrema, ``None`` for none.
     crf, preset :
         libx264 quality (lower = better) and speed preset.
     progress : callable(description, completed, total), optional
@@ -379,7 +389,7 @@ def render_video(
         t0 = time.perf_counter()
         frames = FrameRenderer(
             trajectory, duration=duration, fps=fps, size=size, outline=outline, goal_points=goal_points,
-            trail=trail, flash=flash, title=title,
+            trail=trail, flash=flash, title=title, note=note,
         )  # fmt: skip
         info = encode_frames(
             path, frames.frame, n_frames=frames.n_frames, size=(frames.width, frames.height), fps=fps,
