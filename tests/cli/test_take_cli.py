@@ -71,6 +71,18 @@ def test_c3d_declaring_the_wrong_sign_reads_right_way_up(capsys, mat, tmp_path):
     np.testing.assert_allclose(a.data, b.data, atol=1e-9)  # the same gesture, not turned by 180°
 
 
+def test_a_short_recording_gets_the_same_refusal_as_a_short_take(capsys, tmp_path):
+    # preprocess_take refuses "too few bars" from the take's length (--bpm) and from the recording's beats
+    # through one local function: the same message both ways
+    rec, out = tmp_path / "short.npz", tmp_path / "g.npz"
+    assert main(["simulate", "--bars", "3", "--out", str(rec)]) == 0
+    code, cap = _run(capsys, "preprocess", rec, "--out", out)
+    assert code == 2 and not out.exists()
+    line = cap.err.strip()
+    assert "only 1 of 3 bars are usable, need at least 3 (3 whole bars of 4 beats in the take)" in line
+    assert "--keep-first and --keep-last would keep the warm-up/cool-down bar(s) and reach 3" in line
+
+
 def test_short_take_suggests_keeping_the_end_bars(capsys, mat, tmp_path):
     out = tmp_path / "g.npz"
     code, cap = _run(

@@ -163,6 +163,19 @@ def preprocess_take(
     from ictus.io.readers import detect_format, read_recording, read_take, recording_from_take
     from ictus.preprocess.pipeline import too_few_bars
 
+    def refuse_too_few_bars(n_bars: int, reasons: str) -> None:
+        """One DataError for a take of ``n_bars`` whole bars that leaves fewer than 3 after the drops."""
+        raise DataError(
+            f"{path}: "
+            + too_few_bars(
+                max(n_bars - drop_first - drop_last, 0),
+                n_bars,
+                dropped_first=min(drop_first, n_bars),
+                dropped_last=min(drop_last, max(n_bars - drop_first, 0)),
+                reasons=reasons,
+            )
+        )
+
     if not isinstance(outliers, str) or outliers not in OUTLIER_MODES:
         raise ParameterError(f"outliers must be one of {', '.join(OUTLIER_MODES)}, got {outliers!r}")
     bpm = parse_bpm(bpm)
@@ -247,15 +260,8 @@ def preprocess_take(
             last = (source.n_frames - 1) / source.sample_rate
             whole = int(np.floor((last - start) / bar_s + 1e-9)) if np.isfinite(bar_s) and last > start else 0
             if 0 <= whole - drop_first - drop_last < 3 and np.isfinite(bar_s):
-                raise DataError(
-                    f"{path}: "
-                    + too_few_bars(
-                        max(whole - drop_first - drop_last, 0),
-                        whole,
-                        dropped_first=min(drop_first, whole),
-                        dropped_last=min(drop_last, max(whole - drop_first, 0)),
-                        reasons=f"{whole} whole bars of {meter_n or 4} beats at {float(bpm):g} BPM in {last:.2f} s",
-                    )
+                refuse_too_few_bars(
+                    whole, f"{whole} whole bars of {meter_n or 4} beats at {float(bpm):g} BPM in {last:.2f} s"
                 )
         rec = recording_from_take(
             source,
@@ -277,16 +283,7 @@ def preprocess_take(
         )
     n_bars = rec.n_bars
     if n_bars - drop_first - drop_last < 3:
-        raise DataError(
-            f"{path}: "
-            + too_few_bars(
-                max(n_bars - drop_first - drop_last, 0),
-                n_bars,
-                dropped_first=min(drop_first, n_bars),
-                dropped_last=min(drop_last, max(n_bars - drop_first, 0)),
-                reasons=f"{n_bars} whole bars of {rec.meter} beats in the take",
-            )
-        )
+        refuse_too_few_bars(n_bars, f"{n_bars} whole bars of {rec.meter} beats in the take")
     from ictus.preprocess.pipeline import preprocess
 
     gestures = preprocess(
