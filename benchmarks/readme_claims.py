@@ -1,0 +1,208 @@
+"""README's speed claims, rendered from the recorded results in ``benchmarks/results/``.
+
+Every sentence or table row of the README that states how fast something is (or how much memory it takes) is
+produced here from the JSON its benchmark wrote; ``tests/test_readme_numbers.py`` checks that each rendered text
+is in the README, word for word (whitespace aside). After re-running a benchmark, print what the README must say:
+
+    python -m benchmarks.readme_claims          # every claim, and whether the README holds it (exit 1 if not)
+
+Numbers the README quotes from elsewhere (ANCHORS' figures, the measurements of earlier issues) are named as such
+in the text and are not claims about this code.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+
+
+def _load(name: str) -> dict:
+    return json.loads((RESULTS / name).read_text(encoding="utf-8"))
+
+
+def _ms(seconds: float) -> str:
+    """Milliseconds with two significant figures below 10 ms (7.7), whole milliseconds above (48)."""
+    value = seconds * 1000
+    return f"{value:.1f}" if value < 10 else f"{value:.0f}"
+
+
+# -- learning (benchmarks/results/learn.json, python -m benchmarks.bench_learn) --------------------------------
+def baum_welch() -> list[str]:
+    d = _load("learn.json")["baum_welch"]
+    ratio = d["hmmlearn_10_iter_s"] / d["numpy_10_iter_s"]
+    return [
+        f"is {ratio:.1f}× faster here (10 Baum–Welch iterations, 10 states: {d['numpy_10_iter_s']:.3f} s against "
+        f"hmmlearn's {d['hmmlearn_10_iter_s']:.3f} s"
+    ]
+
+
+def dtw_pair() -> list[str]:
+    d = _load("learn.json")["dtw_one_pair"]
+    return [
+        f"traces the path itself on the Euclidean cost ({d['ictus_dtw_path_euclidean_ms']:.2f} ms per 200×4 pair)"
+    ]
+
+
+def learn_stages() -> list[str]:
+    d = _load("learn.json")
+    fit, machine = d["fit_38_cycles"], d["machine"]
+    loads = sorted([machine["load_average_1min"], machine["load_average_1min_end"]])
+    load = f"{loads[0]:.0f}–{loads[1]:.0f}"
+    stages = " | ".join(_ms(fit[s]["cpu_median_s"]) for s in ("dpgmm", "hmm", "viterbi", "dtw", "spline"))
+    row = (
+        f"| median CPU time, ms (`python -m benchmarks.bench_learn`, load average {load}) | {stages} | "
+        f"**{_ms(fit['total']['cpu_median_s'])}** |"
+    )
+    totals = [fit["total"], *(v["total"] for v in d["scaling"].values())]
+    ratios = [t["median_s"] / t["cpu_median_s"] for t in totals]
+    fresh, archive = d["fresh_process"], d["archive_10000"]
+    return [
+        row,
+        f"jobs kept the load average between {loads[0]:.0f} and {loads[1]:.0f}: wall-clock times were "
+        f"{min(ratios):.0f}–{max(ratios):.0f}× the CPU times (38 cycles: {fit['total']['median_s']:.2f} s wall "
+        f"median for {fit['total']['cpu_median_s']:.3f} s CPU)",
+        f"The first fit in a fresh process (imports + fit) took {fresh['import_s']:.1f} s + "
+        f"{fresh['first_fit_s']:.1f} s wall under that load.",
+        f"{archive['n_cycles']:,} cycles ({archive['data_mb']:.0f} MB of data) in a fresh process took "
+        f"{archive['fit_cpu_s']:.1f} s CPU ({archive['fit_s']:.0f} s wall under the load) and peaked at "
+        f"{archive['peak_rss_mb']:.0f} MB resident ({archive['rss_before_fit_mb']:.0f} MB before the fit",
+    ]
+
+
+# -- the comparison (benchmarks/results/benchmark_simulated.json, ictus benchmark) -----------------------------
+def fit_times() -> list[str]:
+    """GMR, DBA and the fast baselines against the key-point learners, from the table's mean fit times."""
+    doc = _load("benchmark_simulated.json")
+    per: dict[str, list[float]] = {}
+    for r in doc["results"]:
+        if r["metric"] == "fit_seconds":
+            per.setdefault(r["method"], []).append(r["mean"])
+    fit = {m: float(np.mean(v)) for m, v in per.items()}
+    keypoint = [fit[m] for m in ("keypoint", "paper", "hsmm", "keypoint_retimed")]
+    default = fit[doc["config"]["default_method"]]
+    fast = [default / fit[m] for m in ("uniform_spline", "mean", "promp")]
+    return [
+        f"the key-point learners take {min(keypoint) / fit['gmr']:.1f}–{max(keypoint) / fit['gmr']:.1f}× as long "
+        f"as GMR and {min(keypoint) / fit['dba']:.1f}–{max(keypoint) / fit['dba']:.1f}× as long as DBA, and the "
+        f"uniform spline, the mean and the ProMP are {min(fast):.0f}–{max(fast):.0f}× faster than the default"
+    ]
+
+
+# -- beats, conducting, video (bench_beats.json, bench_conduct.json, bench_video.json) -------------------------
+def beats_speed() -> list[str]:
+    d = _load("bench_beats.json")
+    s = d["speed"]
+    return [
+        f"Speed on a {s['audio_s']:.0f} s real piece: {s['real_time_factor_best']:.0f}× real time warm (best of "
+        f"{s['repeats']}), a cold `ictus beats` {s['cold_cli_wall_s']:.2f} s wall; {d['machine']}, load average "
+        f"{d['load'][0]:.1f} while measured."
+    ]
+
+
+def conduct_speed() -> list[str]:
+    c, v = _load("bench_conduct.json"), _load("bench_video.json")
+    return [
+        f"| beat tracking + loudness + adaptation of a {c['piece_s'] / 60:.0f}-minute piece | "
+        f"{c['tracking_plus_adaptation_s']:.2f} s ({c['x_real_time']:.0f}× real time), peak traced memory "
+        f"{c['peak_traced_mib']:.0f} MiB |",
+        f"| MP4 of a {v['piece_s'] / 60:.0f}-minute piece at {v['fps']:.0f} fps ({v['size_px'][0]}×{v['size_px'][1]}, "
+        f"H.264 + AAC) | {v['wall_s']:.1f} s ({v['frames_per_s']:.0f} frames/s; target < {v['goal_s']:.0f} s) |",
+    ]
+
+
+# -- live (bench_live.json) ----------------------------------------------------------------------------------
+def live_speed() -> list[str]:
+    d = _load("bench_live.json")
+    c, r = d["cost"], d["realtime"]
+    return [
+        f"| a {c['piece_s'] / 60:.0f}-minute piece at {c['sample_rate'] / 1000:.1f} kHz, replayed | "
+        f"{c['x_real_time']:.0f}× real time by the wall clock, {c['x_real_time_cpu']:.0f}× by its own CPU time; per "
+        f"block median {c['block_ms_median']:.2f} ms, p99 {c['block_ms_p99']:.1f} ms wall "
+        f"({c['cpu_block_ms_p99']:.2f} ms CPU); traced peak {c['peak_traced_mib_2min']:.1f} MiB |",
+        f"| {r['seconds']:.0f} s at real-time pace, OSC to a local listener | latency p99 "
+        f"{r['latency_ms_p99']:.2f} ms; {r['hand_rate_hz_received']:.1f} Hz of `/ictus/hand` received |",
+    ]
+
+
+# -- batch (batch.json) --------------------------------------------------------------------------------------
+def batch_speed() -> list[str]:
+    d = _load("batch.json")
+    one, serial = d["workers_1"], d["in_process"]
+    loads = [d[k]["load_1min_before"] for k in ("in_process", "workers_1", "workers_2")]
+    # the worker processes' own CPU per job beyond the job itself, plus what the client and scheduler spend
+    with_workers = one["per_job_cpu_s"] - serial["per_job_cpu_s"] + d["dask_overhead_cpu_per_job_s"]
+    ten, hundred = d["estimates"]
+    return [
+        f"{d['takes']} simulated takes learned, on the 2-core development machine while other jobs ran, load "
+        f"{min(loads):.0f}–{max(loads):.0f}): Dask costs {d['dask_overhead_cpu_per_job_s'] * 1000:.0f} ms of CPU "
+        f"per job on the client/scheduler side, up to {with_workers * 1000:.0f} ms counting the worker processes' "
+        f"own threads ({d['job_cpu_s'] * 1000:.0f}-ms jobs) and the scheduler {d['scheduler_task_s_used'] * 1000:.1f}"
+        f" ms per task; 2 workers against 1 gave {d['speedup_2_vs_1']:.2f}× on that saturated machine",
+        f"Estimated throughput: {ten['jobs_per_s']:.0f} jobs/s on {ten['machines']} {ten['cores_per_machine']}-core "
+        f"machines, {hundred['jobs_per_s']:.0f} jobs/s ({hundred['bound']}-bound) on {hundred['machines']}.",
+    ]
+
+
+# -- robot (bench_robot.json) --------------------------------------------------------------------------------
+def robot_speed() -> list[str]:
+    d = _load("bench_robot.json")
+    names = {
+        "panda": "Panda",
+        "iiwa14": "iiwa 14",
+        "xarm6": "xArm 6",
+        "panda_cartesian": "Panda, Cartesian Eq. 1",
+    }
+    rows = []
+    for key, name in names.items():
+        r = d["demo"][key]
+        rows.append(
+            f"| {name} | {r['amplitude_scale']:.2f}× | {r['tracking_rmse_mm']:.2f} / {r['tracking_max_mm']:.2f} | "
+            f"{r['goal_error_ms_median']:.1f} / {r['goal_error_ms_p95']:.1f} | {r['joint_speed_peak_ratio']:.0%} | "
+            f"{r['limit_violations']} | {r['realtime_factor']:.1f} / {r['realtime_factor_cpu']:.0f} |"
+        )
+    load = np.mean([d["demo"][k]["load_average"] for k in names])
+    return [f"realtime factor by wall clock at load average ≈ {load:.0f} on the 2 cores", *rows]
+
+
+CLAIMS: dict[str, Callable[[], list[str]]] = {
+    "learn.json: Baum–Welch": baum_welch,
+    "learn.json: DTW per pair": dtw_pair,
+    "learn.json: stages, wall vs CPU, fresh process, archive": learn_stages,
+    "benchmark_simulated.json: fit times of GMR, DBA and the rest": fit_times,
+    "bench_beats.json: beat tracking speed": beats_speed,
+    "bench_conduct.json, bench_video.json: conducting and video": conduct_speed,
+    "bench_live.json: live cost and latency": live_speed,
+    "batch.json: Dask overhead and throughput": batch_speed,
+    "bench_robot.json: robot realtime factors": robot_speed,
+}
+
+
+def missing(readme: str) -> dict[str, list[str]]:
+    """The rendered claims that ``readme`` does not hold (whitespace-normalised), by claim."""
+    text = " ".join(readme.split())
+    out = {}
+    for name, render in CLAIMS.items():
+        absent = [c for c in render() if " ".join(c.split()) not in text]
+        if absent:
+            out[name] = absent
+    return out
+
+
+def main() -> int:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    gaps = missing(readme)
+    for name, render in CLAIMS.items():
+        for claim in render():
+            print(f"{'MISSING' if claim in gaps.get(name, []) else 'ok':8} {name}: {claim}")
+    return 1 if gaps else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
