@@ -125,6 +125,12 @@ def test_a_meter_that_disagrees_with_the_file_is_refused_on_load(tmp_path):
             {"metadata": {"goal_points": "extrema", "extremum_lead_s": 0.9}},
             "extremum_lead_s must be a time from 0",
         ),
+        # the issue's `keypoint_times: []` on a learned gesture (11 states: 10 key points)
+        (
+            {"keypoint_times": [], "metadata": {"n_states": 11}},
+            "0 key points, but the gesture was learned with 11",
+        ),
+        ({"metadata": {"n_states": 4}}, "10 key points, but the gesture was learned with 4 HMM states"),
     ]
     for change, match in cases:
         doc = four.to_dict()

@@ -386,14 +386,16 @@ def _check_payload(payload: dict[str, Any], source: str) -> None:
 
 
 def _check_meter(payload: dict[str, Any], source: str) -> None:
-    """Refuse a gesture whose meter disagrees with what the rest of its file says about the bar's beats.
+    """Refuse a gesture whose meter (or key points) disagree with what the rest of its file says.
 
     The goal points are not stored: they are the meter's beat instants ``k * period / meter``. So a file whose
     meter was edited (a 4/4 gesture, its 10 key points and its strokes, relabelled meter 3) would put its goal
     points off its strokes without a word. What the file itself records about its beats must agree: the
     ``time_signature`` in its metadata (built-in gestures), the simulator model it was learned from
     (``simulator_model``, or ``model`` with that model's ``model_name``), and the goal-point mode of an
-    ``extrema`` gesture (its ``extremum_lead_s`` shorter than a beat).
+    ``extrema`` gesture (its ``extremum_lead_s`` shorter than a beat). Likewise the key points of a gesture
+    learned by the key-point method (``n_states`` in its metadata) are 1 to ``n_states - 1`` state transitions,
+    never none.
     """
     from ictus.meter import parse_meter
     from ictus.simulate.models import ALL_MODELS, get_model
@@ -422,6 +424,18 @@ def _check_meter(payload: dict[str, Any], source: str) -> None:
                 f"{source}: meter {meter!r:.30} disagrees with {what}: {beats} beats per bar, so its goal points would "
                 "miss the strokes; the file was edited, learn the gesture again"
             )
+    # a key-point gesture's key points are its HMM's state transitions: at least one, at most n_states - 1
+    n_states, kp = meta.get("n_states"), payload.get("keypoint_times")
+    method = payload.get("method", "keypoint")
+    if (
+        isinstance(method, str) and method.startswith("keypoint") and isinstance(n_states, int)
+        and not isinstance(n_states, bool) and n_states >= 2 and kp is not None
+        and not 1 <= len(kp) <= n_states - 1
+    ):  # fmt: skip
+        raise DataError(
+            f"{source}: {len(kp)} key points, but the gesture was learned with {n_states} HMM states, whose "
+            f"transitions are 1 to {n_states - 1} key points; the file was edited, learn the gesture again"
+        )
     goal = meta.get("goal_points")
     if goal is not None and goal not in ("beats", "extrema"):
         raise DataError(f"{source}: metadata goal_points must be 'beats' or 'extrema', got {goal!r:.30}")
