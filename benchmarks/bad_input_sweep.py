@@ -541,6 +541,37 @@ def _api_cases(pool: dict[str, list[Path]], n: int, seed: int) -> list[tuple[str
     return [makers[i % len(makers)]() for i in range(n)]
 
 
+def run_with_rerun(
+    cases: list[Callable[[Path], dict[str, Any] | None]],
+    labels: list[str],
+    work: Path,
+    *,
+    timeout: float,
+    rerun_timeout: float,
+    parallel: int,
+    on_tick: Callable[[], None] | None = None,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Run the cases; one killed at ``timeout`` runs again alone with ``rerun_timeout`` before it is called a hang.
+
+    Returns the records (a hang's finding says how much CPU it used in the first limit: ~0 for a blocked read,
+    about the wall time for a busy loop) and the *long runs*: cases that finished on the re-run, with their times.
+    """
+    records = run_forked(cases, work, limit=timeout, parallel=parallel, on_tick=on_tick)
+    slow = [i for i, r in enumerate(records) if r["status"] == "killed"]
+    long_runs = []
+    if slow:
+        again = run_forked([cases[i] for i in slow], work, limit=rerun_timeout, parallel=1, on_tick=on_tick)
+        for i, rec in zip(slow, again, strict=True):
+            first = records[i]
+            records[i] = rec
+            if rec["status"] == "killed":
+                rec["finding"] = {"kind": "hang", "case": labels[i], "limit": rerun_timeout,
+                                  "cpu_in_first_limit": first["cpu"]}  # fmt: skip
+            else:
+                long_runs.append({"case": labels[i], "wall": rec["wall"], "cpu": rec["cpu"]})
+    return records, long_runs
+
+
 class _Load:
     """Samples of the 1-minute load average while the sweep runs (the machine is shared)."""
 
@@ -586,19 +617,9 @@ def sweep(
         (lambda case, argv=argv: judge_cli_case(argv, case)) for argv in cli
     ] + [(lambda case, label=label, call=call: judge_api_case(label, call)) for label, call in api]
     labels = [" ".join(argv) for argv in cli] + [label for label, _ in api]
-    records = run_forked(cases, work, limit=timeout, parallel=jobs, on_tick=load.tick)
-    slow = [i for i, r in enumerate(records) if r["status"] == "killed"]
-    long_runs = []
-    if slow:
-        again = run_forked([cases[i] for i in slow], work, limit=rerun_timeout, parallel=1, on_tick=load.tick)
-        for i, rec in zip(slow, again, strict=True):
-            first = records[i]
-            records[i] = rec
-            if rec["status"] == "killed":
-                rec["finding"] = {"kind": "hang", "case": labels[i], "limit": rerun_timeout,
-                                  "cpu_in_first_limit": first["cpu"]}  # fmt: skip
-            else:
-                long_runs.append({"case": labels[i], "wall": rec["wall"], "cpu": rec["cpu"]})
+    records, long_runs = run_with_rerun(
+        cases, labels, work, timeout=timeout, rerun_timeout=rerun_timeout, parallel=jobs, on_tick=load.tick
+    )
     slowest = sorted(range(len(records)), key=lambda i: -records[i]["wall"])[:10]
     findings = [r["finding"] for r in records if r.get("finding")]
     changed = sorted(k for k, v in _hashes(inputs).items() if before.get(k) != v)
