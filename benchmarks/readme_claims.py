@@ -97,13 +97,10 @@ def fit_times() -> list[str]:
 
 # -- beats, conducting, video (bench_beats.json, bench_conduct.json, bench_video.json) -------------------------
 def beats_speed() -> list[str]:
-    d = _load("bench_beats.json")
-    s = d["speed"]
-    return [
-        f"Speed on a {s['audio_s']:.0f} s real piece: {s['real_time_factor_best']:.0f}× real time warm (best of "
-        f"{s['repeats']}), a cold `ictus beats` {s['cold_cli_wall_s']:.2f} s wall; {d['machine']}, load average "
-        f"{d['load'][0]:.1f} while measured."
-    ]
+    """The beat table and its speed line, as ``python -m benchmarks.bench_beats --readme`` renders them."""
+    from benchmarks import bench_beats
+
+    return [bench_beats.readme_table(_load("bench_beats.json"))]
 
 
 def conduct_speed() -> list[str]:
@@ -176,7 +173,7 @@ CLAIMS: dict[str, Callable[[], list[str]]] = {
     "learn.json: DTW per pair": dtw_pair,
     "learn.json: stages, wall vs CPU, fresh process, archive": learn_stages,
     "benchmark_simulated.json: fit times of GMR, DBA and the rest": fit_times,
-    "bench_beats.json: beat tracking speed": beats_speed,
+    "bench_beats.json: beat table and tracking speed": beats_speed,
     "bench_conduct.json, bench_video.json: conducting and video": conduct_speed,
     "bench_live.json: live cost and latency": live_speed,
     "batch.json: Dask overhead and throughput": batch_speed,
