@@ -1,4 +1,4 @@
-"""README's speed claims, rendered from the recorded results in ``benchmarks/results/``.
+"""README's speed claims (and the bad-input sweep's counts), rendered from the results in ``benchmarks/results/``.
 
 Every sentence or table row of the README that states how fast something is (or how much memory it takes) is
 produced here from the JSON its benchmark wrote; ``tests/test_readme_numbers.py`` checks that each rendered text
@@ -168,6 +168,21 @@ def robot_speed() -> list[str]:
     return [f"realtime factor by wall clock at load average ≈ {load:.0f} on the 2 cores", *rows]
 
 
+# -- the bad-input sweep (bad_input_sweep.json) ---------------------------------------------------------------
+def sweep_counts() -> list[str]:
+    d = _load("bad_input_sweep.json")
+    load = d["load_average_1min"]
+    return [
+        f"A bad-input sweep (`python -m benchmarks.bad_input_sweep`: {d['cli_cases']:,} generated command lines "
+        f"over every command and {d['api_cases']:,} Python API calls, each case in its own process) found "
+        f"{d['tracebacks']} tracebacks, {d['partial_outputs']} partial outputs, {d['hangs']} hangs, "
+        f"{d['escapes']} escapes from the error family, {d['crashes']} crashes and {len(d['inputs_changed'])} "
+        f"changed inputs ({len(d['long_runs'])} valid runs past its {d['timeout_s']:.0f} s limit, each finished "
+        f"on a re-run; {d['seconds'] / 60:.0f} min wall, {d['case_seconds']['cpu_total'] / 60:.0f} min CPU, "
+        f"load average {load['min']:.0f}–{load['max']:.0f} on the 2 cores)."
+    ]
+
+
 CLAIMS: dict[str, Callable[[], list[str]]] = {
     "learn.json: Baum–Welch": baum_welch,
     "learn.json: DTW per pair": dtw_pair,
@@ -178,6 +193,7 @@ CLAIMS: dict[str, Callable[[], list[str]]] = {
     "bench_live.json: live cost and latency": live_speed,
     "batch.json: Dask overhead and throughput": batch_speed,
     "bench_robot.json: robot realtime factors": robot_speed,
+    "bad_input_sweep.json: the sweep's counts": sweep_counts,
 }
 
 
