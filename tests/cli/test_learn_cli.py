@@ -79,10 +79,11 @@ def test_learn_from_gestures_with_forced_states(files):
 )
 def test_learn_errors(files, capsys, args, message):
     root, _, ges = files
+    before = {p.name: p.stat().st_mtime_ns for p in root.iterdir()}
     code = main(["learn", str(ges), *[a.format(root=root) for a in args]])
     assert code == 2
     assert message in capsys.readouterr().err
-    assert not (root / "g.json").exists()
+    assert {p.name: p.stat().st_mtime_ns for p in root.iterdir()} == before  # nothing written or replaced
 
 
 def test_learn_refuses_to_overwrite_its_input(files, capsys):

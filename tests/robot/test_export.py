@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ictus.errors import FormatError
+from ictus.errors import DataError, FormatError
 from ictus.music.types import Beats, Trajectory
 from ictus.robot.export import read_targets_json, resample, write_targets_csv, write_targets_json
 
@@ -68,7 +68,7 @@ def test_json_round_trip(tmp_path: Path) -> None:
         ('{"schema": "ictus.targets", "version": 1, "channels": ["pos_x"]}', "malformed targets file"),
         # strict JSON like every file ictus reads (a 5,000-digit integer was a ValueError traceback in `robot`)
         ('{"version": ' + "9" * 5000 + "}", "has 5000 digits"),
-        ('{"schema": "ictus.targets", "t": [0, NaN]}', "NaN is not a JSON number"),
+        ('{"schema": "ictus.targets", "t": [0, NaN]}', "NaN is not a JSON number|time t\\[1\\] is nan"),
         ("[" * 100_000, "nested 100000 levels deep"),
     ],
 )
@@ -77,6 +77,6 @@ def test_json_refuses_bad_files(tmp_path: Path, content: str, match: str) -> Non
 
     path = tmp_path / "bad.json"
     path.write_text(content)
-    for reader in (read_targets_json, load_targets):
-        with pytest.raises(FormatError, match=match):
+    for reader in (read_targets_json, load_targets):  # load_targets names a NaN's sample (a DataError)
+        with pytest.raises((FormatError, DataError), match=match):
             reader(path)

@@ -18,8 +18,11 @@ MAX_JSON_BYTES = 256 * 2**20
 MAX_JSON_DEPTH = 64
 
 
-def read_json(path: str | os.PathLike) -> Any:
+def read_json(path: str | os.PathLike, *, allow_nan: bool = False) -> Any:
     """Parse the JSON document in ``path``: strict JSON, finite numbers, bounded size and nesting.
+
+    ``allow_nan`` lets ``NaN``/``Infinity`` through as floats, for a reader that then says *where* a value is not
+    a number (``ictus robot`` names the sample of a targets file).
 
     Raises
     ------
@@ -40,6 +43,8 @@ def read_json(path: str | os.PathLike) -> Any:
             f"{path}: nested {depth} levels deep (at most {MAX_JSON_DEPTH}); not a file ictus wrote"
         )
     try:
+        if allow_nan:
+            return json.loads(text, parse_int=_int)
         return json.loads(text, parse_constant=_refuse_constant, parse_float=_finite_float, parse_int=_int)
     except json.JSONDecodeError as exc:
         raise FormatError(f"{path}: not valid JSON ({exc})") from None

@@ -43,7 +43,8 @@ def load_targets(perf: str | os.PathLike) -> Trajectory:
     from ictus.robot.export import read_targets_json
 
     path = targets_path(perf)
-    raw = read_json(path)  # strict and bounded: no NaN, no 5,000-digit integers, no deep nesting
+    # bounded (no 5,000-digit integers, no deep nesting); a NaN is let through to be named by its sample below
+    raw = read_json(path, allow_nan=True)
     if isinstance(raw, dict):  # say *where* time goes backwards or a value is missing, before parsing it all
         t = np.asarray(raw.get("t", []), dtype=object)
         try:
