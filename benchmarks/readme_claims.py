@@ -46,32 +46,28 @@ def baum_welch() -> list[str]:
 def dtw_pair() -> list[str]:
     d = _load("learn.json")["dtw_one_pair"]
     return [
-        f"traces the path itself on the Euclidean cost ({d['ictus_dtw_path_euclidean_ms']:.2f} ms per 200×4 pair)"
+        f"warps every cycle in one compiled pass ({d['ictus_dtw_path_euclidean_ms']:.2f} ms per 200×4 pair)"
     ]
 
 
 def learn_stages() -> list[str]:
     d = _load("learn.json")
     fit, machine = d["fit_38_cycles"], d["machine"]
-    loads = sorted([machine["load_average_1min"], machine["load_average_1min_end"]])
-    load = f"{loads[0]:.0f}–{loads[1]:.0f}"
+    start, end = machine["load_average_1min"], machine["load_average_1min_end"]
+    load = f"{start:.0f}" if round(start) == round(end) else f"{min(start, end):.0f}–{max(start, end):.0f}"
     stages = " | ".join(_ms(fit[s]["cpu_median_s"]) for s in ("dpgmm", "hmm", "viterbi", "dtw", "spline"))
-    row = (
-        f"| median CPU time, ms (`python -m benchmarks.bench_learn`, load average {load}) | {stages} | "
-        f"**{_ms(fit['total']['cpu_median_s'])}** |"
-    )
-    totals = [fit["total"], *(v["total"] for v in d["scaling"].values())]
-    ratios = [t["median_s"] / t["cpu_median_s"] for t in totals]
+    total = fit["total"]
     fresh, archive = d["fresh_process"], d["archive_10000"]
     return [
-        row,
-        f"jobs kept the load average between {loads[0]:.0f} and {loads[1]:.0f}: wall-clock times were "
-        f"{min(ratios):.0f}–{max(ratios):.0f}× the CPU times (38 cycles: {fit['total']['median_s']:.2f} s wall "
-        f"median for {fit['total']['cpu_median_s']:.3f} s CPU)",
-        f"The first fit in a fresh process (imports + fit) took {fresh['import_s']:.1f} s + "
-        f"{fresh['first_fit_s']:.1f} s wall under that load.",
-        f"{archive['n_cycles']:,} cycles ({archive['data_mb']:.0f} MB of data) in a fresh process took "
-        f"{archive['fit_cpu_s']:.1f} s CPU ({archive['fit_s']:.0f} s wall under the load) and peaked at "
+        f"| median CPU time, ms (`python -m benchmarks.bench_learn`, load average {load}) | {stages} | "
+        f"**{_ms(total['cpu_median_s'])}** |",
+        f"(load average {start:.1f} at the start, {end:.1f} at the end). **38 cycles:** median of 5 fresh fits "
+        f"{total['cpu_median_s'] * 1000:.1f} ms CPU ({total['median_s'] * 1000:.1f} ms wall under that load)",
+        f"**A fresh process** (`ictus learn`): imports {fresh['import_s']:.2f} s wall, numba's import and the kernels' "
+        f"cache load {fresh['kernels_s']:.2f} s wall ({fresh['kernels_cpu_s']:.2f} s CPU: the price of the",
+        f"then the first fit {fresh['first_fit_s']:.2f} s wall ({fresh['first_fit_cpu_s']:.2f} s CPU).",
+        f"**Archive scale:** {archive['n_cycles']:,} cycles ({archive['data_mb']:.0f} MB of data) in a fresh process "
+        f"took {archive['fit_s']:.1f} s wall, {archive['fit_cpu_s']:.1f} s CPU, and peaked at "
         f"{archive['peak_rss_mb']:.0f} MB resident ({archive['rss_before_fit_mb']:.0f} MB before the fit",
     ]
 
@@ -186,7 +182,7 @@ def sweep_counts() -> list[str]:
 CLAIMS: dict[str, Callable[[], list[str]]] = {
     "learn.json: Baum–Welch": baum_welch,
     "learn.json: DTW per pair": dtw_pair,
-    "learn.json: stages, wall vs CPU, fresh process, archive": learn_stages,
+    "learn.json: stages, 38 cycles, fresh process, archive": learn_stages,
     "benchmark_simulated.json: fit times of GMR, DBA and the rest": fit_times,
     "bench_beats.json: beat table and tracking speed": beats_speed,
     "bench_conduct.json, bench_video.json: conducting and video": conduct_speed,

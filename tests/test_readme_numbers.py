@@ -38,4 +38,6 @@ def test_gmr_and_dba_fit_times_follow_the_benchmark_json(tmp_path, monkeypatch):
     monkeypatch.setattr(readme_claims, "RESULTS", tmp_path)
     after = readme_claims.fit_times()[0]
     assert after != before and after not in " ".join(README.split())
-    assert "take 0.6–1.1× as long as GMR" in after
+    gmr_before, rest_before = before.split(" as long as GMR")
+    gmr_after, rest_after = after.split(" as long as GMR")
+    assert gmr_after != gmr_before and rest_after == rest_before  # only the GMR ratios moved

@@ -259,8 +259,10 @@ def test_noise_free_simulated_cycles_learn():
 
 
 def test_lasa_shape_with_underflowing_cycles_fits_without_floating_point_errors(shared_data, monkeypatch):
-    # on Spoon (all 7 demonstrations) one E-step has cycles that leave the scaled recursion's safe range: they are
-    # redone alone in log space, and nothing divides by zero or overflows (no warning is silenced)
+    # on Spoon (all 7 demonstrations) one E-step had cycles that left the numpy scaled recursion's safe range (it
+    # normalised every 8 steps); the compiled one normalises every step and keeps them. Whatever the scaled pass
+    # cannot keep is redone per cycle in log space, and nothing divides by zero or overflows (no warning is
+    # silenced); the fallback itself is tested on synthetic underflows in test_hmm.py
     from ictus.compare.lasa import lasa_gestures, load_lasa
     from ictus.learn import hmm
 
@@ -272,7 +274,7 @@ def test_lasa_shape_with_underflowing_cycles_fits_without_floating_point_errors(
     g = lasa_gestures(load_lasa("Spoon", shared_data / "lasa_handwriting"))
     with np.errstate(divide="raise", over="raise", invalid="raise"):
         est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
-    assert redone and all(n < g.n_cycles for n in redone)  # per cycle, not the whole batch
+    assert all(n < g.n_cycles for n in redone)  # per cycle, not the whole batch
     assert np.isfinite(est.hmm_.log_likelihood).all() and np.isfinite(est.log_likelihood(g))
 
 
@@ -344,3 +346,23 @@ def test_spread_along_the_gesture(fitted, simulated, tmp_path):
     plain = GeneralisedGesture(**{**gesture._fields(), "spread": None})
     assert plain.to_dict()["version"] == 1 and "spread" not in plain.to_dict()["gesture"]
     assert gesture.to_dict()["version"] == 2
+
+
+def test_default_smooths_with_a_jerk_penalty_and_the_paper_does_not():
+    from ictus.learn.generaliser import KeypointGeneraliser
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    g = preprocess(simulate(model=1, n_bars=12, random_state=3).recording)
+    default = KeypointGeneraliser(random_state=0).fit(g)
+    paper = KeypointGeneraliser(method="paper", random_state=0).fit(g)
+    plain = KeypointGeneraliser(smoothing=None, random_state=0).fit(g)
+    assert default.jerk_penalty_ > 0 and paper.jerk_penalty_ == 0 and plain.jerk_penalty_ == 0
+    assert default.gesture_.method == "keypoint" and "smoothing=None" in plain.gesture_.method
+    t = np.linspace(0, g.bar_duration, 400, endpoint=False)
+    from ictus import metrics
+
+    dt = t[1] - t[0]
+    assert metrics.jerk_ms(default.gesture_.position(t), dt=dt) < metrics.jerk_ms(
+        plain.gesture_.position(t), dt=dt
+    )
