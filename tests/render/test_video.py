@@ -89,6 +89,20 @@ def test_audio_file_without_audio_stream(tmp_path: Path) -> None:
         render_video(tmp_path / "x.mp4", circle_trajectory(duration=1.0), audio=bogus)
 
 
+def test_the_note_under_the_picture_is_the_one_given() -> None:
+    # LEAD_NOTE for the paper's goal points, EXTREMA_NOTE with --goal-points extrema, None for no line
+    from ictus.render.video import EXTREMA_NOTE, LEAD_NOTE
+
+    traj = circle_trajectory()
+    strips = {}
+    for name, note in (("lead", LEAD_NOTE), ("extrema", EXTREMA_NOTE), ("none", None)):
+        fr = FrameRenderer(traj, duration=3.0, fps=20, size=(480, 540), note=note)
+        strips[name] = fr.frame(0)[-14:]  # the bottom line of the picture
+    assert (strips["none"] > 250).all()  # nothing written there
+    assert (strips["lead"] < 200).any() and (strips["extrema"] < 200).any()
+    assert not np.array_equal(strips["lead"], strips["extrema"])
+
+
 def test_each_meter_section_draws_its_own_pattern_and_time_signature() -> None:
     traj = circle_trajectory()
     square = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
