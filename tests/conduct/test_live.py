@@ -152,3 +152,43 @@ def test_music_stopping_brings_the_hand_to_rest():
     assert end < 6.0 + 2 * 2.0 + 1.0  # within about a bar after the music stopped (a 2 s bar at 120 BPM)
     assert c.tracker.state.stopped and not c.tracker.state.active
     assert c.stats.jerk_peak < 2000
+
+
+def _subito_clicks(a: float, b: float, seconds: float = 24.0) -> tuple[np.ndarray, np.ndarray]:
+    """Clicks at ``a`` BPM for the first half, then suddenly at ``b`` BPM (accent every fourth)."""
+    half = seconds / 2
+    first = np.arange(0.5, half, 60.0 / a)
+    second = first[-1] + 60.0 / b * np.arange(1, int((seconds - 0.3 - first[-1]) * b / 60.0))
+    times = np.concatenate([first, second])
+    y = np.zeros(round(seconds * SR), dtype=np.float32)
+    k = np.arange(400)
+    click = (np.sin(2 * np.pi * 1000 * k / SR) * np.exp(-k / 80)).astype(np.float32)
+    for i, t in enumerate(times):
+        j = round(t * SR)
+        y[j : j + 400] += (1.0 if i % 4 == 0 else 0.5) * click
+    return y, times
+
+
+@pytest.mark.parametrize(("a", "b"), [(80.0, 125.0), (125.0, 80.0)])
+def test_a_sudden_tempo_change_is_followed_by_a_switch(a, b):
+    from ictus.music.live_beats import LiveBeatTracker
+    from ictus.music.onset_stream import OnsetStream
+
+    y, times = _subito_clicks(a, b)
+    stream = OnsetStream(sr=SR)
+    tracker = LiveBeatTracker(fps=stream.fps)
+    for i in range(0, y.size, 512):
+        tracker.process(stream.process(y[i : i + 512]))
+    est = np.array([e.time for e in tracker.state.beats])
+    scores = live_scores(times, est, est)
+    assert tracker.n_switches >= 1  # the competing tempo took over …
+    assert tracker.state.bpm == pytest.approx(b, rel=0.03)
+    # … soon enough for the beats after the change to be found again (the pre-switch tracker took 13+ beats)
+    assert scores["lock_changes"] and scores["lock_changes"][0] is not None and scores["lock_changes"][0] <= 6
+    # no switch while the tempo holds
+    y2, _ = clicks(a, 20.0)
+    stream = OnsetStream(sr=SR)
+    steady = LiveBeatTracker(fps=stream.fps)
+    for i in range(0, y2.size, 512):
+        steady.process(stream.process(y2[i : i + 512]))
+    assert steady.n_switches == 0

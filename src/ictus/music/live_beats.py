@@ -2,7 +2,8 @@
 
 Nothing looks beyond the current frame. The tempo comes from the recent onset strength (autocorrelation ×
 Fourier salience as off-line, a conducting-range log-normal prior, and a forward tempo filter that allows
-sudden changes); the phase from a cumulative beat score (Ellis's recursion run forward only, as in Stark et
+sudden changes, with a competing tempo from the last 1.5 s alone that takes over when it keeps winning: the
+re-acquisition after a sudden change); the phase from a cumulative beat score (Ellis's recursion run forward only, as in Stark et
 al.'s real-time BTrack) that predicts each next beat half a beat ahead, or — for comparison — from a
 phase-locked loop. The predictions are what a conductor needs: the hand must reach a beat before it sounds.
 docs/live.md compares the two phase trackers.
@@ -53,15 +54,25 @@ SAL_POWER = 0.5
 #: Weight of the autocorrelation at twice the period (a beat is also felt in pairs) in the salience.
 ACF2_WEIGHT = 0.5
 #: The metrical check looks at the low band of this many beats …
-METRIC_BEATS = 8
+METRIC_BEATS = 4
 #: … if it has at least this much (median flux at beats or midpoints; clicks without bass have ~0) …
 METRIC_MIN_LOW = 1.0
+#: … shifts half a beat when the low band's median between the beats exceeds this multiple of that on them …
+METRIC_OFFBEAT_RATIO = 2.0
 #: … and halves the tempo when one parity's median is below this fraction of the other's (double-time
 #: tracking of bass-on-every-beat music: ~0.02; the right level: 0.3–1; "boom-chick" country at the
 #: right level: 0.05–0.4, protected by MIN_HALVED_BPM) …
 METRIC_HALVE_RATIO = 0.1
 #: … unless the halved tempo would be slower than this (BPM).
-MIN_HALVED_BPM = 55.0
+MIN_HALVED_BPM = 50.0
+#: Re-acquisition after a sudden change: a competing tempo from the last CHALLENGE_S seconds alone …
+CHALLENGE_S = 1.5
+#: … counts when it is no metrical relative (½, 1, 2 ×, within this many octaves) of the tracked beat …
+CHALLENGE_SAME_OCT = 0.2
+#: … and its salience beats the tracked beat's family by this ratio …
+CHALLENGE_RATIO = 1.0
+#: … on this many tempo updates in a row (TEMPO_EVERY_S apart).
+CHALLENGE_UPDATES = 3
 #: Bar phase is decided once after this many beats (then kept, so the hand never skips a bar later).
 BAR_DECISION_BEATS = 12
 #: … from the beats after the first few (which come before the tracker has locked).
@@ -192,6 +203,10 @@ class LiveBeatTracker:
         self._pll_pending: float | None = None
         self._windows: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._level = 1.0  # beat tempo / the tempo filter's tempo (1/2 when the salience is on subdivisions)
+        # first frame of the tempo window (moved to the challenger's window on a switch)
+        self._window_start = 0
+        self._challenger: tuple[float, int] | None = None  # competing tempo (BPM) and updates it has held
+        self.n_switches = 0
 
         self.state = TrackerState()
 
@@ -204,15 +219,19 @@ class LiveBeatTracker:
         return arr[-k:]
 
     # -- tempo ----------------------------------------------------------------------------------------
-    def _tempo_update(self) -> None:
-        n = min(self._n, self.n_hist)
+    def _salience(self, n: int, decay_s: float | None) -> np.ndarray | None:
+        """Tempo salience over the grid from the last ``n`` onset frames (weights ``exp(-age / decay_s)``,
+        uniform if None): autocorrelation (+ a little at twice the period) × Fourier magnitude, max 1."""
         o = self._onset.view[-n:]
-        age = (n - 1 - np.arange(n)) / self.fps
-        w = np.exp(-age / TEMPO_DECAY_S)
-        seg = (o - np.average(o, weights=w)) * w
+        if decay_s is None:
+            seg = o - o.mean()
+        else:
+            w = np.exp(-((n - 1 - np.arange(n)) / self.fps) / decay_s)
+            seg = (o - np.average(o, weights=w)) * w
         n_fft = 1 << int(np.ceil(np.log2(2 * n)))
         spec = np.fft.rfft(seg, n=n_fft)
-        acf = np.fft.irfft(np.abs(spec) ** 2, n=n_fft)[:n]
+        mag_all = np.abs(spec)
+        acf = np.fft.irfft(mag_all**2, n=n_fft)[:n]
         acf /= max(acf[0], 1e-12)
         period = 60.0 * self.fps / self.bpm_grid
         ok = period < n * 0.75
@@ -220,19 +239,30 @@ class LiveBeatTracker:
         # comb: a beat period also shows at twice the period (bars of two beats) — weight it a little
         acf2 = np.interp(np.minimum(2 * period, n - 1), np.arange(n), acf)
         # Fourier magnitude at each tempo's beat rate, read off the same zero-padded FFT
-        mag = np.interp(self.bpm_grid / 60.0 / self.fps * n_fft, np.arange(spec.size), np.abs(spec))
+        mag = np.interp(self.bpm_grid / 60.0 / self.fps * n_fft, np.arange(spec.size), mag_all)
         mag /= max(mag.max(), 1e-12)
         sal = np.clip(acf_at + ACF2_WEIGHT * np.clip(acf2, 0, None), 0.0, None) * mag
         sal = np.where(ok, sal, 0.0)
         if sal.max() <= 0:
+            return None
+        return sal / sal.max()
+
+    def _tempo_update(self) -> None:
+        n = min(self._n, self.n_hist, self._n - self._window_start)
+        sal = self._salience(n, TEMPO_DECAY_S)
+        if sal is None:
             return
-        sal /= sal.max()
         obs = np.exp(np.log(np.maximum(sal, 1e-6)) * SAL_POWER + self._log_prior)
         if self._belief is None:
             belief = obs
         else:
             belief = (self._belief @ self._trans) * obs
         self._belief = belief / belief.sum()
+        self._set_filter_bpm(self._belief_bpm())
+        if self.method == "score" and np.isfinite(self._period):
+            self._challenge()
+
+    def _belief_bpm(self) -> float:
         i = int(np.argmax(self._belief))
         bpm = self.bpm_grid[i]
         if 0 < i < self.bpm_grid.size - 1:  # parabolic refinement on the log grid
@@ -240,7 +270,83 @@ class LiveBeatTracker:
             den = a - 2 * b + c
             if den < 0:
                 bpm *= 2.0 ** (0.5 * (a - c) / den / 36)
-        self._set_filter_bpm(float(bpm))
+        return float(bpm)
+
+    def _challenge(self) -> None:
+        """Re-acquisition after a sudden tempo change: a competing tempo from the last :data:`CHALLENGE_S`
+        seconds alone; when, on :data:`CHALLENGE_UPDATES` updates in a row, it is not a metrical relative
+        (½, 1, 2 ×) of the tracked beat and its salience beats theirs by :data:`CHALLENGE_RATIO`, the tracker
+        switches to it: tempo window restarted at the challenge's window, score rebuilt with the new period,
+        next beat predicted afresh."""
+        n = round(CHALLENGE_S * self.fps)
+        if self._n - self._window_start < n or self._n < n:
+            return
+        sal = self._salience(n, None)
+        if sal is None:
+            return
+        score = np.log(np.maximum(sal, 1e-6)) * SAL_POWER + self._log_prior
+        i = int(np.argmax(score))
+        h = float(self.bpm_grid[i])
+        beat = 60.0 * self.fps / self._period
+        rel = np.log2(h / beat)
+        family = (-1.0, 0.0, 1.0)
+        if min(abs(rel - k) for k in family) < CHALLENGE_SAME_OCT:
+            self._challenger = None
+            return
+        # salience of the tracked beat's family in the same window
+        logs = np.log2(self.bpm_grid)
+        near = np.zeros(self.bpm_grid.size, dtype=bool)
+        for k in family:
+            near |= np.abs(logs - np.log2(beat) - k) < CHALLENGE_SAME_OCT
+        cur = float(sal[near].max()) if near.any() else 0.0
+        if sal[i] < CHALLENGE_RATIO * cur:
+            self._challenger = None
+            return
+        prev = self._challenger
+        same = prev is not None and abs(np.log2(h / prev[0])) < CHALLENGE_SAME_OCT
+        self._challenger = (h, prev[1] + 1 if same else 1)
+        if self._challenger[1] < CHALLENGE_UPDATES:
+            return
+        self._switch(h, sal, n)
+
+    def _switch(self, h: float, sal: np.ndarray, n: int) -> None:
+        # the beat level: the octave of the challenger the prior prefers
+        octaves = [h * 2.0**k for k in (-1, 0, 1) if self.bpm_grid[0] <= h * 2.0**k <= self.bpm_grid[-1]]
+        new_beat = max(octaves, key=lambda b: float(self.prior.log_pdf(np.array([b]))[0]))
+        logger.debug(
+            "tempo challenge: %.1f → %.1f BPM at frame %d", 60 * self.fps / self._period, new_beat, self._n
+        )
+        obs = np.exp(np.log(np.maximum(sal, 1e-6)) * SAL_POWER + self._log_prior)
+        self._belief = obs / obs.sum()
+        filt = self._belief_bpm()
+        self._level = 2.0 ** round(float(np.log2(new_beat / filt)))
+        self._period = 60.0 * self.fps / new_beat
+        self._window_start = self._n - n
+        self._challenger = None
+        self._rebuild_score()
+        self._metric.clear()
+        self._next = self._predict_score(free=True)
+        now = self._n - 1
+        self._predicted = now >= self._next - self._period / 2
+        self.n_switches += 1
+
+    def _rebuild_score(self) -> None:
+        """The cumulative score of the kept history recomputed with the current period (after a switch)."""
+        p = self._period
+        v, w = self._score_window(p)
+        on = self._onset.view / max(self._onset_norm, 1e-9)
+        sc = self._score.view
+        m = min(self._n, self.n_hist)
+        start = sc.size - m
+        out = on.copy()
+        out[start:] *= 1 - SCORE_ALPHA
+        lo = int(v[0])
+        first = start + int(v[-1])  # frames before this keep their old score (no full window behind them)
+        out[:first] = sc[:first]
+        for j0 in range(first, sc.size, lo):
+            j = np.arange(j0, min(j0 + lo, sc.size))
+            out[j] += SCORE_ALPHA * (w * out[j[:, None] - v[None, :]]).max(axis=1)
+        sc[:] = out
 
     def _set_filter_bpm(self, filt: float) -> None:
         """Beat tempo = the filter's tempo × the metrical level; octave jumps of the filter keep the beat tempo."""
@@ -282,8 +388,9 @@ class LiveBeatTracker:
             self._windows[key] = hit
         return hit
 
-    def _predict_score(self) -> float:
-        """Frame of the next beat: the best future cumulative score (no onsets assumed) near last + period."""
+    def _predict_score(self, free: bool = False) -> float:
+        """Frame of the next beat: the best future cumulative score (no onsets assumed) near last + period
+        (``free``: anywhere within the next period, as after a tempo switch)."""
         p = self._period
         now = self._n - 1
         horizon = max(2, round(1.5 * p))
@@ -298,9 +405,12 @@ class LiveBeatTracker:
             j = np.arange(j0, min(j0 + lo, horizon))
             ext[base + j] = SCORE_ALPHA * (w * ext[base + j[:, None] - v[None, :]]).max(axis=1)
         future = ext[base:]
-        centre = (self._last_beat + p) - now if np.isfinite(self._last_beat) else p
         k = np.arange(1, horizon + 1)
-        gauss = np.exp(-0.5 * ((k - centre) / (p / 4)) ** 2)
+        if free:
+            gauss = (k <= p).astype(float)
+        else:
+            centre = (self._last_beat + p) - now if np.isfinite(self._last_beat) else p
+            gauss = np.exp(-0.5 * ((k - centre) / (p / 4)) ** 2)
         return now + float(k[int(np.argmax(future * gauss))])
 
     def _pll_correct(self, beat_frame: float) -> float:
@@ -340,7 +450,7 @@ class LiveBeatTracker:
         if max(on, mid) < METRIC_MIN_LOW:
             return
         p = self._period
-        if mid > 2.0 * on:
+        if mid > METRIC_OFFBEAT_RATIO * on:
             self._next += p / 2  # the bass sits between the beats: half a beat later
             self._predicted = True
             self._metric.clear()
@@ -449,8 +559,13 @@ class LiveBeatTracker:
                     self._window_max(self._low, now, beat_f),
                     self._window_max(self._db, now, beat_f),
                 )
-                self._beat_low.append((low_beat, level))
+                if self._bar_phase is None:  # only the bar decision reads these
+                    self._beat_low.append((low_beat, level))
                 self._metric.append((low_beat, self._window_max(self._low, now, mid_f)))
+                if (
+                    len(self._metric) > 8 * METRIC_BEATS
+                ):  # bounded; drops a multiple of 4 (the check's cadence)
+                    del self._metric[: 4 * METRIC_BEATS]
                 self._metrical_check()
             if self.method == "pll" and self._pll_pending is not None:
                 bf = self._pll_pending
