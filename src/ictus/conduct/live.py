@@ -353,6 +353,9 @@ class LiveStats:
     """What the loop measured (wall-clock costs in seconds), in memory that does not grow with the piece."""
 
     block_s: DurationLog = field(default_factory=DurationLog)
+    block_cpu_s: DurationLog = field(
+        default_factory=DurationLog
+    )  # the conducting thread's CPU time per block
     latency_s: DurationLog = field(default_factory=DurationLog)
     n_ticks: int = 0
     jerk_peak: float = 0.0
@@ -425,7 +428,7 @@ class LiveConductor:
     def process(self, block: np.ndarray, *, arrival: float | None = None) -> int:
         """Consume one block of mono samples; emit the ticks up to its end. Returns the number of ticks."""
         t_in = time.perf_counter() if arrival is None else arrival
-        start = time.perf_counter()
+        start, cpu0 = time.perf_counter(), time.thread_time()
         block = np.asarray(block, dtype=np.float32).ravel()
         self.samples += block.size
         now = self.time
@@ -440,6 +443,7 @@ class LiveConductor:
         self._steer(self.hand.time)  # the new piece starts where the last tick left the hand
         n = self._ticks_until(now, t_in)
         self.stats.block_s.append(time.perf_counter() - start)
+        self.stats.block_cpu_s.append(time.thread_time() - cpu0)
         return n
 
     def _steer(self, now: float) -> None:

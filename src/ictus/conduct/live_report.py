@@ -116,11 +116,12 @@ def live_scores(reference: np.ndarray, beats: np.ndarray, goals: np.ndarray) -> 
     }
 
 
-def cost_scores(block_s, latency_s, jerk_peak: float) -> dict[str, Any]:
-    """Per-block compute time (ms: median, p99, max), latency (ms: median, p99) and the streamed peak jerk.
+def cost_scores(block_s, latency_s, jerk_peak: float, block_cpu_s=None) -> dict[str, Any]:
+    """Per-block compute time (ms: median, p99, max; wall clock, and the thread's CPU time if given), latency
+    (ms: median, p99) and the streamed peak jerk.
 
-    ``block_s`` and ``latency_s`` are :class:`~ictus.conduct.live.DurationLog` (what a live run keeps) or
-    sequences of seconds.
+    ``block_s``, ``latency_s`` and ``block_cpu_s`` are :class:`~ictus.conduct.live.DurationLog` (what a live
+    run keeps) or sequences of seconds.
     """
 
     def summary(x) -> tuple[float | None, float | None, float | None, int]:
@@ -135,7 +136,10 @@ def cost_scores(block_s, latency_s, jerk_peak: float) -> dict[str, Any]:
 
     b_med, b_p99, b_max, n_blocks = summary(block_s)
     l_med, l_p99, _, _ = summary(latency_s)
+    c_med, c_p99, _, _ = summary(block_cpu_s if block_cpu_s is not None else [])
     return {
+        "block_cpu_ms_median": c_med,
+        "block_cpu_ms_p99": c_p99,
         "block_ms_median": b_med,
         "block_ms_p99": b_p99,
         "block_ms_max": b_max,

@@ -272,5 +272,5 @@ class LiveSession:
         else:
             out.update({k: None for k in keys})
             out["n_beats"] = len(c.tracker.state.beats)
-        out.update(cost_scores(c.stats.block_s, c.stats.latency_s, c.stats.jerk_peak))
+        out.update(cost_scores(c.stats.block_s, c.stats.latency_s, c.stats.jerk_peak, c.stats.block_cpu_s))
         return out
