@@ -39,7 +39,7 @@ lint: $(STAMP)
 
 # speed and quality benchmarks (minutes; results in benchmarks/results/)
 bench: $(STAMP)
-	for b in bench_learn bench_baselines bench_beats bench_conduct bench_video bench_batch bench_robot bench_model_order bench_live; do \
+	for b in bench_learn bench_baselines bench_beats bench_conduct bench_video bench_batch bench_robot bench_model_order bench_live bench_live_10min; do \
 	  $(BIN)/python -m benchmarks.$$b || exit 1; done
 	$(BIN)/ictus benchmark --models 1,2,3,4,5,6,7 --subjects 1 --seeds 3 --json benchmarks/results/benchmark_simulated.json
 	$(BIN)/ictus benchmark --real --json benchmarks/results/benchmark_lasa.json

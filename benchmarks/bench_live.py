@@ -5,6 +5,8 @@ Every case runs the causal chain of ``ictus live --replay`` (blocks of 512 sampl
 - the annotated real clips of ``../shared/data`` (GTZAN ``country.00000``; the 2.8 s madmom sample),
 - synthesised music with exact beats (``ictus.music.synth``), split into a *tune* part (the cases the constants
   were chosen on) and a *check* part (other seeds, tempi, meters and sudden changes, never tuned on);
+- the check part of issue 11's beat development set (``benchmarks/devset.py``: every version, score tracker only;
+  its tune part is what the live constants were tuned on, with the tune cases above);
 then the cost: a 10-minute piece at 44.1 kHz replayed (×real time, per-block time against the 11.6 ms block
 period, traced peak memory), and 30 s at real-time pace with OSC to a local listener (latency, tick rate).
 
@@ -106,15 +108,23 @@ def cases() -> list[dict]:
     return out
 
 
-def _gesture_for(meter: int, g4):
-    """The learned 4/4 model-1 gesture, or the simulator's 3/4 pattern learned the same way."""
-    if meter == 4:
-        return g4
-    from ictus.learn.generaliser import KeypointGeneraliser
-    from ictus.preprocess import preprocess
-    from ictus.simulate import simulate
+_GESTURES: dict[str, object] = {}
 
-    return KeypointGeneraliser().fit(preprocess(simulate(model=f"{meter}/4-1", n_bars=20).recording)).gesture_
+
+def _gesture_for(meter: int | str, g4):
+    """The learned 4/4 model-1 gesture, or the simulator's pattern for ``meter`` (3, 2, "3/4", "2/4", "6/8")
+    learned the same way (cached)."""
+    key = meter if isinstance(meter, str) else f"{meter}/4"
+    if key == "4/4":
+        return g4
+    if key not in _GESTURES:
+        from ictus.learn.generaliser import KeypointGeneraliser
+        from ictus.preprocess import preprocess
+        from ictus.simulate import simulate
+
+        rec = simulate(model=f"{key}-1", n_bars=20).recording
+        _GESTURES[key] = KeypointGeneraliser().fit(preprocess(rec)).gesture_
+    return _GESTURES[key]
 
 
 def run_case(case: dict, gesture, method: str) -> dict:
@@ -129,7 +139,7 @@ def run_case(case: dict, gesture, method: str) -> dict:
     c.finish()
     wall = time.perf_counter() - t0
     r = live_scores(case["ref"], c.beat_times(), c.goal_times())
-    r.update(cost_scores(c.stats.block_s, c.stats.latency_s, c.stats.jerk_peak))
+    r.update(cost_scores(c.stats.block_s, c.stats.latency_s, c.stats.jerk_peak, c.stats.block_cpu_s))
     r["x_real_time"] = y.size / case["sr"] / wall
     return r
 
@@ -144,6 +154,50 @@ def accuracy(methods=("score", "pll")) -> list[dict]:
             print(f"{method:5s} {case['name']:34s} F {r['f_measure']:.3f} CMLt {r['cmlt']:.3f} lock {r['lock_beats']} "
                   f"goal {r['goal_error_ms_median']} ms, jerk {r['jerk_peak']:.0f}", flush=True)  # fmt: skip
     return rows
+
+
+def devset_rows(part: str = "check", method: str = "score") -> list[dict]:
+    """Every version of the beat development set's ``part`` (``benchmarks/devset.py``, issue 11's set), through
+    the same causal chain; the meter of a concatenation is its first section's (the live conductor keeps one)."""
+    import devset
+
+    g = _gesture()
+    rows = []
+    for piece in devset.pieces(parts=(part,)):
+        meter = piece.sections[0][1]
+        case = {"y": piece.y, "sr": piece.sr, "ref": piece.times, "meter": meter}
+        r = run_case(case, g, method)
+        info = piece.info
+        group = (
+            "real" if piece.real else "concat" if piece.base.startswith("concat") else info.get("law", "?")
+        )
+        rows.append({"case": piece.name, "part": f"devset-{part}", "method": method, "group": group,
+                     "meter": meter, **r})  # fmt: skip
+        print(
+            f"{piece.name:48s} F {r['f_measure']:.3f} CMLt {r['cmlt']:.3f} lock {r['lock_beats']}", flush=True
+        )
+    return rows
+
+
+def devset_summary(rows: list[dict]) -> list[dict]:
+    """Per group (real clips, concatenations, each tempo law) and overall: means, passes, locks, octave errors."""
+    out = []
+    groups = sorted({r["group"] for r in rows})
+    for g in [*groups, "all"]:
+        sel = [r for r in rows if g in ("all", r["group"])]
+        locks = [v for r in sel for v in [r["lock_start"], *r["lock_changes"]]]
+        goal = [r["goal_error_ms_median"] for r in sel if r["goal_error_ms_median"] is not None]
+        out.append({
+            "group": g, "n": len(sel),
+            "f_mean": float(np.mean([r["f_measure"] for r in sel])),
+            "cmlt_mean": float(np.mean([r["cmlt"] for r in sel])),
+            "share_f85_cmlt75": float(np.mean([r["f_measure"] >= 0.85 and r["cmlt"] >= 0.75 for r in sel])),
+            "share_locks_within_4": float(np.mean([v is not None and v <= 4 for v in locks])) if locks else None,
+            "locks_never": sum(v is None for v in locks), "n_locks": len(locks),
+            "goal_ms_median_of_medians": float(np.median(goal)) if goal else None,
+            "octave_errors": sum(bool(r["octave_error"]) for r in sel),
+        })  # fmt: skip
+    return out
 
 
 def cost(minutes: float = 10.0) -> dict:
@@ -240,6 +294,26 @@ def _markdown(res: dict) -> str:
         lines.append(f"| {r['part']} | {r['case']} | {r['method']} | {f(r['f_measure'])} | {f(r['cmlt'])} | {f(r['amlt'])} | "
                      f"{lock} | {f(r['goal_error_ms_median'], '{:.1f}')} / {f(r['goal_error_ms_p95'], '{:.0f}')} | "
                      f"{'yes' if r['octave_error'] else 'no'} | {r['jerk_peak']:.0f} |")  # fmt: skip
+    dev = res.get("devset")
+    if dev:
+        lines += ["", f"## Development set of the beats issue (benchmarks/devset.py), {dev['part']} part: every version "
+                  f"({len(dev['rows'])}), score tracker", "",
+                  "| group | n | mean F | mean CMLt | F ≥ .85 and CMLt ≥ .75 | locks within 4 beats | never locked | "
+                  "goal error median (median over pieces) [ms] | octave errors |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+        for g in dev["summary"]:
+            share4 = "–" if g["share_locks_within_4"] is None else f"{100 * g['share_locks_within_4']:.0f} %"
+            lines.append(f"| {g['group']} | {g['n']} | {g['f_mean']:.3f} | {g['cmlt_mean']:.3f} | "
+                         f"{100 * g['share_f85_cmlt75']:.0f} % | {share4} | {g['locks_never']} of {g['n_locks']} | "
+                         f"{f(g['goal_ms_median_of_medians'], '{:.1f}')} | {g['octave_errors']} |")  # fmt: skip
+        lines += ["", "| piece | meter | F | CMLt | lock (start; changes) | goal error median / p95 [ms] | octave error |",
+                  "|---|---|---:|---:|---|---:|---|"]  # fmt: skip
+        for r in dev["rows"]:
+            lk = "never" if r["lock_start"] is None else str(r["lock_start"])
+            ch = ", ".join("never" if v is None else str(v) for v in r["lock_changes"])
+            lines.append(f"| {r['case']} | {r['meter']} | {r['f_measure']:.3f} | {r['cmlt']:.3f} | {lk}{'; ' + ch if ch else ''} | "
+                         f"{f(r['goal_error_ms_median'], '{:.1f}')} / {f(r['goal_error_ms_p95'], '{:.0f}')} | "
+                         f"{'yes' if r['octave_error'] else 'no'} |")  # fmt: skip
     c = res.get("cost")
     if c:
         lines += ["", f"Cost, {c['piece_s'] / 60:.0f}-minute piece at {c['sample_rate']} Hz in blocks of {c['block']}: "
@@ -267,14 +341,21 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument(
         "--cost-only", action="store_true", help="re-measure cost and latency, keep the accuracy rows"
     )
+    parser.add_argument("--no-devset", action="store_true", help="skip the development set's check part")
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     res: dict = {"benchmark": "bench_live", "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
                  f"{platform.python_version()}, load average {load:.1f} at the start (shared with other jobs)"}  # fmt: skip
     if args.cost_only:
-        res["accuracy"] = json.loads((RESULTS / "bench_live.json").read_text())["accuracy"]
+        prev = json.loads((RESULTS / "bench_live.json").read_text())
+        res["accuracy"] = prev["accuracy"]
+        if "devset" in prev:
+            res["devset"] = prev["devset"]
     else:
         res["accuracy"] = accuracy()
+        if not args.no_devset:
+            rows = devset_rows("check")
+            res["devset"] = {"part": "check", "rows": rows, "summary": devset_summary(rows)}
     if not args.quick:
         res["cost"] = cost(args.minutes)
         print("cost", res["cost"], flush=True)

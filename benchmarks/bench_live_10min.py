@@ -111,10 +111,9 @@ def main(argv: list[str] | None = None) -> dict:
         if child.returncode != 0:
             raise SystemExit(f"ictus live failed ({child.returncode}):\n{out}")
         rep = json.loads(report.read_text())
-    import resource
-
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)  # both children; the live one is the larger
-    steady = [s for s in samples if s[0] >= 30.0] or samples[:1]  # after start-up (imports, gesture, file)
+    # while the piece plays: after start-up (imports, gesture, file: 30 s) and before the end-of-input work
+    # (finishing the bar, scoring against the reference), which starts after the session's own wall time
+    steady = [s for s in samples if 30.0 <= s[0] <= rep["wall_s"]] or samples[:1]
     # the rate while the music plays (the final rest is sent at once after the end of input)
     paced = [t for t in hand_times if t < hand_times[0] + rep["audio_s"] - 1.0] if hand_times else []
     span = paced[-1] - paced[0] if len(paced) > 1 else float("nan")
@@ -129,10 +128,10 @@ def main(argv: list[str] | None = None) -> dict:
         "pace": rep["audio_s"] / rep["wall_s"],
         "peak_rss_mib": max(s[2] for s in samples) / 1024 if samples else None,
         "rss_mib_after_30s": steady[0][1] / 1024 if steady else None,
-        "rss_mib_at_end": samples[-1][1] / 1024 if samples else None,
-        "rss_growth_mib_30s_to_end": (samples[-1][1] - steady[0][1]) / 1024 if steady else None,
+        "rss_mib_last_while_playing": steady[-1][1] / 1024 if steady else None,
+        "rss_growth_mib_while_playing": (steady[-1][1] - steady[0][1]) / 1024 if steady else None,
+        "rss_mib_at_exit": samples[-1][1] / 1024 if samples else None,
         "rss_samples": samples,
-        "children_max_rss_mib": ru.ru_maxrss / 1024,
         "hand_messages_received": counts["hand"],
         "hand_rate_hz_received": (len(paced) - 1) / span if span == span and span > 0 else None,
         "report": rep,
@@ -144,17 +143,23 @@ def main(argv: list[str] | None = None) -> dict:
     return res
 
 
+def _f(v, fmt: str = "{:.3f}") -> str:
+    return "–" if v is None else fmt.format(v)
+
+
 def _markdown(r: dict) -> str:
     rep = r["report"]
     return (
         f"# bench_live_10min\n\nMachine: {r['machine']}\n\n`{r['command']}` on a {r['minutes']:g}-minute synthesised "
         f"piece at 44.1 kHz, blocks of 512, 100 Hz hand rate.\n\n"
         f"- pace: {rep['audio_s']:.1f} s of audio in {rep['wall_s']:.1f} s wall ({r['pace']:.4f}× real time)\n"
-        f"- resident memory of the `ictus live` process: peak {r['peak_rss_mib']:.1f} MiB; {r['rss_mib_after_30s']:.1f} MiB "
-        f"after 30 s (or the first sample), {r['rss_mib_at_end']:.1f} MiB at the end (growth {r['rss_growth_mib_30s_to_end']:+.1f} MiB over "
-        f"the piece; sampled every {SAMPLE_EVERY_S:g} s)\n"
-        f"- per-block compute (wall): median {rep['block_ms_median']:.3f} ms, p99 {rep['block_ms_p99']:.3f} ms, max "
-        f"{rep['block_ms_max']:.1f} ms; latency block arrival → first OSC hand message: median "
+        f"- resident memory of the `ictus live` process (sampled every {SAMPLE_EVERY_S:g} s): while the piece plays "
+        f"{r['rss_mib_after_30s']:.1f} MiB after 30 s, {r['rss_mib_last_while_playing']:.1f} MiB at the last sample "
+        f"({r['rss_growth_mib_while_playing']:+.2f} MiB over the piece); peak {r['peak_rss_mib']:.1f} MiB (VmHWM), "
+        f"{r['rss_mib_at_exit']:.1f} MiB at the last sample before exit (scoring against the reference)\n"
+        f"- per-block compute: wall median {rep['block_ms_median']:.3f} ms, p99 {rep['block_ms_p99']:.3f} ms, max "
+        f"{rep['block_ms_max']:.1f} ms; the conducting thread's CPU time median {_f(rep.get('block_cpu_ms_median'))} ms, "
+        f"p99 {_f(rep.get('block_cpu_ms_p99'))} ms; latency block arrival → first OSC hand message: median "
         f"{rep['latency_ms_median']:.3f} ms, p99 {rep['latency_ms_p99']:.3f} ms\n"
         f"- {r['hand_messages_received']} hand messages received at {r['hand_rate_hz_received']:.2f} Hz\n"
         f"- online beats against the exact ones: F {rep['f_measure']:.3f}, CMLt {rep['cmlt']:.3f}, lock "
