@@ -117,7 +117,7 @@ class GeneralisedGesture:
             raise DataError(
                 f"keypoint_times must lie within the bar, 0 to {period:g} s; got {kp[0]:g} to {kp[-1]:g} s"
             )
-        if self.velocity_source not in VELOCITY_SOURCES:
+        if not isinstance(self.velocity_source, str) or self.velocity_source not in VELOCITY_SOURCES:
             raise ParameterError(
                 f"velocity_source must be one of {VELOCITY_SOURCES}, got {self.velocity_source!r}"
             )
@@ -140,6 +140,7 @@ class GeneralisedGesture:
         object.__setattr__(self, "channels", channels)
         object.__setattr__(self, "period", period)
         object.__setattr__(self, "meter", positive_int(self.meter, "meter", maximum=MAX_METER))
+        _check_meter({"meter": self.meter, "period": period, "metadata": self.metadata}, "the gesture")
         object.__setattr__(self, "periodic", bool(self.periodic))
         object.__setattr__(self, "metadata", dict(self.metadata))
 
@@ -299,6 +300,7 @@ class GeneralisedGesture:
         if doc.get("checksum") != _checksum(payload):
             raise FormatError(f"{source}: checksum mismatch; the file was modified or corrupted")
         _check_payload(payload, source)
+        _check_meter(payload, source)
         try:
             payload = dict(payload)
             payload["channels"] = tuple(payload["channels"])
@@ -381,6 +383,70 @@ def _check_payload(payload: dict[str, Any], source: str) -> None:
     for key in ("knots", "coefs", "period"):
         if key not in payload:
             raise FormatError(f"{source}: gesture field {key!r} is missing")
+
+
+def _check_meter(payload: dict[str, Any], source: str) -> None:
+    """Refuse a gesture whose meter (or key points) disagree with what the rest of its file says.
+
+    The goal points are not stored: they are the meter's beat instants ``k * period / meter``. So a file whose
+    meter was edited (a 4/4 gesture, its 10 key points and its strokes, relabelled meter 3) would put its goal
+    points off its strokes without a word. What the file itself records about its beats must agree: the
+    ``time_signature`` in its metadata (built-in gestures), the simulator model it was learned from
+    (``simulator_model``, or ``model`` with that model's ``model_name``), and the goal-point mode of an
+    ``extrema`` gesture (its ``extremum_lead_s`` shorter than a beat). Likewise the key points of a gesture
+    learned by the key-point method (``n_states`` in its metadata) are 1 to ``n_states - 1`` state transitions,
+    never none.
+    """
+    from ictus.meter import parse_meter
+    from ictus.simulate.models import ALL_MODELS, get_model
+
+    meter, meta = payload.get("meter", 4), payload.get("metadata") or {}
+    claims = []
+    if "time_signature" in meta:
+        label = meta["time_signature"]
+        try:
+            claims.append((parse_meter(label).beats, f"its time signature {label}"))
+        except ParameterError:
+            raise DataError(
+                f"{source}: metadata time_signature {label!r:.30} is not a time signature"
+            ) from None
+    for key in ("simulator_model", "model"):
+        number = meta.get(key)
+        if isinstance(number, int) and not isinstance(number, bool) and number in ALL_MODELS:
+            model = get_model(number)
+            if key == "simulator_model" or meta.get("model_name") == model.name:
+                claims.append(
+                    (model.meter, f"simulator model {number} ({model.key}), which it was learned from")
+                )
+    for beats, what in claims:
+        if beats != meter:
+            raise DataError(
+                f"{source}: meter {meter!r:.30} disagrees with {what}: {beats} beats per bar, so its goal points would "
+                "miss the strokes; the file was edited, learn the gesture again"
+            )
+    # a key-point gesture's key points are its HMM's state transitions: at least one, at most n_states - 1
+    n_states, kp = meta.get("n_states"), payload.get("keypoint_times")
+    method = payload.get("method", "keypoint")
+    if (
+        isinstance(method, str) and method.startswith("keypoint") and isinstance(n_states, int)
+        and not isinstance(n_states, bool) and n_states >= 2 and kp is not None
+        and not 1 <= len(kp) <= n_states - 1
+    ):  # fmt: skip
+        raise DataError(
+            f"{source}: {len(kp)} key points, but the gesture was learned with {n_states} HMM states, whose "
+            f"transitions are 1 to {n_states - 1} key points; the file was edited, learn the gesture again"
+        )
+    goal = meta.get("goal_points")
+    if goal is not None and goal not in ("beats", "extrema"):
+        raise DataError(f"{source}: metadata goal_points must be 'beats' or 'extrema', got {goal!r:.30}")
+    if goal == "extrema":
+        lead, period = meta.get("extremum_lead_s"), payload.get("period")
+        beat = period / meter if _is_number(period) and isinstance(meter, int) and meter > 0 else None
+        if not _is_number(lead) or lead < 0 or (beat is not None and lead >= beat):
+            raise DataError(
+                f"{source}: an extrema gesture's extremum_lead_s must be a time from 0 to one beat "
+                f"({beat if beat is not None else '?'} s), got {lead!r:.30}"
+            )
 
 
 def _checksum(payload: dict[str, Any]) -> str:

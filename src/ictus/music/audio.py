@@ -21,6 +21,8 @@ logger = logging.getLogger(__name__)
 
 #: Shortest audio ictus accepts, in seconds: below this there are not two beats at 40 BPM to track.
 MIN_DURATION_S = 1.0
+#: Lowest sampling rate of an in-memory signal (Hz): telephone audio is 8 kHz; below 1 kHz no beat is audible.
+MIN_SAMPLE_RATE = 1000
 #: Peak amplitude (full scale = 1) below which a file counts as silent (-80 dBFS).
 SILENCE_PEAK = 1e-4
 #: Peak above which samples are not audio (+60 dBFS); float files may exceed 1 a little, not by 10³.
@@ -28,7 +30,7 @@ MAX_PEAK = 1e3
 
 
 @contextlib.contextmanager
-def _quiet_decoder():
+def quiet_decoder():
     """Silence what the C decoders print on stderr (mpg123's resync chatter on a damaged MP3) while decoding.
 
     The file's problem is reported as one FormatError instead. Only in the main thread, where the CLI runs.
@@ -53,6 +55,16 @@ def _quiet_decoder():
     finally:
         os.dup2(saved, fd)
         os.close(saved)
+
+
+def decode_error(path: str | os.PathLike, exc: BaseException) -> FormatError:
+    """The one-line error for a file the decoder cannot open as audio (libsndfile's message, made plain)."""
+    detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    if "possibly a pipe" in detail:  # libsndfile's words for any file it cannot open as audio
+        detail = "not a recognised audio format, or damaged"
+    return FormatError(
+        f"{path} is not a readable audio file ({detail}); use WAV, FLAC, OGG or MP3{wrong_kind(path, 'audio')}"
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,20 +137,14 @@ def load_audio(
     """
     import soundfile as sf
 
-    path = Path(path)
     if sr is not None and (isinstance(sr, bool) or not isinstance(sr, int | np.integer) or sr <= 0):
         raise ParameterError(f"sr must be a positive integer sampling rate in Hz or None, got {sr!r}")
-    require_file(path, "audio file")  # also refuses a FIFO, which would block the decoder for ever
+    path = require_file(path, "audio file")  # also refuses a FIFO, which would block the decoder for ever
     try:
-        with _quiet_decoder():
+        with quiet_decoder():
             data, file_sr = sf.read(str(path), dtype="float32", always_2d=True)
     except (sf.LibsndfileError, RuntimeError, TypeError, ValueError) as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        if "possibly a pipe" in detail:  # libsndfile's words for any file it cannot open as audio
-            detail = "not a recognised audio format, or damaged"
-        raise FormatError(
-            f"{path} is not a readable audio file ({detail}); use WAV, FLAC, OGG or MP3{wrong_kind(path, 'audio')}"
-        ) from None
+        raise decode_error(path, exc) from None
     y = data.T  # (n_channels, n_samples)
     if y.shape[1] == 0:
         raise DataError(f"{path} holds no audio samples; use a file at least {min_duration:g} s long")
@@ -183,8 +189,12 @@ def check_signal(y: np.ndarray, sr: int, *, name: str = "audio", min_duration: f
 
     Returns ``(y float32 (n,), sr int)``; raises :class:`DataError` / :class:`ParameterError`.
     """
-    if sr is None or isinstance(sr, bool) or not isinstance(sr, int | np.integer | float) or sr <= 0:
+    if sr is None or isinstance(sr, bool) or not isinstance(sr, int | np.integer | float) or not sr > 0:
         raise ParameterError(f"sr must be a positive sampling rate in Hz, got {sr!r}")
+    if not np.isfinite(sr) or sr < MIN_SAMPLE_RATE:
+        raise ParameterError(
+            f"sr must be a finite sampling rate of at least {MIN_SAMPLE_RATE} Hz, got {sr!r}"
+        )
     sr = int(sr)
     try:
         y = np.asarray(y, dtype=np.float32)
