@@ -114,13 +114,19 @@ def conduct_speed() -> list[str]:
 def live_speed() -> list[str]:
     d = _load("bench_live.json")
     c, r = d["cost"], d["realtime"]
+    ten = _load("bench_live_10min.json")
+    rep = ten["report"]
     return [
         f"| a {c['piece_s'] / 60:.0f}-minute piece at {c['sample_rate'] / 1000:.1f} kHz, replayed | "
-        f"{c['x_real_time']:.0f}× real time by the wall clock, {c['x_real_time_cpu']:.0f}× by its own CPU time; per "
-        f"block median {c['block_ms_median']:.2f} ms, p99 {c['block_ms_p99']:.1f} ms wall "
-        f"({c['cpu_block_ms_p99']:.2f} ms CPU); traced peak {c['peak_traced_mib_2min']:.1f} MiB |",
+        f"{c['x_real_time_cpu']:.0f}× real time by CPU time, {c['x_real_time']:.0f}× by the wall clock; per block CPU "
+        f"p99 {c['cpu_block_ms_p99']:.2f} ms, wall p99 {c['block_ms_p99']:.1f} ms; traced peak "
+        f"{c['peak_traced_mib_2min']:.1f} MiB |",
+        f"| {ten['minutes']:.0f} minutes at real-time pace (`ictus live --mute`, OSC to a local listener) | "
+        f"{rep['audio_s']:.1f} s in {rep['wall_s']:.1f} s; resident memory {ten['rss_mib_after_30s']:.1f} → "
+        f"{ten['rss_mib_last_while_playing']:.1f} MiB over the piece (peak {ten['peak_rss_mib']:.1f} MiB); "
+        f"{ten['hand_rate_hz_received']:.2f} Hz of `/ictus/hand`; latency p99 {rep['latency_ms_p99']:.1f} ms |",
         f"| {r['seconds']:.0f} s at real-time pace, OSC to a local listener | latency p99 "
-        f"{r['latency_ms_p99']:.2f} ms; {r['hand_rate_hz_received']:.1f} Hz of `/ictus/hand` received |",
+        f"{r['latency_ms_p99']:.1f} ms; {r['hand_rate_hz_received']:.1f} Hz of `/ictus/hand` received |",
     ]
 
 
