@@ -123,7 +123,7 @@ def _gesture_for(meter: int | str, g4):
         from ictus.simulate import simulate
 
         rec = simulate(model=f"{key}-1", n_bars=20).recording
-        _GESTURES[key] = KeypointGeneraliser().fit(preprocess(rec)).gesture_
+        _GESTURES[key] = KeypointGeneraliser(random_state=0).fit(preprocess(rec)).gesture_
     return _GESTURES[key]
 
 

@@ -26,7 +26,9 @@ def learned_gesture():
     from ictus.preprocess import preprocess
     from ictus.simulate import simulate
 
-    return KeypointGeneraliser().fit(preprocess(simulate(model=1, n_bars=20).recording)).gesture_
+    return (
+        KeypointGeneraliser(random_state=0).fit(preprocess(simulate(model=1, n_bars=20).recording)).gesture_
+    )
 
 
 def main(duration: float = 180.0, fps: float = 30.0) -> dict:
