@@ -49,3 +49,21 @@ def test_finite_float_refuses_non_numbers_and_infinities():
     ):
         with pytest.raises(ParameterError, match=match):
             finite_float(bad, "x", minimum=0)
+
+
+@pytest.mark.parametrize("seed", [-1, np.int64(-5)])
+def test_a_negative_seed_names_random_state(seed):
+    # numpy's own "expected non-negative integer" escaped the error family (bad-input sweep, seed 2)
+    from ictus.simulate import simulate
+
+    with pytest.raises(ParameterError, match=r"^random_state must be a seed >= 0"):
+        simulate(n_bars=3, random_state=seed)
+
+
+def test_check_bpm_refuses_what_is_not_a_metronome_tempo():
+    from ictus.io.beats_source import check_bpm
+
+    assert check_bpm(np.float32(90)) == 90.0
+    for bad in (True, "x", None, np.inf, np.nan, 0, -1, 1e6):
+        with pytest.raises(ParameterError, match="bpm"):
+            check_bpm(bad)

@@ -114,6 +114,8 @@ def check_random_state(seed: Any) -> np.random.Generator:
     """Turn ``None``, an int or a Generator into a :class:`numpy.random.Generator`."""
     if isinstance(seed, np.random.Generator):
         return seed
+    if isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed < 0:
+        raise ParameterError(f"random_state must be a seed >= 0, got {seed!r}")
     if seed is None or (isinstance(seed, int | np.integer) and not isinstance(seed, bool)):
         return np.random.default_rng(seed)
     raise ParameterError(f"random_state must be None, an int or a numpy Generator, got {seed!r}")

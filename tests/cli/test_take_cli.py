@@ -141,3 +141,15 @@ def test_info_lists_takes_and_helps_pick_markers(capsys, mat, shared_data):
     assert code == 0 and "BVH does not state its unit" in cap.out and "RightHand" in cap.out
     code, cap = _run(capsys, "info", shared_data / "mocap_bvh" / "test_freebvh.bvh", "--take", "x")
     assert code == 2 and "--take picks one recording of a MoCap Toolbox .mat file" in cap.err
+
+
+@pytest.mark.parametrize("bpm", ["inf", "nan", "0", "-120", "1e300"])
+def test_a_tempo_that_is_not_a_metronome_is_refused_before_anything_is_read(capsys, mat, tmp_path, bpm):
+    # `--bpm inf` divided by a zero bar length (ZeroDivisionError traceback; bad-input sweep, seed 2)
+    out = tmp_path / "g.npz"
+    code, cap = _run(
+        capsys, "preprocess", mat, "--take", "dance2", "--hand", "Finger_R", "--bpm", bpm, "--out", out
+    )
+    assert code == 2
+    assert cap.err.startswith("error: --bpm") and cap.err.count("\n") == 1
+    assert not out.exists()

@@ -13,6 +13,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -64,6 +65,35 @@ def beats_from_file(path: str | os.PathLike, *, meter: int = 4) -> np.ndarray:
     return times
 
 
+def check_bpm(bpm: Any) -> float:
+    """A metronome tempo in BPM as a float: finite, positive and within ``MIN_BPM``-``MAX_BPM``.
+
+    Examples
+    --------
+    >>> check_bpm("120")
+    120.0
+    >>> check_bpm(float("inf"))
+    Traceback (most recent call last):
+    ...
+    ictus.errors.ParameterError: --bpm must be a positive number of beats per minute, got inf
+    """
+    if isinstance(bpm, bool):
+        raise ParameterError(f"bpm must be a number, got {bpm!r}")
+    try:
+        bpm = float(bpm)
+    except (TypeError, ValueError):
+        raise ParameterError(f"bpm must be a number, got {bpm!r}") from None
+    if not np.isfinite(bpm) or bpm <= 0:
+        raise ParameterError(f"--bpm must be a positive number of beats per minute, got {bpm:g}")
+    if not MIN_BPM <= bpm <= MAX_BPM:
+        raise ParameterError(
+            f"--bpm {bpm:g} is not a metronome tempo; use 20-400 BPM ({MIN_BPM:g}-{MAX_BPM:g} is accepted)"
+        )
+    if not 20 <= bpm <= 400:
+        logger.info("a metronome at %g BPM is outside the usual 20-400 BPM", bpm)
+    return bpm
+
+
 def beats_from_bpm(bpm: float, *, duration: float, first_beat: float = 0.0) -> np.ndarray:
     """Beat times of a steady metronome: ``first_beat + k * 60 / bpm`` up to ``duration`` seconds.
 
@@ -72,21 +102,13 @@ def beats_from_bpm(bpm: float, *, duration: float, first_beat: float = 0.0) -> n
     >>> beats_from_bpm(120, duration=2.0).tolist()
     [0.0, 0.5, 1.0, 1.5, 2.0]
     """
+    bpm = check_bpm(bpm)
     try:
-        bpm = float(bpm)
         first_beat = float(first_beat)
     except (TypeError, ValueError):
-        raise ParameterError(f"bpm and first_beat must be numbers, got {bpm!r} and {first_beat!r}") from None
-    if not np.isfinite(bpm) or bpm <= 0:
-        raise ParameterError(f"--bpm must be a positive number of beats per minute, got {bpm:g}")
+        raise ParameterError(f"first_beat must be a number, got {first_beat!r}") from None
     if not np.isfinite(first_beat) or first_beat < 0:
         raise ParameterError(f"--first-beat must be a time >= 0 s, got {first_beat:g}")
-    if not MIN_BPM <= bpm <= MAX_BPM:
-        raise ParameterError(
-            f"--bpm {bpm:g} is not a metronome tempo; use 20-400 BPM ({MIN_BPM:g}-{MAX_BPM:g} is accepted)"
-        )
-    if not 20 <= bpm <= 400:
-        logger.info("a metronome at %g BPM is outside the usual 20-400 BPM", bpm)
     period = 60.0 / bpm  # [s/beat] = [60 s/min] / [beats/min]
     n = int(np.floor((duration - first_beat) / period + 1e-9)) + 1 if duration >= first_beat else 0
     return first_beat + np.arange(max(n, 0)) * period

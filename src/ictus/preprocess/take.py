@@ -56,7 +56,9 @@ def parse_bpm(value: float | str | None) -> float | str | None:
             raise ParameterError(
                 f"--bpm must be a tempo in beats per minute or 'auto', got {value!r}"
             ) from None
-    return float(value)
+    from ictus.io.beats_source import check_bpm
+
+    return check_bpm(value)
 
 
 @dataclass(frozen=True, eq=False)
