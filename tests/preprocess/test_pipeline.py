@@ -176,3 +176,25 @@ def test_auto_up_without_a_clear_vertical_trusts_the_marker_order(take):
     assert vec is None and info["used"] is None
     vec, info = resolve_up(None, {"lab_up": "z"}, tilted)
     assert vec is None and info["source"].startswith("none: chest marker order")
+
+
+@pytest.mark.parametrize("n", [10**20, 10_001])
+def test_samples_per_bar_are_bounded(n):
+    # `preprocess --samples 99999999999999999999` reached numpy's "Maximum allowed size exceeded" (bad-input sweep)
+    rec = simulate(model=1, n_bars=6, random_state=0).recording
+    with pytest.raises(ParameterError, match=r"^n_samples must be at most 10000"):
+        preprocess(rec, n_samples=n)
+
+
+def test_too_many_samples_per_bar_is_one_line_and_writes_nothing(tmp_path, capsys):
+    from ictus.cli.main import main
+    from ictus.io.npz import save_recording
+
+    save_recording(simulate(model=1, n_bars=6, random_state=0).recording, tmp_path / "rec.npz")
+    out = tmp_path / "out.npz"
+    code = main(
+        ["preprocess", str(tmp_path / "rec.npz"), "--out", str(out), "--samples", "99999999999999999999"]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("error: n_samples must be at most") and err.count("\n") == 1
+    assert not out.exists()

@@ -27,6 +27,9 @@ __all__ = ["DETECT_UP_ALIGNMENT", "MIN_UP_ALIGNMENT", "Cycles", "extract_cycles"
 
 logger = logging.getLogger(__name__)
 
+#: Most samples per bar a cycle may be resampled to (a 10 s bar at 1 kHz); bounds the cycles' memory.
+MAX_SAMPLES_PER_BAR = 10_000
+
 
 @dataclass(frozen=True, eq=False)
 class Cycles:
@@ -106,7 +109,7 @@ def extract_cycles(
     """
     if not isinstance(recording, Recording):
         raise ParameterError(f"recording must be an ictus.data.Recording, got {type(recording).__name__}")
-    n_samples = positive_int(n_samples, "n_samples", minimum=8)
+    n_samples = positive_int(n_samples, "n_samples", minimum=8, maximum=MAX_SAMPLES_PER_BAR)
     drop_first = positive_int(drop_first, "drop_first", minimum=0)
     drop_last = positive_int(drop_last, "drop_last", minimum=0)
     fs = recording.sample_rate
