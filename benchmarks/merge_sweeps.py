@@ -50,7 +50,10 @@ def merge(paths: list[Path]) -> dict:
     }
     out["seeds"] = [d["seed"] for d in docs]
     out["machine"] = docs[0].get("machine")
-    out["note"] = "runs one after the other on the 2-core development machine while other engineers' jobs ran"
+    out["note"] = (
+        "runs one after the other on the 2-core development machine; load_average_1min says how busy it was"
+    )
+    out["commits"] = sorted({(d.get("machine") or {}).get("commit") or "unknown" for d in docs})
     out["findings"] = [f for d in docs for f in d["findings"]][:100]
     return out
 
