@@ -257,11 +257,12 @@ def preprocess_take(
             bpm, first_beat, meter_n = period.bpm, period.first_downbeat, period.beats_per_bar
             extra["tempo_estimate"] = period.metadata()
         if bpm is not None:
-            bar_s = 60.0 * (meter_n or 4) / float(bpm) if float(bpm) > 0 else float("inf")  # [s/bar]
+            # bpm is positive and finite here: parse_bpm checked the user's, an estimate is 60 * beats / bar
+            bar_s = 60.0 * (meter_n or 4) / float(bpm)  # [s/bar]
             start = float(first_beat or 0.0)
             last = (source.n_frames - 1) / source.sample_rate
-            whole = int(np.floor((last - start) / bar_s + 1e-9)) if np.isfinite(bar_s) and last > start else 0
-            if 0 <= whole - drop_first - drop_last < 3 and np.isfinite(bar_s):
+            whole = int(np.floor((last - start) / bar_s + 1e-9)) if last > start else 0
+            if 0 <= whole - drop_first - drop_last < 3:
                 refuse_too_few_bars(
                     whole, f"{whole} whole bars of {meter_n or 4} beats at {float(bpm):g} BPM in {last:.2f} s"
                 )
