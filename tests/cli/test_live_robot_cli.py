@@ -56,6 +56,12 @@ def test_live_robot_streams_joints_over_osc_and_writes_the_bag(song, tmp_path, c
     finally:
         done.set()
         reader.join()
+        server.setblocking(False)
+        while True:  # what arrived after the reader's last look
+            try:
+                datagrams.append(server.recv(65536))
+            except BlockingIOError:
+                break
         server.close()
     joints = [
         m.message.params
@@ -68,9 +74,12 @@ def test_live_robot_streams_joints_over_osc_and_writes_the_bag(song, tmp_path, c
     assert len(msgs) == rows.shape[0]  # one joint-target point per control tick
     assert len(joints) > 0.5 * rows.shape[0]  # UDP on the loopback: (almost) all of them arrive
     assert all(len(p) == 1 + 7 + 7 for p in joints)
-    np.testing.assert_allclose(
-        joints[-1][1:8], msgs[-1][1].points[0].positions, atol=1e-5
-    )  # float32 on the wire
+    # UDP may drop any datagram under load: match what arrived to the bag by its time stamp (float32 on the wire)
+    stamps = np.array([ns for ns, _ in msgs]) * 1e-9
+    for p in (joints[0], joints[len(joints) // 2], joints[-1]):
+        k = int(np.argmin(np.abs(stamps - p[0])))
+        assert abs(stamps[k] - p[0]) < 1e-4
+        np.testing.assert_allclose(p[1:8], msgs[k][1].points[0].positions, atol=1e-5)
     assert "robot panda:" in capsys.readouterr().out
 
 
