@@ -192,3 +192,63 @@ def test_a_sudden_tempo_change_is_followed_by_a_switch(a, b):
     for i in range(0, y2.size, 512):
         steady.process(stream.process(y2[i : i + 512]))
     assert steady.n_switches == 0
+
+
+def _glide_clicks(a: float, b: float, seconds: float = 24.0) -> tuple[np.ndarray, np.ndarray]:
+    """Clicks whose tempo glides from ``a`` to ``b`` BPM between 4 s and ``seconds - 4`` s (accent every fourth)."""
+    t = np.arange(0.0, seconds, 0.001)
+    bpm = np.interp(t, [0.0, 4.0, seconds - 4.0, seconds], [a, a, b, b])
+    phase = np.cumsum(bpm / 60.0 * 0.001)  # beats elapsed
+    times = np.interp(np.arange(1, phase[-1] - 0.3), phase, t)
+    y = np.zeros(round(seconds * SR), dtype=np.float32)
+    k = np.arange(400)
+    click = (np.sin(2 * np.pi * 1000 * k / SR) * np.exp(-k / 80)).astype(np.float32)
+    for i, tt in enumerate(times):
+        j = round(tt * SR)
+        y[j : j + 400] += (1.0 if i % 4 == 0 else 0.5) * click
+    return y, times
+
+
+def _track(y: np.ndarray):
+    from ictus.music.live_beats import LiveBeatTracker
+    from ictus.music.onset_stream import OnsetStream
+
+    stream = OnsetStream(sr=SR)
+    tracker = LiveBeatTracker(fps=stream.fps)
+    worst = 0.0  # largest timing correction seen, in periods
+    for i in range(0, y.size, 512):
+        tracker.process(stream.process(y[i : i + 512]))
+        if np.isfinite(tracker._period):
+            worst = max(worst, abs(tracker._phase_corr) / tracker._period)
+    return tracker, np.array([e.time for e in tracker.state.beats]), worst
+
+
+def _offsets_ms(est: np.ndarray, ref: np.ndarray, after: float = 6.0) -> np.ndarray:
+    ref = ref[ref > after]
+    return 1000.0 * np.array([est[np.argmin(np.abs(est - r))] - r for r in ref])
+
+
+@pytest.mark.parametrize(("a", "b"), [(140.0, 90.0), (90.0, 140.0)])
+def test_timing_feedback_follows_a_glide_that_the_tempo_estimate_lags(a, b, monkeypatch):
+    import ictus.music.live_beats as live_beats
+
+    y, times = _glide_clicks(a, b)
+    _, est, worst = _track(y)
+    with_feedback = np.median(np.abs(_offsets_ms(est, times)))
+    assert with_feedback < 20.0
+    assert 0.0 < worst <= live_beats.PHASE_MAX  # bounded, and it did act
+    monkeypatch.setattr(live_beats, "PHASE_GAIN", 0.0)
+    _, est0, worst0 = _track(y)
+    without = _offsets_ms(est0, times)
+    assert worst0 == 0.0
+    # without it every prediction is early while the tempo falls and late while it rises (the lag of the
+    # recent-weighted tempo window: 38-46 ms when measured)
+    assert np.median(np.abs(without)) > 2 * with_feedback
+    assert np.sign(np.median(without)) == (1 if b > a else -1)
+
+
+def test_timing_feedback_stays_near_zero_on_steady_clicks():
+    y, times = clicks(100.0, 16.0)
+    _, est, worst = _track(y)
+    assert worst < 0.05  # under 5 % of a period: steady music needs no correction
+    assert np.median(np.abs(_offsets_ms(est, times))) < 15.0

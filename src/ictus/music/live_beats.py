@@ -73,6 +73,15 @@ CHALLENGE_SAME_OCT = 0.2
 CHALLENGE_RATIO = 1.0
 #: … on this many tempo updates in a row (TEMPO_EVERY_S apart).
 CHALLENGE_UPDATES = 3
+#: Timing feedback: after each beat, the distance from its predicted frame to the strongest onset within
+#: PHASE_RADIUS periods of it (what was heard) corrects the next predictions by PHASE_GAIN of it, integrated
+#: (a lagging tempo estimate in a glide makes every prediction early or late by the same amount) …
+PHASE_GAIN = 0.15
+PHASE_RADIUS = 0.125
+#: … up to this fraction of a period; an onset weaker than PHASE_MIN_REL of the strongest of the last two
+#: periods is no evidence.
+PHASE_MAX = 0.25
+PHASE_MIN_REL = 0.6
 #: Bar phase is decided once after this many beats (then kept, so the hand never skips a bar later).
 BAR_DECISION_BEATS = 12
 #: … from the beats after the first few (which come before the tracker has locked).
@@ -198,6 +207,8 @@ class LiveBeatTracker:
         self._beat_low: list[tuple[float, float]] = []
         self._feature_due: list[tuple[int, int]] = []  # (beat, midpoint) frames whose features are still due
         self._metric: list[tuple[float, float]] = []  # low band at each beat and at the midpoint before it
+        self._phase_corr = 0.0  # frames added to each prediction (the integrated timing errors)
+        self._beat_exact: list[float] = []  # fractional frames of the beats whose onsets are still due
         self._bar_phase: int | None = None
         self._onset_norm = 1e-9
         self._pll_pending: float | None = None
@@ -325,6 +336,7 @@ class LiveBeatTracker:
         self._challenger = None
         self._rebuild_score()
         self._metric.clear()
+        self._phase_corr = 0.0
         self._next = self._predict_score(free=True)
         now = self._n - 1
         self._predicted = now >= self._next - self._period / 2
@@ -411,7 +423,27 @@ class LiveBeatTracker:
         else:
             centre = (self._last_beat + p) - now if np.isfinite(self._last_beat) else p
             gauss = np.exp(-0.5 * ((k - centre) / (p / 4)) ** 2)
-        return now + float(k[int(np.argmax(future * gauss))])
+        best = now + float(k[int(np.argmax(future * gauss))])
+        return best if free else max(best + self._phase_corr, now + 1.0)
+
+    def _timing_feedback(self, now: int, beat_frame: float) -> None:
+        """After a beat: the strongest onset within :data:`PHASE_RADIUS` periods of where it was predicted is
+        where it was heard; :data:`PHASE_GAIN` of the difference is added to the correction of the next
+        predictions (bounded by :data:`PHASE_MAX` periods)."""
+        p = self._period
+        r = max(1, round(PHASE_RADIUS * p))
+        c = round(beat_frame)
+        if now - c < r or now - c + r >= self.n_hist:
+            return
+        seg = self._onset.view[c - r - now - 1 : c + r - now]  # frames c - r … c + r
+        i = int(np.argmax(seg))
+        if seg[i] <= 0 or i in (0, seg.size - 1):  # no onset, or still rising at the edge: no evidence
+            return
+        if seg[i] < PHASE_MIN_REL * float(self._onset.view[-min(self.n_hist, round(2 * p)) :].max()):
+            return
+        err = (c - r + i) - beat_frame
+        lim = PHASE_MAX * p
+        self._phase_corr = min(max(self._phase_corr + PHASE_GAIN * err, -lim), lim)
 
     def _pll_correct(self, beat_frame: float) -> float:
         """After a beat: phase error to the strongest onset within ±p/4 of it, partly corrected."""
@@ -454,6 +486,7 @@ class LiveBeatTracker:
             self._next += p / 2  # the bass sits between the beats: half a beat later
             self._predicted = True
             self._metric.clear()
+            self._phase_corr = 0.0
             logger.debug("metrical check: off-beat (on %.2f, mid %.2f); shifted half a beat", on, mid)
             return
         a, b = float(np.median(m[0::2, 0])), float(np.median(m[1::2, 0]))
@@ -466,6 +499,7 @@ class LiveBeatTracker:
             self._next = self._last_beat + (2 * p if newest_strong else p)
             self._predicted = True
             self._metric.clear()
+            self._phase_corr = 0.0
             logger.debug("metrical check: subdivisions (%.2f vs %.2f); halved to %.1f BPM", a, b, bpm / 2)
 
     # -- bars -----------------------------------------------------------------------------------------
@@ -544,6 +578,7 @@ class LiveBeatTracker:
                 self.state.beats.append(ev)
                 new.append(ev)
                 self._feature_due.append((round(beat_frame), round(beat_frame - p / 2)))
+                self._beat_exact.append(beat_frame)
                 self._last_beat = beat_frame
                 if self.method == "pll":
                     self._next = beat_frame + p  # corrected when the onsets around the beat have arrived
@@ -551,6 +586,12 @@ class LiveBeatTracker:
                 else:
                     self._next = beat_frame + p
                     self._predicted = False
+            if (
+                self._beat_exact
+                and self.method == "score"
+                and now >= self._beat_exact[0] + PHASE_RADIUS * p + 1
+            ):
+                self._timing_feedback(now, self._beat_exact.pop(0))
             if self._feature_due and now >= self._feature_due[0][0] + 3:
                 # the low band and the level around a beat, once its onset is in (frames beat-2 … beat+3), and
                 # the low band around the midpoint before it
