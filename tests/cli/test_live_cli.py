@@ -54,12 +54,26 @@ def test_replay_writes_trajectory_beats_and_report(files, tmp_path, capsys):
     doc = json.loads(report.read_text())
     assert doc["schema"] == "ictus.live_report" and all(k in doc for k in REPORT_KEYS)
     assert doc["f_measure"] > 0.9 and doc["n_beats"] >= 15 and doc["ended"] == "end of input"
+    assert doc["scheduling"] == "normal"  # a replay never asks for real-time priority
     assert json.loads((out / "live_report.json").read_text())["n_beats"] == doc["n_beats"]
     rows = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
     assert rows.shape[1] == 5 and np.allclose(np.diff(rows[:, 0]), 0.01)
     beats = np.loadtxt(out / "beats.txt", comments="#")
     assert beats.shape == (doc["n_beats"], 2)
     assert "F " in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("flag", [[], ["--no-realtime"]])
+def test_a_paced_run_reports_its_scheduling(files, tmp_path, flag):
+    report = tmp_path / "r.json"
+    argv = ["live", files["song"], "-g", files["gesture"], "--speed", "8", "--no-osc", "--mute", "--report", report,
+            *flag]  # fmt: skip
+    assert main([str(a) for a in argv]) == 0
+    got = json.loads(report.read_text())["scheduling"]
+    if flag:
+        assert got == "normal"
+    else:  # asked for: granted, or refused with the reason
+        assert got == "SCHED_RR 10" or (got.startswith("normal (") and got.endswith(")"))
 
 
 def test_bad_input_is_one_line_and_nothing_written(files, tmp_path, capsys):

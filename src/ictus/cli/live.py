@@ -44,6 +44,9 @@ def register(app: typer.Typer) -> None:
         method: str = typer.Option("score", "--method", help="Phase tracker: score (default) or pll."),
         no_loudness: bool = typer.Option(False, "--no-loudness", help="Keep the amplitude constant."),
         mute: bool = typer.Option(False, "--mute", help="Do not play the file on the sound card."),
+        no_realtime: bool = typer.Option(
+            False, "--no-realtime", help="Stay at normal scheduling priority (a live run asks for SCHED_RR)."
+        ),
         block: int = typer.Option(512, "--block", help="Samples per audio block."),
         sample_rate: float | None = typer.Option(None, "--sample-rate", help="Capture rate in Hz (--input)."),
         seconds: float | None = typer.Option(None, "--seconds", help="Stop after this much audio (s)."),
@@ -163,8 +166,9 @@ def register(app: typer.Typer) -> None:
             raise
         pace = None if replay else (speed if speed is not None else 1.0)
         session = LiveSession(
-            conductor, source, speed=None if input_device else pace, speaker=speaker, max_s=seconds
-        )
+            conductor, source, speed=None if input_device else pace, speaker=speaker, max_s=seconds,
+            realtime=not replay and not no_realtime,
+        )  # fmt: skip
         where = [f"OSC → {osc}" if not no_osc else None, f"live page {page.url}" if page else None]
         con.print(f"conducting {song or input_device} live ({'replay' if replay else f'{pace or 1:g}× real time'}"
                   f"; {', '.join(w for w in where if w) or 'no output stream'}; Ctrl+C stops)")  # fmt: skip

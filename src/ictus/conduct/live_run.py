@@ -24,6 +24,9 @@ logger = logging.getLogger(__name__)
 BLOCK = 512
 #: A capture device that delivers nothing for this long has vanished (s).
 DEVICE_TIMEOUT_S = 2.0
+#: Round-robin real-time priority asked for the conducting thread of a live run (Linux ``SCHED_RR``, 1–99):
+#: low, so audio servers and the kernel's own threads still come first, but above every ordinary process.
+RT_PRIORITY = 10
 SOUNDDEVICE_HINT = "pip install 'ictus[live]' (sounddevice; on Linux also the PortAudio library, e.g. apt install libportaudio2)"
 
 
@@ -46,6 +49,37 @@ def list_devices() -> list[dict]:
         out.append({"index": i, "name": d["name"], "inputs": int(d["max_input_channels"]),
                     "outputs": int(d["max_output_channels"]), "sample_rate": float(d["default_samplerate"])})  # fmt: skip
     return out
+
+
+def request_realtime(priority: int = RT_PRIORITY) -> tuple[str, object]:
+    """Schedule the calling thread round-robin real-time (``SCHED_RR`` at ``priority``) where the OS allows it.
+
+    On a loaded machine an ordinary process that sleeps until each block's moment waits for a CPU after it
+    wakes: that wait, not the block's compute, is the latency tail (docs/live.md, measured). Linux grants
+    ``SCHED_RR`` to root, to a user with an ``rtprio`` limit (``/etc/security/limits.conf``) or through
+    rtkit; otherwise the run goes on at normal priority and the report says why. Threads started later
+    inherit the policy; children do not (``SCHED_RESET_ON_FORK``).
+
+    Returns
+    -------
+    (str, object)
+        What was obtained (``"SCHED_RR 10"`` or ``"normal (<reason>)"``) and a token for :func:`restore_scheduling`.
+    """
+    if not hasattr(os, "sched_setscheduler"):
+        return "normal (no real-time scheduling on this platform)", None
+    before = (os.sched_getscheduler(0), os.sched_getparam(0))
+    try:
+        os.sched_setscheduler(0, os.SCHED_RR | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
+    except OSError as exc:  # PermissionError without the privilege; EINVAL for a bad priority
+        return f"normal ({exc.strerror or exc})", None
+    return f"SCHED_RR {priority}", before
+
+
+def restore_scheduling(token: object) -> None:
+    """Undo :func:`request_realtime` (``token`` is what it returned; ``None`` does nothing)."""
+    if token is not None:
+        policy, param = token
+        os.sched_setscheduler(0, policy, param)
 
 
 @dataclass
@@ -231,8 +265,10 @@ class LiveSession:
     """
 
     def __init__(self, conductor, source, *, speed: float | None = 1.0, speaker: Speaker | None = None,
-                 max_s: float | None = None) -> None:  # fmt: skip
+                 max_s: float | None = None, realtime: bool = False) -> None:  # fmt: skip
         self.conductor = conductor
+        self.realtime = realtime
+        self.scheduling = "normal"
         self.source = source
         self.speed = speed
         self.speaker = speaker
@@ -242,12 +278,19 @@ class LiveSession:
         self._t0 = 0.0
 
     def run(self) -> None:
+        """Conduct the source to its end (``realtime``: at real-time scheduling priority while it runs, where
+        allowed — a live run's latency tail on a loaded machine is the wait for a CPU, not the compute)."""
+        token = None
+        if self.realtime:
+            self.scheduling, token = request_realtime()
+            logger.debug("live run scheduling: %s", self.scheduling)
         self._t0 = time.perf_counter()
         try:
             run(self.conductor, self.source, speed=self.speed, speaker=self.speaker, max_s=self.max_s)
             self.ended = "end of input"
         finally:
             self.wall_s = time.perf_counter() - self._t0
+            restore_scheduling(token)
 
     def stop(self, reason: str | None = None) -> None:
         if reason is not None:
@@ -266,7 +309,7 @@ class LiveSession:
         audio_s = c.time
         out: dict = {"ended": self.ended, "audio_s": round(audio_s, 4), "wall_s": round(self.wall_s, 4),
                      "x_real_time": round(audio_s / self.wall_s, 2) if self.wall_s > 0 else None,
-                     "rate": c.rate, "sample_rate": c.sr, "block": getattr(self.source, "block", None),
+                     "scheduling": self.scheduling, "rate": c.rate, "sample_rate": c.sr, "block": getattr(self.source, "block", None),
                      "method": c.tracker.method, "meter": c.gesture.meter, "n_ticks": c.stats.n_ticks,
                      "bpm_final": float(c.tracker.state.bpm) if np.isfinite(c.tracker.state.bpm) else None}  # fmt: skip
         keys = ("f_measure", "cmlt", "amlt", "lock_beats", "goal_error_ms_median", "goal_error_ms_p95")
