@@ -172,11 +172,23 @@ def devset_rows(part: str = "check", method: str = "score") -> list[dict]:
             "real" if piece.real else "concat" if piece.base.startswith("concat") else info.get("law", "?")
         )
         rows.append({"case": piece.name, "part": f"devset-{part}", "method": method, "group": group,
-                     "meter": meter, **r})  # fmt: skip
+                     "meter": meter, "predict_bound_f": predict_bound(piece.times), **r})  # fmt: skip
         print(
             f"{piece.name:48s} F {r['f_measure']:.3f} CMLt {r['cmlt']:.3f} lock {r['lock_beats']}", flush=True
         )
     return rows
+
+
+def predict_bound(ref: np.ndarray) -> float:
+    """F of an oracle that knows every annotated beat so far and predicts the next one a beat ahead (the last
+    beat plus the last interval): what declaring beats at their predicted time can reach on this piece."""
+    from ictus.music.evaluate import evaluate_beats
+
+    ref = np.asarray(ref, dtype=float)
+    if ref.size < 4:
+        return 0.0
+    pred = np.unique(ref[1:-1] + np.diff(ref)[:-1])
+    return float(evaluate_beats(ref, pred)["f_measure"])
 
 
 def devset_summary(rows: list[dict]) -> list[dict]:
@@ -196,6 +208,7 @@ def devset_summary(rows: list[dict]) -> list[dict]:
             "locks_never": sum(v is None for v in locks), "n_locks": len(locks),
             "goal_ms_median_of_medians": float(np.median(goal)) if goal else None,
             "octave_errors": sum(bool(r["octave_error"]) for r in sel),
+            "predict_bound_f_mean": float(np.mean([r["predict_bound_f"] for r in sel])),
         })  # fmt: skip
     return out
 
@@ -263,7 +276,7 @@ def realtime(seconds: float = 30.0) -> dict:
         c = LiveConductor(
             _gesture(), sr=music.sr, rate=100.0, sinks=[OscSink("127.0.0.1", server.server_address[1])]
         )
-        s = LiveSession(c, FileSource(path), speed=1.0)
+        s = LiveSession(c, FileSource(path), speed=1.0, realtime=True)  # as `ictus live` runs
         try:
             s.run()
         finally:
@@ -276,7 +289,7 @@ def realtime(seconds: float = 30.0) -> dict:
     t = np.asarray(got)
     t = t[t < t[0] + seconds - 1.0] if t.size else t  # the real-time part (not the final rest, sent at once)
     rate = (t.size - 1) / (t[-1] - t[0]) if t.size > 1 else float("nan")
-    return {"seconds": seconds, "wall_s": s.wall_s, "latency_ms_median": 1000 * lat.percentile(50),
+    return {"seconds": seconds, "wall_s": s.wall_s, "scheduling": s.scheduling, "latency_ms_median": 1000 * lat.percentile(50),
             "latency_ms_p99": 1000 * lat.percentile(99), "latency_ms_max": 1000 * lat.max,
             "hand_messages_received": len(got), "hand_rate_hz_received": float(rate)}  # fmt: skip
 
@@ -294,18 +307,21 @@ def _markdown(res: dict) -> str:
         lines.append(f"| {r['part']} | {r['case']} | {r['method']} | {f(r['f_measure'])} | {f(r['cmlt'])} | {f(r['amlt'])} | "
                      f"{lock} | {f(r['goal_error_ms_median'], '{:.1f}')} / {f(r['goal_error_ms_p95'], '{:.0f}')} | "
                      f"{'yes' if r['octave_error'] else 'no'} | {r['jerk_peak']:.0f} |")  # fmt: skip
-    dev = res.get("devset")
-    if dev:
+    for key in ("devset", "devset_tune"):
+        dev = res.get(key)
+        if not dev:
+            continue
         lines += ["", f"## Development set of the beats issue (benchmarks/devset.py), {dev['part']} part: every version "
                   f"({len(dev['rows'])}), score tracker", "",
                   "| group | n | mean F | mean CMLt | F ≥ .85 and CMLt ≥ .75 | locks within 4 beats | never locked | "
-                  "goal error median (median over pieces) [ms] | octave errors |",
-                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+                  "goal error median (median over pieces) [ms] | octave errors | oracle F a beat ahead |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
         for g in dev["summary"]:
             share4 = "–" if g["share_locks_within_4"] is None else f"{100 * g['share_locks_within_4']:.0f} %"
             lines.append(f"| {g['group']} | {g['n']} | {g['f_mean']:.3f} | {g['cmlt_mean']:.3f} | "
                          f"{100 * g['share_f85_cmlt75']:.0f} % | {share4} | {g['locks_never']} of {g['n_locks']} | "
-                         f"{f(g['goal_ms_median_of_medians'], '{:.1f}')} | {g['octave_errors']} |")  # fmt: skip
+                         f"{f(g['goal_ms_median_of_medians'], '{:.1f}')} | {g['octave_errors']} | "
+                         f"{f(g.get('predict_bound_f_mean'))} |")  # fmt: skip
         lines += ["", "| piece | meter | F | CMLt | lock (start; changes) | goal error median / p95 [ms] | octave error |",
                   "|---|---|---:|---:|---|---:|---|"]  # fmt: skip
         for r in dev["rows"]:
@@ -327,7 +343,8 @@ def _markdown(res: dict) -> str:
     r = res.get("realtime")
     if r:
         lines += ["", f"Real-time pace, {r['seconds']:.0f} s with OSC to a local listener: latency median "
-                  f"{r['latency_ms_median']:.2f} ms, p99 {r['latency_ms_p99']:.2f} ms, max {r['latency_ms_max']:.1f} ms; "
+                  f"{r['latency_ms_median']:.2f} ms, p99 {r['latency_ms_p99']:.2f} ms, max {r['latency_ms_max']:.1f} ms "
+                  f"(scheduling: {r.get('scheduling', 'normal')}); "
                   f"{r['hand_messages_received']} hand messages at {r['hand_rate_hz_received']:.1f} Hz received."]  # fmt: skip
     return "\n".join(lines) + "\n"
 
@@ -349,13 +366,16 @@ def main(argv: list[str] | None = None) -> dict:
     if args.cost_only:
         prev = json.loads((RESULTS / "bench_live.json").read_text())
         res["accuracy"] = prev["accuracy"]
-        if "devset" in prev:
-            res["devset"] = prev["devset"]
+        for key in ("devset", "devset_tune"):
+            if key in prev:
+                res[key] = prev[key]
     else:
         res["accuracy"] = accuracy()
         if not args.no_devset:
             rows = devset_rows("check")
             res["devset"] = {"part": "check", "rows": rows, "summary": devset_summary(rows)}
+            tune = devset_rows("tune")
+            res["devset_tune"] = {"part": "tune", "rows": tune, "summary": devset_summary(tune)}
     if not args.quick:
         res["cost"] = cost(args.minutes)
         print("cost", res["cost"], flush=True)
