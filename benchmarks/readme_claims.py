@@ -111,6 +111,50 @@ def conduct_speed() -> list[str]:
 
 
 # -- live (bench_live.json) ----------------------------------------------------------------------------------
+def live_accuracy() -> list[str]:
+    """The live accuracy rows: GTZAN, the synthesised tune/check cases, both parts of the development set."""
+    d = _load("bench_live.json")
+    score = [r for r in d["accuracy"] if r["method"] == "score"]
+    g = next(r for r in score if r["case"].startswith("GTZAN"))
+    lock = "never" if g["lock_beats"] is None else f"after {g['lock_beats']} beats"
+    rows = [
+        f"| GTZAN `country.00000` (real, human annotation) | F {g['f_measure']:.3f}, CMLt {g['cmlt']:.3f}, AMLt "
+        f"{g['amlt']:.3f}, lock {lock}, goal error median {g['goal_error_ms_median']:.1f} ms, "
+        f"{'an' if g['octave_error'] else 'no'} octave error |"
+    ]
+    part = {k: [r for r in score if r["part"] == k] for k in ("tune", "check")}
+    changes = [
+        f"{r['case'].removeprefix('subito ')} {'never' if v is None else v}"
+        for k in ("tune", "check")
+        for r in part[k]
+        if r["case"].startswith("subito")
+        for v in r["lock_changes"]
+    ]
+    goal = [
+        np.median([r["goal_error_ms_median"] for r in part[k] if r["goal_error_ms_median"] is not None])
+        for k in part
+    ]
+    n_oct = sum(r["octave_error"] for k in part for r in part[k])
+    rows.append(
+        f"| synthesised music with exact beats, {len(part['tune'])} tune / {len(part['check'])} check cases (sudden "
+        f"changes, glides, 3/4, 70–140 BPM) | mean F {np.mean([r['f_measure'] for r in part['tune']]):.3f} / "
+        f"{np.mean([r['f_measure'] for r in part['check']]):.3f}, CMLt {np.mean([r['cmlt'] for r in part['tune']]):.3f} / "
+        f"{np.mean([r['cmlt'] for r in part['check']]):.3f}; beats to lock after each sudden change: {', '.join(changes)}; "
+        f"goal error median {goal[0]:.1f} / {goal[1]:.1f} ms; {n_oct or 'no'} octave error{'s' if n_oct != 1 else ''} |"
+    )
+    for key, what in (("devset", "check part (never tuned on)"), ("devset_tune", "tune part (tuned on)")):
+        dev = d[key]
+        a = next(x for x in dev["summary"] if x["group"] == "all")
+        n_pass = round(a["share_f85_cmlt75"] * a["n"])
+        rows.append(
+            f"| issue 11's development set, {what}: {a['n']} versions | mean F {a['f_mean']:.3f}, CMLt "
+            f"{a['cmlt_mean']:.3f}; {n_pass} of {a['n']} at F ≥ .85 and CMLt ≥ .75; {100 * a['share_locks_within_4']:.0f} % of "
+            f"locks within 4 beats; {a['octave_errors']} octave errors; an oracle predicting each annotated beat a beat "
+            f"ahead: F {a['predict_bound_f_mean']:.3f} |"
+        )
+    return rows
+
+
 def live_speed() -> list[str]:
     d = _load("bench_live.json")
     c, r = d["cost"], d["realtime"]
@@ -124,9 +168,11 @@ def live_speed() -> list[str]:
         f"| {ten['minutes']:.0f} minutes at real-time pace (`ictus live --mute`, OSC to a local listener) | "
         f"{rep['audio_s']:.1f} s in {rep['wall_s']:.1f} s; resident memory {ten['rss_mib_after_30s']:.1f} → "
         f"{ten['rss_mib_last_while_playing']:.1f} MiB over the piece (peak {ten['peak_rss_mib']:.1f} MiB); "
-        f"{ten['hand_rate_hz_received']:.2f} Hz of `/ictus/hand`; latency p99 {rep['latency_ms_p99']:.1f} ms |",
+        f"{ten['hand_rate_hz_received']:.2f} Hz of `/ictus/hand`; latency p99 {rep['latency_ms_p99']:.1f} ms "
+        f"({rep.get('scheduling', 'normal')}) |",
         f"| {r['seconds']:.0f} s at real-time pace, OSC to a local listener | latency p99 "
-        f"{r['latency_ms_p99']:.1f} ms; {r['hand_rate_hz_received']:.1f} Hz of `/ictus/hand` received |",
+        f"{r['latency_ms_p99']:.1f} ms ({r.get('scheduling', 'normal')}); {r['hand_rate_hz_received']:.1f} Hz of "
+        f"`/ictus/hand` received |",
     ]
 
 
@@ -192,6 +238,7 @@ CLAIMS: dict[str, Callable[[], list[str]]] = {
     "benchmark_simulated.json: fit times of GMR, DBA and the rest": fit_times,
     "bench_beats.json: beat table and tracking speed": beats_speed,
     "bench_conduct.json, bench_video.json: conducting and video": conduct_speed,
+    "bench_live.json: live accuracy": live_accuracy,
     "bench_live.json: live cost and latency": live_speed,
     "batch.json: Dask overhead and throughput": batch_speed,
     "bench_robot.json: robot realtime factors": robot_speed,
