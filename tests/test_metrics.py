@@ -125,6 +125,18 @@ def test_jerk_of_a_sinusoid():
     assert metrics.jerk_ms(t**3, dt=t[1], periodic=False) == pytest.approx(36.0, rel=0.05)
 
 
+@pytest.mark.parametrize(("scale", "expected"), [(1.0, 0.0), (0.5, 0.75), (2.0, 3.0), (0.0, 1.0)])
+def test_jerk_relative_to_the_truth(scale, expected):
+    # smoother than the truth is as wrong as jerkier: no jerk at all is 100 % off, like twice the truth's
+    y = np.column_stack([np.sin(2 * np.pi * T), np.cos(4 * np.pi * T)])
+    assert metrics.jerk_rel_error(scale * y, y, dt=1 / N) == pytest.approx(expected, abs=1e-12)
+
+
+def test_jerk_relative_needs_a_truth_with_jerk():
+    with pytest.raises(DataError, match="no jerk"):
+        metrics.jerk_rel_error(np.sin(2 * np.pi * T), np.ones(N), dt=1 / N)
+
+
 def test_jerk_rejects_short_input():
     with pytest.raises(DataError, match="n_samples >= 5"):
         metrics.jerk_ms(np.zeros(3), dt=0.1)

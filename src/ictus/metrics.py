@@ -26,6 +26,7 @@ __all__ = [
     "goal_point_error",
     "jerk_ms",
     "jerk_peak",
+    "jerk_rel_error",
     "match_extrema",
     "shape_rmse",
     "tw_rmse",
@@ -42,6 +43,7 @@ METRICS = (
     "goal_point_error",
     "jerk_ms",
     "jerk_peak",
+    "jerk_rel_error",
     "fit_seconds",
 )
 
@@ -455,6 +457,35 @@ def jerk_ms(trajectory: Any, *, dt: float, periodic: bool = True) -> float:
 def jerk_peak(trajectory: Any, *, dt: float, periodic: bool = True) -> float:
     """Peak jerk magnitude :math:`\\max_i \\lVert \\dddot x(i) \\rVert` in m/s³ (stencil as in :func:`jerk_ms`)."""
     return float(np.max(_jerk(trajectory, dt, periodic)))
+
+
+def jerk_rel_error(estimate: Any, truth: Any, *, dt: float, periodic: bool = True) -> float:
+    """How far the estimate's mean squared jerk is from the truth's own, relative to it (0 is exact).
+
+    .. math:: E_J = \\left| \\frac{J(\\hat x)}{J(y)} - 1 \\right|
+
+    with :math:`J` the mean squared jerk of :func:`jerk_ms`. :func:`jerk_ms` alone rewards any smoothing,
+    down to a flattened trajectory that has lost the gesture's detail; this one asks how close the estimate
+    comes to the *demonstrated* smoothness: an estimate twice as jerky as the truth and one with no jerk at all
+    are equally wrong (1). It is reported beside the raw jerk, which stays as it is, and only against a
+    noise-free truth (the simulator's template): a recorded demonstration's jerk is mostly its noise.
+
+    Examples
+    --------
+    >>> t = np.arange(200) / 200
+    >>> y = np.sin(2 * np.pi * t)[:, None]
+    >>> round(jerk_rel_error(0.5 * y, y, dt=1 / 200), 6)
+    0.75
+
+    Raises
+    ------
+    DataError
+        If the truth has no jerk (a constant or linear signal).
+    """
+    reference = jerk_ms(truth, dt=dt, periodic=periodic)
+    if not reference > 0:
+        raise DataError("the truth has no jerk (constant or linear); the relative jerk error is undefined")
+    return float(abs(jerk_ms(estimate, dt=dt, periodic=periodic) / reference - 1.0))
 
 
 def fit_seconds(estimator: Any) -> float:

@@ -113,7 +113,9 @@ def run_real(
             grid = train.t[0] + np.linspace(0.0, span, n_samples)
             for method, gesture in fitted.items():
                 est = gesture.position(grid)
-                scores = score_trajectory(est, held, period=span, goal_times=None, periodic=False)
+                scores = score_trajectory(
+                    est, held, period=span, goal_times=None, periodic=False, smooth_truth=False
+                )
                 scores["fit_seconds"] = seconds[method]
                 for metric in REAL_METRICS:
                     records.append(

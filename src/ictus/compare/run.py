@@ -123,11 +123,13 @@ def score_trajectory(
     period: float,
     goal_times: np.ndarray | None,
     periodic: bool = True,
+    smooth_truth: bool = True,
 ) -> dict[str, float]:
     """Every template metric of one estimated trajectory against the truth (both (n_samples, n_dims)).
 
     Extrema metrics are NaN when the truth has no prominent extremum; ``goal_point_error`` is NaN when
-    ``goal_times`` is None. The jerk is taken on the same grid as the truth (the recording rate).
+    ``goal_times`` is None; ``jerk_rel_error`` is NaN unless ``smooth_truth`` (a noise-free template, whose jerk
+    is the gesture's own) and the truth has jerk. The jerk is taken on the same grid as the truth (the recording rate).
     """
     n = truth.shape[0]
     dt = period / n if periodic else period / (n - 1)
@@ -138,7 +140,13 @@ def score_trajectory(
         "jerk_ms": metrics.jerk_ms(estimate, dt=dt, periodic=periodic),
         "jerk_peak": metrics.jerk_peak(estimate, dt=dt, periodic=periodic),
         "goal_point_error": float("nan"),
+        "jerk_rel_error": float("nan"),
     }
+    if smooth_truth:
+        try:
+            out["jerk_rel_error"] = metrics.jerk_rel_error(estimate, truth, dt=dt, periodic=periodic)
+        except DataError:  # a truth without jerk (a straight line at constant speed)
+            pass
     if goal_times is not None:
         out["goal_point_error"] = metrics.goal_point_error(
             estimate, truth, period=period, goal_times=goal_times, periodic=periodic

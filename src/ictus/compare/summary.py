@@ -25,6 +25,7 @@ DISPLAY: dict[str, tuple[str, str, float, int, int]] = {
     "goal_point_error": ("goal-point error", "mm", 1e3, 2, -1),
     "jerk_ms": ("mean squared jerk", "10³ m²/s⁶", 1e-3, 1, -1),
     "jerk_peak": ("peak jerk", "m/s³", 1.0, 0, -1),
+    "jerk_rel_error": ("mean squared jerk vs truth", "% off", 100.0, 1, -1),
     "fit_seconds": ("fit time", "s", 1.0, 3, -1),
 }
 
