@@ -155,6 +155,8 @@ def test_one_component_needs_n_states():
         ({"min_segment": 0}, "min_segment"),
         ({"hmm_backend": "torch"}, "backend"),
         ({"dtw_window": 10**20}, "dtw_window"),  # its metadata would be an integer no reader accepts
+        ({"refine": -1}, "refine"),
+        ({"refine": "always"}, "refine"),
     ],
 )
 def test_bad_parameters(kwargs, match):
@@ -318,6 +320,7 @@ def test_default_is_retimed_with_knots_at_extrema_and_goals(simulated):
         return np.sqrt(np.mean(np.sum((v - sim.truth.template[:, :2]) ** 2, axis=1)))
 
     assert rmse(est) < 0.6 * rmse(paper)
+    assert est.refine_changes_.size == 0  # bars: no refinement (measured no better, docs/method.md)
     assert KeypointGeneraliser(method="paper", retime=False, extra_knots=True).get_params()["extra_knots"]
 
 
@@ -366,3 +369,33 @@ def test_default_smooths_with_a_jerk_penalty_and_the_paper_does_not():
     assert metrics.jerk_ms(default.gesture_.position(t), dt=dt) < metrics.jerk_ms(
         plain.gesture_.position(t), dt=dt
     )
+
+
+def test_open_default_refines_the_reference_until_it_stops_changing(shared_data):
+    # open shapes (LASA): the reference becomes the aligned mean, round after round, until it changes by less
+    # than REFINE_TOL, then the cycles are retimed (docs/method.md); the paper's method and periodic bars never
+    # refine
+    from ictus.compare.lasa import lasa_gestures, load_lasa
+    from ictus.learn import generaliser
+    from ictus.learn.dtw import dtw_path
+
+    g = lasa_gestures(load_lasa("GShape", shared_data / "lasa_handwriting"))
+    first = KeypointGeneraliser(periodic=False, random_state=0, refine=0).fit(g)
+    est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
+    changes = est.refine_changes_
+    assert est.gesture_.method == "keypoint" and est.mean_time_ is not None
+    assert 1 <= changes.size <= generaliser.REFINE_ROUNDS
+    assert (changes[:-1] >= generaliser.REFINE_TOL).all()
+    assert changes[-1] < generaliser.REFINE_TOL or changes.size == generaliser.REFINE_ROUNDS
+    # the refined reference is closer, under DTW, to the demonstrations than the key-point reference was
+    x = np.array(g.data)
+
+    def cost(reference):
+        return sum(dtw_path(c, reference)[1] for c in x)
+
+    assert cost(est.reference_) < cost(first.reference_)
+    two = KeypointGeneraliser(periodic=False, random_state=0, refine=2).fit(g)
+    assert two.refine_changes_.size == 2 and two.gesture_.method == "keypoint,refine=2"
+    assert first.gesture_.method == "keypoint,refine=0"
+    paper = KeypointGeneraliser(periodic=False, method="paper", random_state=0).fit(g)
+    assert paper.refine_changes_.size == 0 and paper.gesture_.method == "keypoint_paper"

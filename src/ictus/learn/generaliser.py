@@ -49,6 +49,12 @@ MAX_DTW_WINDOW = 10**6
 #: 100-101, subjects 1-2, models 1-7), never on the benchmark's seeds 0-2 (docs/method.md)
 SMOOTHING = 10.0
 HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
+#: open shapes (``periodic=False``, LASA): the default refines the reference until it changes by less than
+#: REFINE_TOL (RMS, relative to the reference's RMS) or REFINE_ROUNDS rounds, then retimes, and smooths with a
+#: cut-off of SMOOTHING_OPEN harmonics per movement; chosen on the odd-numbered LASA shapes (docs/method.md)
+REFINE_ROUNDS = 20
+REFINE_TOL = 3e-4
+SMOOTHING_OPEN = 7.0
 
 
 def _extrema(mean: np.ndarray, n_spatial: int, *, periodic: bool) -> list[tuple[int, int, np.ndarray]]:
@@ -83,22 +89,31 @@ def _extrema_and_goal_times(mean: np.ndarray, g: Gestures, *, periodic: bool) ->
     return np.concatenate([*found, goals])
 
 
+def _method_defaults(paper: bool, periodic: bool) -> dict[str, Any]:
+    """What ``method`` sets when the options are left at ``None`` / ``"auto"`` (periodic bars or open shapes)."""
+    if paper:
+        return {"retime": False, "extra_knots": False, "smoothing": None, "refine": 0}
+    if periodic:
+        return {"retime": True, "extra_knots": True, "smoothing": SMOOTHING, "refine": 0}
+    return {"retime": True, "extra_knots": True, "smoothing": SMOOTHING_OPEN, "refine": "auto"}
+
+
 def _gesture_method(
-    paper: bool, retime: bool, extra_knots: bool, duration_model: str, smoothing: Any = None
+    paper: bool,
+    retime: bool,
+    extra_knots: bool,
+    duration_model: str,
+    smoothing: Any = None,
+    *,
+    periodic: bool = True,
+    refine: Any = 0,
 ) -> str:
     """The gesture's method name: ``keypoint`` (ictus's default), ``keypoint_paper`` or what was changed."""
-    smooth = smoothing is not None
-    if not paper and retime and extra_knots and smoothing == SMOOTHING and duration_model == "hmm":
-        return "keypoint"
-    if paper and not retime and not extra_knots and not smooth and duration_model == "hmm":
-        return "keypoint_paper"
-    parts = ["keypoint_paper" if paper else "keypoint"]
-    parts += [f"{k}={v}" for k, v in (("retime", retime), ("extra_knots", extra_knots)) if v == paper]
-    if smooth == paper or (smooth and smoothing != SMOOTHING):
-        parts.append(f"smoothing={smoothing}")
+    used = {"retime": retime, "extra_knots": extra_knots, "smoothing": smoothing, "refine": refine}
+    changed = [f"{k}={v}" for k, v in used.items() if v != _method_defaults(paper, periodic)[k]]
     if duration_model != "hmm":
-        parts.append(f"duration_model={duration_model}")
-    return ",".join(parts)
+        changed.append(f"duration_model={duration_model}")
+    return ",".join(["keypoint_paper" if paper else "keypoint", *changed])
 
 
 def _fill_knots(knots: np.ndarray, span: float, spacing: float) -> np.ndarray:
@@ -161,22 +176,29 @@ class KeypointGeneraliser(BaseGeneraliser):
     method : {"ictus", "paper"}
         ``"paper"``: exactly the paper's method (every cycle on the reference cycle's time axis, knots at the
         time vector only). ``"ictus"`` (default): the variant that wins the benchmark (``docs/benchmark.md``):
-        ``retime`` and ``extra_knots`` on. ``retime`` and ``extra_knots`` left at ``None`` follow ``method``;
-        True/False overrides it.
+        ``retime`` and ``extra_knots`` on, a jerk-penalised spline; for open shapes (``periodic=False``) the
+        reference is also refined until it stops changing. ``retime``, ``extra_knots``, ``refine``
+        and ``smoothing`` left at ``None`` / ``"auto"`` follow ``method`` (and ``periodic``); a value overrides
+        it.
     retime : bool or None
         After DTW, move the warped cycles from the reference cycle's own timing to the population's mean timing
         (:func:`~ictus.learn.dtw.retime`) before the spline fit, and the knots with them. On the simulator this
-        halves the shape RMSE (``docs/method.md``).
+        halves the shape RMSE (``docs/method.md``). ``None``: on for ``method="ictus"``, off for ``"paper"``.
     duration_model : {"hmm", "hsmm"}
         ``"hmm"``: key points and time vector from the Bakis HMM's Viterbi paths (paper). ``"hsmm"``: explicit
         Gaussian state durations (paper §5's hidden semi-Markov model; :mod:`ictus.learn.hsmm`) estimated from
         the Viterbi durations, then every cycle segmented by the segmental Viterbi with the HMM's emissions and
         those durations (durations re-estimated from the segmentations, twice); its boundaries are the key
         points, its mean boundaries the time vector, its best-scoring cycle the reference.
-    refine : int
-        Iterative reference refinement: this many times, the aligned (and retimed) mean becomes the reference
-        and every cycle is aligned to it again (knots follow the new timing). 0 = off (default; measured no
-        better on the simulator, ``docs/benchmark.md``).
+    refine : int or "auto"
+        Iterative reference refinement: this many times, the aligned mean becomes the reference and every cycle
+        is aligned to it again (DTW barycenter averaging's update, started from the key-point reference; with
+        ``retime`` the cycles are retimed once, from the last alignment); 0 = off. ``"auto"`` (default):
+        off for periodic bars (measured no better on the simulator, ``docs/method.md``) and for
+        ``method="paper"``; for open shapes with ``method="ictus"``, until the reference changes by less than
+        ``REFINE_TOL`` = 0.03 % (RMS, relative) or ``REFINE_ROUNDS`` = 20 rounds (on LASA it brings the held-out
+        time-warped error to within 2 % of DBA's; ``docs/method.md``). ``refine_changes_`` records each round's
+        change.
     extra_knots : bool or None
         Add knots at the prominent extrema of the aligned mean's position channels and at the goal points
         (beats), to the state-transition knots: HMM state changes do not fall on the extrema the paper wants
@@ -186,7 +208,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         integrated squared jerk that halves the ``h``-th harmonic of the bar and passes the lower ones
         (:func:`~ictus.learn.spline.fit_smoothing_spline`, :func:`~ictus.learn.spline.jerk_penalty`; the HMM,
         extrema and beat knots stay knots, ``knot_spacing`` adds more). ``"auto"`` (default) follows ``method``:
-        10 harmonics for ``"ictus"``, ``None`` for ``"paper"``. On tuning takes (not the benchmark's) 10 was the
+        10 harmonics for ``"ictus"`` (7 per movement for open shapes), ``None`` for ``"paper"``. On tuning takes (not the benchmark's) 10 was the
         best of 6-16 and, against the unpenalised fit, lowered the shape error 3.85 → 3.75 mm, the extrema timing
         error 6.7 → 4.7 ms and the mean squared jerk 3.1 → 2.1 ×10³ m²/s⁶ (``docs/method.md``).
     knot_spacing : int or None
@@ -213,7 +235,8 @@ class KeypointGeneraliser(BaseGeneraliser):
     time_vector_ : array, shape (n_states_ - 1,)
         Mean transition times in seconds inside the bar.
     reference_index_ : int
-        Cycle with the highest HMM log-likelihood; ``reference_`` (n_samples, n_dims) its time-stretched copy.
+        Cycle with the highest HMM log-likelihood; ``reference_`` (n_samples, n_dims) its time-stretched copy
+        (with refinement: the last refined reference, which every cycle is aligned to).
     warped_ : array, shape (n_cycles, n_samples, n_dims)
         Every cycle DTW-warped onto the reference; ``paths_`` the DTW paths.
     mean_time_ : array, shape (n_samples,) or None
@@ -228,6 +251,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         Wall-clock seconds of the whole :meth:`fit` (the timing attribute every generaliser has).
     stage_seconds_ : dict of str to float
         Wall-clock seconds spent in each stage and ``total``.
+    refine_changes_ : array, shape (n_rounds,)
+        Relative RMS change of the reference in each refinement round (empty without refinement).
     jerk_penalty_ : float
         The jerk-penalty weight of the spline fit (0 without smoothing).
     stage_cpu_seconds_ : dict of str to float
@@ -248,7 +273,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         "method": [StrOptions({"ictus", "paper"})],
         "retime": ["boolean", None],
         "duration_model": [StrOptions({"hmm", "hsmm"})],
-        "refine": [Interval(Integral, 0, None, closed="left")],
+        "refine": [Interval(Integral, 0, None, closed="left"), StrOptions({"auto"})],
         "extra_knots": ["boolean", None],
         "smoothing": [StrOptions({"auto"}), Interval(Real, 0, None, closed="neither"), None],
         "knot_spacing": [Interval(Integral, 2, None, closed="left"), None],
@@ -271,7 +296,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         method: str = "ictus",
         retime: bool | None = None,
         duration_model: str = "hmm",
-        refine: int = 0,
+        refine: int | str = "auto",
         extra_knots: bool | None = None,
         smoothing: str | float | None = "auto",
         knot_spacing: int | None = 2,
@@ -317,9 +342,11 @@ class KeypointGeneraliser(BaseGeneraliser):
     def _fit_stages(self, g: Gestures, progress: Progress) -> None:
         min_segment = int(self.min_segment)
         paper = self.method == "paper"
-        retime = (not paper) if self.retime is None else bool(self.retime)
-        extra_knots = (not paper) if self.extra_knots is None else bool(self.extra_knots)
-        smoothing = (None if paper else SMOOTHING) if self.smoothing == "auto" else self.smoothing
+        auto = _method_defaults(paper, bool(self.periodic))
+        retime = auto["retime"] if self.retime is None else bool(self.retime)
+        extra_knots = auto["extra_knots"] if self.extra_knots is None else bool(self.extra_knots)
+        smoothing = auto["smoothing"] if self.smoothing == "auto" else self.smoothing
+        refine = auto["refine"] if self.refine == "auto" else int(self.refine)
         hmm_iter = int(self.hmm_iter)
         if self.n_states is not None:
             if self.n_states > g.n_samples // 2:
@@ -415,8 +442,18 @@ class KeypointGeneraliser(BaseGeneraliser):
         )
         start = tick("reference", start)
 
-        # 5. DTW of every cycle onto the reference; DTW key points
+        # 5. DTW of every cycle onto the reference (refined: the aligned mean becomes the reference, as DBA
+        # updates its average); then the population's mean timing (retime) and the DTW key points
         warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+        changes: list[float] = []
+        for _ in range(REFINE_ROUNDS if refine == "auto" else refine):
+            new_reference = warped.mean(axis=0)
+            scale = max(float(np.sqrt(np.mean(reference**2))), np.finfo(float).tiny)
+            changes.append(float(np.sqrt(np.mean((new_reference - reference) ** 2))) / scale)
+            reference = new_reference
+            warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+            if refine == "auto" and changes[-1] < REFINE_TOL:
+                break
         if retime:
             mean_time = mean_path_time(paths, n_samples)  # [samples]
             fit_values = retime_cycles(warped, mean_time)
@@ -426,18 +463,6 @@ class KeypointGeneraliser(BaseGeneraliser):
             mean_time = None
             fit_values = warped
             knot_times = markers
-        for _ in range(int(self.refine)):
-            # iterative refinement: the aligned, retimed mean becomes the reference; align again
-            reference = fit_values.mean(axis=0)
-            warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
-            if retime:
-                step_time = mean_path_time(paths, n_samples)
-                fit_values = retime_cycles(warped, step_time)
-                grid = np.arange(n_samples, dtype=np.float64)
-                knot_times = np.interp(knot_times / dt, grid, step_time) * dt
-                mean_time = np.interp(step_time, grid, mean_time)
-            else:
-                fit_values = warped
         spline_knots = knot_times
         if extra_knots:  # spline knots only: the key points (time vector) stay the state transitions
             spline_knots = np.union1d(
@@ -484,7 +509,15 @@ class KeypointGeneraliser(BaseGeneraliser):
             keypoint_times=knot_times,
             periodic=self.periodic,
             velocity_source=self.velocity_source,
-            method=_gesture_method(paper, retime, extra_knots, self.duration_model, smoothing),
+            method=_gesture_method(
+                paper,
+                retime,
+                extra_knots,
+                self.duration_model,
+                smoothing,
+                periodic=bool(self.periodic),
+                refine=refine,
+            ),
             metadata={
                 "n_cycles": n_cycles,
                 "n_states": n_states,
@@ -520,6 +553,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.paths_ = paths
         self.mean_time_ = mean_time
         self.fit_values_ = fit_values
+        self.refine_changes_ = np.asarray(changes)
         self.dtw_keypoints_ = dtw_kp
         self.gesture_ = gesture
         self.stage_seconds_ = times
