@@ -354,12 +354,13 @@ def test_beats_follow_rubato_where_nothing_sounds_between_them(monkeypatch):
 def test_legato_two_four_is_beaten_per_beat_not_per_bar():
     """Legato strings in 2/4 at 140 BPM: the tempo path follows the bars (70 BPM); the beats at twice its tempo fit
     a 2-beat bar far better, so they are the beat ("doubled (bars)"), and the meter is 2/4."""
+    import ictus.music.beats as mb
     from ictus.music.styles import synthesise_style
 
     music = synthesise_style(style="strings", meter="2/4", tempo=140.0, duration=24.0, random_state=7)
     beats = track_beats(y=music.y, sr=music.sr)
     evidence = beats.metadata["octave_evidence"][0]
-    assert beats.metadata["octave"] == "doubled (bars)" and evidence["bar_fit_gain"] >= 0.5
+    assert beats.metadata["octave"] == "doubled (bars)" and evidence["bar_fit_gain"] >= mb.BAR_FIT_DOUBLE
     assert beats.metadata["median_bpm"] == pytest.approx(140.0, rel=0.03)
     assert beats.metadata["time_signature"] == "2/4"
     assert evaluate_beats(music.beats.times, beats.times)["cmlt"] >= 0.95

@@ -21,6 +21,7 @@ def parse_meter(text: str | None):
 
 def describe_octave(beats) -> str:
     """The tempo-octave decision and the evidence it rests on, in one line."""
+    from ictus.music import beats as tracker
     from ictus.music import octave
 
     meta = beats.metadata
@@ -34,8 +35,10 @@ def describe_octave(beats) -> str:
         parts.append(f"{where}: {items or 'too few beats to check'}")
     rule = (
         f"doubled if double ratio >= {octave.DOUBLE_THRESHOLD:.2f}, halved if parity ratio < "
-        f"{octave.HALVE_THRESHOLD:.2f} (unless a metronome); a section leaves the piece's level only beyond these "
-        f"by {octave.SECTION_MARGIN:.2f}"
+        f"{octave.HALVE_THRESHOLD:.2f} (unless a metronome, or compound >= {octave.COMPOUND_MIN:.2f}: beats in "
+        f"threes); doubled (bars) if the faster beats fit the bar templates by >= {tracker.BAR_FIT_DOUBLE:.2f} "
+        f"nats/beat; a section leaves the piece's level only beyond these by {octave.SECTION_MARGIN:.2f}; sections "
+        f"an octave apart (±{100 * octave.OCTAVE_TOLERANCE:.0f} %) are put on one level, the one nearer the tempo prior"
     )
     return f"octave decision: {meta.get('octave')} ({'; '.join(parts)}; rule: {rule})"
 

@@ -46,10 +46,11 @@ LOOSE_TIGHTNESS = 100.0
 
 
 #: Beats at twice the path's tempo whose accents fit the bar templates better by this much per beat (nats) …
+#: (0.15 was tried: on the tune part it fixed two versions of a 4/4 glide to 166 BPM, gain 0.21 and 0.28, but on
+#: the check part it doubled three versions at the right level and fixed none, so it stays 0.5; docs/beats.md.)
 BAR_FIT_DOUBLE = 0.5
 #: … and whose off-beats are real onsets (alternate-beat ratio at least this), are the beat: the path was
-#: following the bars (tune part: the five versions of a legato 2/4 piece at 154 BPM and a 2/4 glide to 164 BPM;
-#: no right-level version there gains more than 0.45 with off-beats that strong).
+#: following the bars.
 BAR_FIT_MIN_RATIO = 0.3
 #: … unless the faster level would be above this tempo (BPM), where conductors beat in two (the tested choice for
 #: a 200 BPM metronome with a 12 dB accent every other click, whose accents fit a 2-beat bar by 0.55).
@@ -275,7 +276,7 @@ def track_beats(
         progress("tracking beats", 2, 4)
     decision = decide_octave(
         onset_n, sal, path, band_flux=features.band_flux if features is not None else None, fps=fps,
-        min_bpm=min_bpm, max_bpm=max_bpm, tightness=tightness,
+        min_bpm=min_bpm, max_bpm=max_bpm, tightness=tightness, prior=prior,
     )  # fmt: skip
     frames, bpm_path, octave = decision.frames, decision.bpm_path, decision.label
     double = decision.double_frames

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ictus.music.dp import dp_beats, period_frames, strength_at
-from ictus.music.tempo import TempoSalience, refine_path
+from ictus.music.tempo import TempoPrior, TempoSalience, refine_path
 
 logger = logging.getLogger(__name__)
 
@@ -35,8 +35,15 @@ STANDOUT_THRESHOLD = 5.0
 #: … whose per-band onset spectrum matches the strong beats' this closely (cosine; same click: 0.98, hi-hat
 #: off-beats against kick/snare beats: 0.87) are beats in their own right, not subdivisions.
 TIMBRE_THRESHOLD = 0.95
+#: Beats whose onsets at 1/3 and 2/3 exceed those at 1/4, 1/2, 3/4 by this fraction of the beat's own
+#: (:func:`compound_strength`) divide in three and are never halved. Tune part, beats along the tempo path:
+#: every 6/8 version tracked at the dotted quarter 0.05–0.52, every other version at most 0.02.
+COMPOUND_MIN = 0.04
 #: The octave check needs at least this many beats (a short clip keeps the Viterbi path's level).
 MIN_PARITY_BEATS = 8
+#: Two adjacent sections whose tempi (at their chosen levels) are within this fraction of a 2:1 ratio are one
+#: tempo at two metrical levels (the same tolerance as :func:`ictus.music.evaluate.is_octave_error`).
+OCTAVE_TOLERANCE = 0.08
 #: Sections between sudden tempo jumps get their own octave check when they hold at least this many beats.
 MIN_SECTION_BEATS = 16
 #: … and leave the whole piece's octave level only when their parity ratio clears the threshold by this much.
@@ -74,6 +81,38 @@ def triple_ratio(onset: np.ndarray, frames: np.ndarray) -> tuple[float, int]:
     strong = int(np.argmax(med))
     rest = np.delete(med, strong)
     return (float(rest.max() / med[strong]) if med[strong] > 0 else 1.0), strong
+
+
+def compound_strength(onset: np.ndarray, frames: np.ndarray) -> float:
+    """How much the beats divide in three: the beat-synchronous onset profile's mean at 1/3 and 2/3 of the beat
+    minus its mean at 1/4, 1/2 and 3/4, as a fraction of its value on the beat (0 with fewer than 4 beats).
+
+    Unlike :func:`ictus.music.barlines.subdivision_score` (normalised by the spread inside the beat, for telling
+    6/8 from 2/4 on beats known to be beats) this is relative to the beat itself, so beats with nothing inside
+    them score 0 instead of amplifying their noise.
+
+    Examples
+    --------
+    >>> onset = np.zeros(400)
+    >>> onset[::12] = 1.0
+    >>> onset[4::12] = onset[8::12] = 0.4   # every beat divided in three
+    >>> round(compound_strength(onset, np.arange(0, 390, 12)), 2)
+    0.4
+    >>> onset[4::12] = onset[8::12] = 0.0
+    >>> onset[6::12] = 0.4                  # … or in two
+    >>> bool(compound_strength(onset, np.arange(0, 390, 12)) < 0)
+    True
+    """
+    frames = np.asarray(frames, dtype=float)
+    if frames.size < 4:
+        return 0.0
+    grid = frames[:-1, None] + np.diff(frames)[:, None] * (np.arange(12) / 12.0)[None, :]
+    profile = np.interp(grid, np.arange(onset.size), onset).mean(axis=0)
+    if profile[0] <= 0:
+        return 0.0
+    return float(
+        (0.5 * (profile[4] + profile[8]) - (profile[3] + profile[6] + profile[9]) / 3.0) / profile[0]
+    )
 
 
 def parity_timbre(band_flux: np.ndarray | None, onset: np.ndarray, frames: np.ndarray) -> float:
@@ -188,7 +227,11 @@ def octave_choice(
         timbre = parity_timbre(band_flux, onset, frames)
         evidence.update(parity_ratio=ratio, standout=standout, timbre=timbre)
         metronome = standout >= STANDOUT_THRESHOLD and timbre >= TIMBRE_THRESHOLD
-        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome:
+        # beats that divide in three are dotted quarters (6/8, beaten in 2): their weak every-other beat is
+        # the bar's second beat, not a subdivision, and halving would beat whole bars
+        evidence["compound"] = compound_strength(onset, frames)
+        compound = evidence["compound"] >= COMPOUND_MIN
+        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome and not compound:
             return "halved", strong, evidence
     if can_third:
         ratio3, strong3 = triple_ratio(onset, frames)
@@ -196,6 +239,85 @@ def octave_choice(
         if ratio3 < THIRD_THRESHOLD + (h if prefer == "thirded" else -h):
             return "thirded", strong3, evidence
     return "path", 0, evidence
+
+
+_FACTOR = {"doubled": 2.0, "halved": 0.5, "thirded": 1 / 3, "path": 1.0}
+
+
+def unify_octaves(
+    bpm_path: np.ndarray,
+    times: np.ndarray,
+    sections: list[tuple[float, float]],
+    choices: list[str],
+    factor: np.ndarray,
+    *,
+    prior: TempoPrior | None = None,
+    evidence: list[dict[str, float]] | None = None,
+) -> list[str]:
+    """Put adjacent sections that are an octave apart on one metrical level.
+
+    A tempo path that moves by an octave (a glide from 166 to 83 BPM in a steady piece) has changed metrical
+    level, not tempo: music doubles its tempo at a section boundary too rarely to believe it from the tempo
+    path alone (the Viterbi path already prices a sudden octave jump at 40 nats). Where the tempi of two
+    adjacent sections, at their chosen levels, are within :data:`OCTAVE_TOLERANCE` of 2:1, the section whose
+    tempo is less likely under the conducting-range ``prior`` (or, without one, the shorter) is moved to the
+    other's level.
+
+    Parameters
+    ----------
+    bpm_path : array, shape (n_windows,)
+        Tempo path (BPM) at the path's level.
+    times : array, shape (n_windows,)
+        Window times (s).
+    sections : list of (start_s, end_s)
+    choices : list of str
+        Each section's level relative to the path (``path``, ``doubled``, ``halved``, ``thirded``).
+    factor : array, shape (n_windows,)
+        Each window's tempo factor; updated in place for moved sections.
+    prior : TempoPrior, optional
+    evidence : list of dict, optional
+        Per-piece then per-section evidence; a moved section's gets ``octave_unified`` (its new factor).
+
+    Returns
+    -------
+    list of str
+        The choices after unification.
+
+    Examples
+    --------
+    >>> times = np.arange(0.0, 30.0, 0.5)
+    >>> bpm = np.where(times < 15, 166.0, 83.0)
+    >>> factor = np.ones(times.size)
+    >>> unify_octaves(bpm, times, [(-np.inf, 15.0), (15.0, np.inf)], ["path", "path"], factor,
+    ...               prior=TempoPrior())
+    ['halved', 'path']
+    """
+    choices = list(choices)
+    wins = [(times >= a) & (times < b) for a, b in sections]
+    for k in range(len(sections) - 1):
+        w0, w1 = wins[k], wins[k + 1]
+        if not (w0.any() and w1.any()):
+            continue
+        t0 = float(np.median(bpm_path[w0])) * _FACTOR[choices[k]]
+        t1 = float(np.median(bpm_path[w1])) * _FACTOR[choices[k + 1]]
+        ratio = t0 / t1
+        for octave in (2.0, 0.5):
+            if abs(ratio / octave - 1.0) > OCTAVE_TOLERANCE:
+                continue
+            if prior is not None:
+                move_first = float(prior.log_pdf(np.array(t0))) < float(prior.log_pdf(np.array(t1)))
+            else:
+                move_first = w0.sum() < w1.sum()
+            j, scale = (k, 1.0 / octave) if move_first else (k + 1, octave)
+            new = _FACTOR[choices[j]] * scale
+            name = {v: c for c, v in _FACTOR.items()}.get(new)
+            if name is None:  # e.g. a third halved: not a level this module beats
+                continue
+            choices[j] = name
+            factor[wins[j]] = new
+            if evidence is not None and len(evidence) > j + 1:
+                evidence[j + 1]["octave_unified"] = new
+    return choices
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,6 +362,7 @@ def decide_octave(
     min_bpm: float,
     max_bpm: float,
     tightness: float,
+    prior: TempoPrior | None = None,
 ) -> OctaveDecision:
     """Track beats along the tempo path and choose their octave, section by section where the path jumps.
 
@@ -259,6 +382,9 @@ def decide_octave(
         Beat tempo range (BPM): a level outside it is not considered.
     tightness : float
         Tempo-consistency weight of the dynamic programme.
+    prior : TempoPrior, optional
+        The conducting-range prior: where two adjacent sections are an octave apart (:func:`unify_octaves`),
+        it chooses their common level (``None``: the longer section's level).
 
     Returns
     -------
@@ -274,8 +400,8 @@ def decide_octave(
         fast_bpm = np.minimum(2 * bpm_path, max_bpm)
         fast = dp_beats(onset, period_frames(fast_bpm, sal.times, n, fps), tightness=tightness)
     choice, strong, evidence = octave_choice(
-        onset, frames, fast if may_double else None, bool(np.all(bpm_path / 2 >= min_bpm * 0.98)), band_flux,
-        can_third=bool(np.all(bpm_path >= THIRD_MIN_BPM) and np.all(bpm_path / 3 >= min_bpm * 0.98)),
+        onset, frames, fast if may_double else None, bool(np.median(bpm_path) / 2 >= min_bpm * 0.98), band_flux,
+        can_third=bool(np.median(bpm_path) >= THIRD_MIN_BPM and np.median(bpm_path) / 3 >= min_bpm * 0.98),
     )  # fmt: skip
     choices, evidences = [choice], [evidence]
     if len(sections) > 1:
@@ -293,13 +419,16 @@ def decide_octave(
             if fast is not None and np.all(2 * bpm_path[win] <= max_bpm * 1.02):
                 sec_fast = fast[(fast >= f0) & (fast < f1)] - f0
             sec_band = band_flux[:, f0:f1] if band_flux is not None else None
-            can_halve = bool(np.all(bpm_path[win] / 2 >= min_bpm * 0.98))
+            can_halve = bool(np.median(bpm_path[win]) / 2 >= min_bpm * 0.98)
             sec_choice, _, sec_evidence = octave_choice(
                 onset[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=choice
             )
             factor[win] = {"doubled": 2.0, "halved": 0.5, "thirded": 1 / 3}.get(sec_choice, 1.0)
             choices.append(sec_choice)
             evidences.append(sec_evidence)
+        choices = unify_octaves(
+            bpm_path, sal.times, sections, choices, factor, prior=prior, evidence=evidences
+        )
         logger.debug("octave by section %s: %s", [(round(a, 1), round(b, 1)) for a, b in sections], choices)
     label = "path"
     double = (

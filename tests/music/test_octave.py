@@ -1,0 +1,165 @@
+"""The tempo-octave decision: octave-apart sections put on one level, compound beats never halved, a level allowed
+by the piece's tempo rather than its slowest window."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ictus.music import octave
+from ictus.music.beats import track_beats
+from ictus.music.octave import compound_strength, octave_choice, unify_octaves
+from ictus.music.tempo import TempoPrior
+
+FPS = 22050 / 512
+TIMES = np.arange(0.0, 30.0, 0.5)
+HALVES = [(-np.inf, 15.0), (15.0, np.inf)]
+
+
+@pytest.mark.parametrize(
+    ("first", "second", "choices", "prior", "expected"),
+    [
+        (166.0, 83.0, ["path", "path"], TempoPrior(), ["halved", "path"]),  # 83 is nearer the prior's 90 BPM
+        (70.0, 140.0, ["path", "path"], TempoPrior(), ["path", "halved"]),
+        (50.0, 100.0, ["path", "path"], TempoPrior(), ["doubled", "path"]),
+        (166.0, 83.0, ["path", "path"], TempoPrior(centre_bpm=160.0), ["path", "doubled"]),
+        (
+            80.0,
+            80.0,
+            ["path", "halved"],
+            TempoPrior(),
+            ["path", "path"],
+        ),  # the halving made them an octave apart
+        (120.0, 90.0, ["path", "path"], TempoPrior(), ["path", "path"]),  # a real tempo change (×0.75)
+        (100.0, 45.0, ["path", "path"], TempoPrior(), ["path", "path"]),  # 2.2: beyond the 8 % tolerance
+        (
+            150.0,
+            150.0,
+            ["thirded", "path"],
+            TempoPrior(),
+            ["thirded", "path"],
+        ),  # a third halved is not a level
+    ],
+)
+def test_unify_octaves_table(first, second, choices, prior, expected):
+    bpm = np.where(TIMES < 15.0, first, second)
+    factor = np.array([octave._FACTOR[choices[0] if t < 15.0 else choices[1]] for t in TIMES])
+    out = unify_octaves(bpm, TIMES, HALVES, choices, factor, prior=prior)
+    assert out == expected
+    # the factor follows the choices: each section's tempo is now at its chosen level
+    for (a, b), choice in zip(HALVES, out, strict=True):
+        win = (TIMES >= a) & (TIMES < b)
+        assert np.all(factor[win] == octave._FACTOR[choice])
+
+
+def test_unify_octaves_without_prior_moves_the_shorter_section_and_records_it():
+    sections = [(-np.inf, 10.0), (10.0, np.inf)]
+    bpm = np.where(TIMES < 10.0, 80.0, 160.0)
+    evidence = [{}, {}, {}]
+    out = unify_octaves(bpm, TIMES, sections, ["path", "path"], np.ones(TIMES.size), evidence=evidence)
+    assert out == ["doubled", "path"]
+    assert evidence[1] == {"octave_unified": 2.0} and evidence[2] == {}
+
+
+def test_octave_glide_in_a_steady_piece_is_beaten_at_one_level():
+    """84 BPM throughout; for its first 15 s the eighth notes are as strong as the beats, so the tempo path runs at
+    168 there and at 84 after: one tempo at two levels, beaten at one (the one nearer the conducting prior)."""
+    n = int(30 * FPS)
+    onset = np.zeros(n)
+    period = 60.0 / 84.0 * FPS
+    for f in np.arange(10, n - period, period):
+        onset[round(f)] = 1.0
+        if f < 15 * FPS:
+            onset[round(f + period / 2)] = 1.0
+    beats = track_beats(onset_envelope=onset)
+    assert beats.metadata["octave"] == "halved+path"
+    assert beats.metadata["octave_evidence"][1]["octave_unified"] == 0.5
+    ibi = np.diff(beats.times)
+    first, last = np.median(ibi[beats.times[1:] < 13.0]), np.median(ibi[beats.times[1:] > 17.0])
+    assert first == pytest.approx(60.0 / 84.0, rel=0.03) and last == pytest.approx(60.0 / 84.0, rel=0.03)
+
+
+def _pulses(
+    n_beats: int, period: int, weak: float, inside: tuple[float, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """An onset envelope with beats every ``period`` frames, every other one ``weak``, and onsets of strength 0.4
+    at the fractions ``inside`` of each beat, over a noise floor (so that the weak beats are not isolated clicks:
+    an accented metronome is never halved); returns (onset, beat frames)."""
+    frames = np.arange(n_beats) * period + 5
+    onset = 0.3 * np.random.default_rng(1).random(frames[-1] + period)
+    onset[frames[0::2]] = 1.0
+    onset[frames[1::2]] = weak
+    for frac in inside:
+        onset[frames + round(frac * period)] = 0.4 * np.where(np.arange(n_beats) % 2 == 0, 1.0, weak)
+    return onset, frames
+
+
+@pytest.mark.parametrize(
+    ("inside", "expected"),
+    [((1 / 3, 2 / 3), "path"), ((0.5,), "halved"), ((), "halved")],
+)
+def test_compound_beats_are_not_halved(inside, expected):
+    """Every other beat weak: two bars of subdivided quarter notes (or bare ones) are halved, but beats that divide
+    in three are dotted quarters of 6/8, whose weak beat is the bar's second."""
+    onset, frames = _pulses(40, 24, 0.4, inside)
+    choice, _, evidence = octave_choice(onset, frames, None, True, None)
+    assert choice == expected
+    assert (evidence["compound"] >= octave.COMPOUND_MIN) == (expected == "path")
+
+
+@pytest.mark.parametrize(
+    ("inside", "sign"),
+    [((1 / 3, 2 / 3), 1), ((0.5,), -1), ((0.25, 0.5, 0.75), -1)],
+)
+def test_compound_strength_sign(inside, sign):
+    onset, frames = _pulses(20, 24, 1.0, inside)
+    assert np.sign(compound_strength(onset, frames)) == sign
+
+
+def test_compound_strength_is_zero_without_anything_inside_the_beats_or_without_beats():
+    frames = np.arange(20) * 24 + 5
+    onset = np.zeros(frames[-1] + 24)
+    onset[frames] = 1.0
+    assert abs(compound_strength(onset, frames)) < 1e-9  # nothing inside: no amplified noise
+    assert compound_strength(onset, frames[:3]) == 0.0  # too few beats
+    assert compound_strength(np.zeros(500), frames) == 0.0  # silent beats
+
+
+def test_halving_is_allowed_by_the_median_tempo_not_the_slowest_window():
+    """A rubato pulse of 84 ± 16 BPM whose every other beat is weak is halved to ~42 BPM, although its slowest
+    windows would be below min_bpm (40) halved: the level is the piece's, not its slowest moment's."""
+    n = int(30 * FPS)
+    t = np.arange(n) / FPS
+    phase = np.cumsum((84.0 + 16.0 * np.sin(2 * np.pi * t / 16.0)) / 60.0 / FPS)
+    idx = np.flatnonzero(np.diff(np.floor(phase)) > 0) + 1
+    onset = 0.15 * np.random.default_rng(0).random(n)
+    onset[idx[0::2]] += 1.0
+    onset[idx[1::2]] += 0.3
+    beats = track_beats(onset_envelope=onset)
+    assert beats.metadata["octave"].startswith("halved")
+    assert beats.metadata["median_bpm"] == pytest.approx(42.0, rel=0.1)
+    assert beats.tempo_bpm.min() < 40.0 * 0.98  # what the old every-window rule refused
+
+
+def test_ictus_beats_prints_every_rule_with_the_thresholds_in_use():
+    from types import SimpleNamespace
+
+    from ictus.cli.beats import describe_octave
+    from ictus.music import beats as tracker
+
+    meta = {
+        "octave": "halved+path",
+        "octave_evidence": [{"parity_ratio": 1.0}, {"parity_ratio": 1.0, "octave_unified": 0.5}, {}],
+        "octave_sections": [[-np.inf, 14.6], [14.6, np.inf]],
+    }
+    text = describe_octave(SimpleNamespace(metadata=meta))
+    assert text.startswith("octave decision: halved+path (piece: parity ratio 1.00; section start–14.6 s: ")
+    assert "octave unified 0.50" in text and "section 14.6 s–end: too few beats to check" in text
+    for value in (
+        octave.COMPOUND_MIN,
+        tracker.BAR_FIT_DOUBLE,
+        octave.DOUBLE_THRESHOLD,
+        octave.HALVE_THRESHOLD,
+    ):
+        assert f"{value:.2f}" in text
+    assert f"±{100 * octave.OCTAVE_TOLERANCE:.0f} %" in text
