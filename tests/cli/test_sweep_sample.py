@@ -26,7 +26,7 @@ def test_the_sweep_tells_a_long_run_from_a_hang(tmp_path):
         return None
 
     def long(case):
-        time.sleep(1.5)
+        time.sleep(2.0)
         return {"kind": "traceback", "argv": ["long"], "error": "judged after its long run"}
 
     def blocked(case):
@@ -38,12 +38,12 @@ def test_the_sweep_tells_a_long_run_from_a_hang(tmp_path):
 
     records, long_runs = sweep.run_with_rerun(
         [quick, long, blocked, busy], ["quick", "long", "blocked", "busy"], tmp_path / "work",
-        timeout=0.5, rerun_timeout=3.0, parallel=2,
+        timeout=1.0, rerun_timeout=5.0, parallel=2,  # margins for a loaded 2-core CI machine
     )  # fmt: skip
     assert [r["status"] for r in records] == ["done", "done", "killed", "killed"]
     assert records[0]["finding"] is None
     assert records[1]["finding"]["kind"] == "traceback"  # a long run is still judged
-    assert [r["case"] for r in long_runs] == ["long"] and long_runs[0]["wall"] >= 1.5
+    assert [r["case"] for r in long_runs] == ["long"] and long_runs[0]["wall"] >= 2.0
     hangs = [r["finding"] for r in records[2:]]
     assert [h["kind"] for h in hangs] == ["hang", "hang"] and [h["case"] for h in hangs] == [
         "blocked",

@@ -73,16 +73,20 @@ def test_messages_arrive_in_order_at_the_advertised_rate(osc_server, tmp_path, r
     received = np.array([args for _, args in hands])
     assert received.shape[0] >= 0.95 * sent.shape[0]
     expected = sent[:, 1:5].astype(np.float32)
-    j = 0
+    j, index = 0, []
     for row in received:
         while j < expected.shape[0] and not np.allclose(row, expected[j], rtol=1e-6, atol=1e-7):
             j += 1
         assert j < expected.shape[0], "a received message is not the next conducted tick"
+        index.append(j)
         j += 1
-    # the advertised rate, measured on the receiver's clock over the real-time part (before the final rest)
-    t = np.array([h[0] for h in hands])[round(0.2 * rate) : round(3.3 * rate)]
-    measured = (t.size - 1) / (t[-1] - t[0])
-    assert measured == pytest.approx(rate, rel=0.15), (measured, rate)
+    # the advertised rate, measured on the receiver's clock over the real-time part (before the final rest): the
+    # slope of arrival time against tick number, so a dropped datagram or a late first/last one does not bias it
+    index = np.array(index)
+    t = np.array([h[0] for h in hands])
+    part = (index >= round(0.2 * rate)) & (index < round(3.3 * rate))
+    measured = 1.0 / np.polyfit(index[part], t[part], 1)[0]
+    assert measured == pytest.approx(rate, rel=0.1), (measured, rate)
     beats = [args for _, a, args in got if a == "/ictus/beat"]
     assert len(beats) >= 3 and [b[0] for b in beats] == list(range(len(beats)))
     assert all(1 <= b[1] <= 4 for b in beats)

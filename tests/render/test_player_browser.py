@@ -53,7 +53,7 @@ PLAY_AND_SAMPLE = """async ([start, seconds]) => {
   const c0 = a.currentTime, w0 = performance.now(), samples = [];
   while (performance.now() - w0 < 1000 * seconds) {
     await ictusTest.nextFrame();
-    samples.push({hand: ictusTest.handPosition(), drawn: ictusTest.drawnTime(), ct: a.currentTime});
+    samples.push({hand: ictusTest.handPosition(), drawn: ictusTest.drawnTime(), ct: a.currentTime, w: performance.now()});
     await new Promise(r => setTimeout(r, 80));
   }
   const c1 = a.currentTime, w1 = performance.now();
@@ -243,10 +243,12 @@ def test_playing_advances_time_and_keeps_the_hand_in_sync(open_page, url, data, 
     p.js(f"document.getElementById('speed').value = '{rate}'")
     p.js("document.getElementById('speed').dispatchEvent(new Event('input'))")
     assert p.js("document.getElementById('speed-out').textContent") == f"{rate:.2f}×"
-    res = p.js(PLAY_AND_SAMPLE, [1.0, 1.0])
+    res = p.js(PLAY_AND_SAMPLE, [1.0, 1.5])
     assert res["rate"] == rate
-    assert res["ratio"] == pytest.approx(rate, rel=0.15), res["ratio"]
     assert len(res["samples"]) >= 4
+    # audio time against wall time, as the slope over every sample: one late frame at either end does not bias it
+    slope = np.polyfit([s["w"] / 1000 for s in res["samples"]], [s["ct"] for s in res["samples"]], 1)[0]
+    assert slope == pytest.approx(rate, rel=0.15), (slope, res["ratio"])
     for s in res["samples"]:
         assert_hand_matches(data[MODELS[0]], s)
         assert 0 <= s["ct"] - s["drawn"] < 0.1 * rate  # the frame used the audio clock of that moment
