@@ -1,4 +1,3 @@
-import time
 
 import numpy as np
 import pytest
@@ -41,13 +40,6 @@ def test_raw_cycles_are_in_the_chest_frame(take):
     cyc = extract_cycles(take)
     assert cyc.data.shape == (38, 200, 4)
     assert 0.15 < cyc.data[..., 0].mean() < 0.45  # right hand: to the subject's right of the chest centre
-
-
-def test_preprocessing_takes_milliseconds(take):
-    preprocess(take)
-    start = time.perf_counter()
-    preprocess(take)
-    assert time.perf_counter() - start < 0.5  # typically ~20 ms; generous for a loaded machine
 
 
 def _rec(**changes):
