@@ -58,6 +58,7 @@ def devset_results(parts: tuple[str, ...] = ("tune", "check")) -> dict:
             "real": piece.real,
             "seconds": round(piece.duration, 2),
             "truth_meter": "+".join(lab for _, lab in piece.sections),
+            "truth_bpm": round(float(60.0 / np.median(np.diff(piece.times))), 1),
             "ictus": devset_scores.score(
                 piece, beats.times, beats.beat_in_bar, beats.metadata["meter_sections"]
             ),
@@ -80,6 +81,8 @@ def devset_results(parts: tuple[str, ...] = ("tune", "check")) -> dict:
 
 
 def _summary(rows: list[dict]) -> dict:
+    from benchmarks.devset_scores import offset_breakdown
+
     out: dict = {"n_versions": len(rows)}
     for tracker in ("ictus", *PEERS):
         scores = [r[tracker] for r in rows]
@@ -91,6 +94,7 @@ def _summary(rows: list[dict]) -> dict:
             "octave_errors": int(sum(s["octave_error"] for s in scores)),
             "versions_with_local_octave_errors": int(sum(s["local_octave_windows"] > 0 for s in scores)),
             "median_offset_ms": round(float(np.median(offsets)), 2) if offsets.size else None,
+            "median_offset_ms_by_kind": offset_breakdown(rows, tracker),
         }
         if tracker == "ictus":
             entry["meter_right"] = round(float(np.mean([s["meter_right"] for s in scores])), 4)
@@ -351,6 +355,19 @@ def write_readme(result: dict, readme: Path) -> None:
     readme.write_text(text[:a] + "\n" + readme_table(result) + "\n" + text[b:], encoding="utf-8")
 
 
+def offset_table(summary: dict) -> list[str]:
+    """Markdown rows: the median signed offset per kind of version (``median_offset_ms_by_kind``), per part and
+    tracker."""
+    kinds = sorted({k for sm in summary.values() for k in sm["ictus"]["median_offset_ms_by_kind"]})
+    lines = ["| part | tracker | " + " | ".join(kinds) + " |", "|---|---|" + "---|" * len(kinds)]
+    for part, sm in summary.items():
+        for tracker in ("ictus", *PEERS):
+            by = sm[tracker]["median_offset_ms_by_kind"]
+            cells = " | ".join(f"{by[k]:+.1f}" if k in by else "–" for k in kinds)
+            lines.append(f"| {part} | {tracker} | {cells} |")
+    return lines
+
+
 def _markdown(result: dict) -> str:
     lines = [
         "# Beat-tracking benchmark (`python -m benchmarks.bench_beats`)",
@@ -359,10 +376,18 @@ def _markdown(result: dict) -> str:
         "",
         readme_table(result),
         "",
-        "Every version (F / CMLt; octave: whole-piece error or number of 8-s windows at a wrong level; offset:",
-        "median signed ms; meter: estimated, ✓ if right in every section; downbeat F):",
+        "Median signed offset (ms) by kind of version (vocoded = time-stretched or pitch-shifted; over all matched",
+        "beats of the part's versions of that kind):",
         "",
-        "| version | part | ictus F / CMLt | octave | offset | BPM (decision) | meter | downbeat F | librosa F / CMLt |",
+        *offset_table(result["devset"]["summary"]),
+    ]
+    lines += [
+        "",
+        "Every version (F / CMLt; octave: whole-piece error or number of 8-s windows at a wrong level; offset:",
+        "median signed ms; BPM: ictus's median (its octave decision) and the annotation's; meter: estimated, ✓ if",
+        "right in every section; downbeat F):",
+        "",
+        "| version | part | ictus F / CMLt | octave | offset | BPM (decision) / truth | meter | downbeat F | librosa F / CMLt |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in result["devset"]["versions"]:
@@ -374,7 +399,7 @@ def _markdown(result: dict) -> str:
         )
         lines.append(
             f"| {r['name']} | {r['part']} | {s['f']:.3f} / {s['cmlt']:.3f} | {octave} | {s['median_offset_ms']} | "
-            f"{r['median_bpm']} ({r['octave_decision']}) | {s['meter']} {'✓' if s['meter_right'] else '✗ ' + r['truth_meter']} | "
+            f"{r['median_bpm']} ({r['octave_decision']}) / {r.get('truth_bpm', '–')} | {s['meter']} {'✓' if s['meter_right'] else '✗ ' + r['truth_meter']} | "
             f"{s['downbeat_f']:.3f} | {lb['f']:.3f} / {lb['cmlt']:.3f} |"
         )
     lines += [

@@ -83,3 +83,21 @@ def score(
         row["meter_right"] = bool(all(right))
         row["meter"] = "+".join(lab for _, lab in sections)
     return row
+
+
+def offset_kind(name: str) -> str:
+    """``<style or real/concat>/<vocoded|other>`` of a development-set version name: phase-vocoder versions
+    (time-stretch, pitch-shift) apart from the others, since their attacks are smeared over the vocoder's window."""
+    kind, _, rest = name.partition(":")
+    base, _, version = rest.partition("/")
+    group = base.split("-")[0] if kind == "synth" else kind
+    return f"{group}/{'vocoded' if version.startswith(('stretch', 'pitch')) else 'other'}"
+
+
+def offset_breakdown(rows: list[dict], tracker: str) -> dict[str, float]:
+    """Median signed offset (ms) of ``tracker``'s beats per :func:`offset_kind`, over all matched beats of the
+    versions of that kind (a whole part's median can be near zero while styles are early and late)."""
+    groups: dict[str, list[float]] = {}
+    for r in rows:
+        groups.setdefault(offset_kind(r["name"]), []).extend(r[tracker]["offsets_ms"])
+    return {k: round(float(np.median(v)), 1) for k, v in sorted(groups.items()) if v}

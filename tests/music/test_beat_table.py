@@ -38,3 +38,38 @@ def test_split_is_stratified_and_deterministic():
     for group in {devset._group(b) for b in bases}:
         parts = [split[b] for b in bases if devset._group(b) == group]
         assert "tune" in parts and "check" in parts
+
+
+def test_offset_breakdown_separates_vocoded_versions_and_styles():
+    sys.path.insert(0, str(ROOT))
+    try:
+        from benchmarks.devset_scores import offset_breakdown, offset_kind
+    finally:
+        sys.path.remove(str(ROOT))
+    assert offset_kind("synth:strings-24-rubato-71.4/stretch1.25") == "strings/vocoded"
+    assert offset_kind("synth:piano-44-rubato-79.2/pitch-3") == "piano/vocoded"
+    assert offset_kind("real:gtzan-country/noise10dB") == "real/other"
+    assert offset_kind("concat:24-68-3/original") == "concat/other"
+    rows = [
+        {"name": "synth:piano-44-x/original", "t": {"offsets_ms": [1.0, 2.0, 3.0]}},
+        {"name": "synth:piano-44-y/stretch0.8", "t": {"offsets_ms": [-30.0, -40.0]}},
+        {"name": "synth:strings-34-x/lowpass2k", "t": {"offsets_ms": [20.0, 30.0]}},
+        {"name": "synth:strings-34-x/level-20dB", "t": {"offsets_ms": []}},
+    ]
+    # the median of all these beats is +2 ms; by kind they are early and late
+    assert offset_breakdown(rows, "t") == {"piano/other": 2.0, "piano/vocoded": -35.0, "strings/other": 25.0}
+
+
+def test_recorded_offset_breakdown_is_computed_from_the_recorded_versions():
+    bench_beats, _ = _bench()
+    sys.path.insert(0, str(ROOT))
+    try:
+        from benchmarks.devset_scores import offset_breakdown
+    finally:
+        sys.path.remove(str(ROOT))
+    result = json.loads((ROOT / "benchmarks" / "results" / "bench_beats.json").read_text(encoding="utf-8"))
+    for part, summary in result["devset"]["summary"].items():
+        rows = [r for r in result["devset"]["versions"] if r["part"] == part]
+        for tracker in ("ictus", *bench_beats.PEERS):
+            assert summary[tracker]["median_offset_ms_by_kind"] == offset_breakdown(rows, tracker)
+    assert all("truth_bpm" in r for r in result["devset"]["versions"])
