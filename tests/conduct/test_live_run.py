@@ -11,6 +11,7 @@ from test_live import SR, clicks
 from ictus.conduct import live_run
 from ictus.conduct.live import LiveConductor
 from ictus.conduct.live_run import FileSource, LiveSession, request_realtime, restore_scheduling
+from ictus.errors import ParameterError
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="no POSIX scheduling API")
 
@@ -88,3 +89,59 @@ def test_a_replay_keeps_normal_priority(tmp_path):
     session, sink = _session(tmp_path, realtime=False, speed=None)
     assert _run(session, sink) == {os.sched_getscheduler(0)}
     assert session.scheduling == "normal"
+
+
+def test_a_scheduler_that_cannot_be_queried_is_reported(monkeypatch):
+    def unavailable(*args):
+        raise OSError(38, "Function not implemented")  # a sandbox that filters the call out
+
+    monkeypatch.setattr(os, "sched_getscheduler", unavailable)
+    assert request_realtime() == ("normal (Function not implemented)", None)
+
+
+@pytest.mark.parametrize(
+    ("policy", "priority", "expected", "changed"),
+    [
+        ("SCHED_FIFO", 50, "SCHED_FIFO 50 (already)", False),  # started under chrt: never lowered
+        ("SCHED_RR", 10, "SCHED_RR 10 (already)", False),
+        ("SCHED_RR", 5, "SCHED_RR 10", True),
+        ("SCHED_OTHER", 0, "SCHED_RR 10", True),
+    ],
+)
+def test_an_existing_real_time_policy_is_kept_unless_lower(monkeypatch, policy, priority, expected, changed):
+    calls = []
+    monkeypatch.setattr(os, "sched_getscheduler", lambda pid: getattr(os, policy))
+    monkeypatch.setattr(os, "sched_getparam", lambda pid: os.sched_param(priority))
+    monkeypatch.setattr(os, "sched_setscheduler", lambda *args: calls.append(args))
+    got, token = request_realtime()
+    assert got == expected and bool(calls) == changed and (token is not None) == changed
+
+
+@pytest.mark.parametrize("priority", [0, 100, 10.5, True, "10"])
+def test_a_bad_priority_is_a_parameter_error(priority):
+    with pytest.raises(ParameterError, match="real-time priority"):
+        request_realtime(priority)
+
+
+class _Interrupted:
+    """The blocks of ``source``, then Ctrl+C after ``n`` of them."""
+
+    def __init__(self, source, n: int) -> None:
+        self.source, self.n, self.block = source, n, source.block
+
+    def __iter__(self):
+        for i, block in enumerate(self.source):
+            if i == self.n:
+                raise KeyboardInterrupt
+            yield block
+
+
+def test_an_interrupted_run_gives_the_priority_back(tmp_path):
+    before = os.sched_getscheduler(0), os.sched_getparam(0)
+    session, sink = _session(tmp_path, realtime=True, speed=8.0)
+    session.source = _Interrupted(session.source, 40)
+    with pytest.raises(KeyboardInterrupt):
+        _run(session, sink)
+    assert (os.sched_getscheduler(0), os.sched_getparam(0)) == before
+    if session.scheduling.startswith("SCHED_RR"):  # granted (root here): it held SCHED_RR until the interrupt
+        assert os.SCHED_RR in sink.policies

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ictus._validate import positive_int
 from ictus.errors import DataError, FormatError, ParameterError
 
 logger = logging.getLogger(__name__)
@@ -57,20 +58,42 @@ def request_realtime(priority: int = RT_PRIORITY) -> tuple[str, object]:
     On a loaded machine an ordinary process that sleeps until each block's moment waits for a CPU after it
     wakes: that wait, not the block's compute, is the latency tail (docs/live.md, measured). Linux grants
     ``SCHED_RR`` to root, to a user with an ``rtprio`` limit (``/etc/security/limits.conf``) or through
-    rtkit; otherwise the run goes on at normal priority and the report says why. Threads started later
-    inherit the policy; children do not (``SCHED_RESET_ON_FORK``).
+    rtkit; otherwise the run goes on at normal priority and the report says why. Only the calling thread
+    is raised: with ``SCHED_RESET_ON_FORK`` neither the threads it starts later nor child processes inherit
+    the policy. A thread already real-time at ``priority`` or above (``chrt``) is left as it is.
+
+    Parameters
+    ----------
+    priority : int
+        ``SCHED_RR`` priority, within :func:`os.sched_get_priority_min` … ``max`` (1–99 on Linux).
 
     Returns
     -------
     (str, object)
-        What was obtained (``"SCHED_RR 10"`` or ``"normal (<reason>)"``) and a token for :func:`restore_scheduling`.
+        What was obtained (``"SCHED_RR 10"``, ``"SCHED_FIFO 50 (already)"`` or ``"normal (<reason>)"``) and a
+        token for :func:`restore_scheduling` (``None`` when nothing was changed).
+
+    Raises
+    ------
+    ParameterError
+        If ``priority`` is not an integer in the range the OS allows for ``SCHED_RR``.
     """
     if not hasattr(os, "sched_setscheduler"):
         return "normal (no real-time scheduling on this platform)", None
-    before = (os.sched_getscheduler(0), os.sched_getparam(0))
     try:
-        os.sched_setscheduler(0, os.SCHED_RR | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
-    except OSError as exc:  # PermissionError without the privilege; EINVAL for a bad priority
+        low, high = os.sched_get_priority_min(os.SCHED_RR), os.sched_get_priority_max(os.SCHED_RR)
+    except OSError as exc:
+        return f"normal ({exc.strerror or exc})", None
+    priority = positive_int(priority, "real-time priority", minimum=low, maximum=high)
+    reset = getattr(os, "SCHED_RESET_ON_FORK", 0)  # Linux only
+    try:
+        before = (os.sched_getscheduler(0), os.sched_getparam(0))
+        policy = before[0] & ~reset
+        if policy in (os.SCHED_RR, os.SCHED_FIFO) and before[1].sched_priority >= priority:
+            name = "SCHED_RR" if policy == os.SCHED_RR else "SCHED_FIFO"
+            return f"{name} {before[1].sched_priority} (already)", None
+        os.sched_setscheduler(0, os.SCHED_RR | reset, os.sched_param(priority))
+    except OSError as exc:  # PermissionError without the privilege; ENOSYS where the call is filtered out
         return f"normal ({exc.strerror or exc})", None
     return f"SCHED_RR {priority}", before
 
