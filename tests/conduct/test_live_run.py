@@ -145,3 +145,26 @@ def test_an_interrupted_run_gives_the_priority_back(tmp_path):
     assert (os.sched_getscheduler(0), os.sched_getparam(0)) == before
     if session.scheduling.startswith("SCHED_RR"):  # granted (root here): it held SCHED_RR until the interrupt
         assert os.SCHED_RR in sink.policies
+
+
+def test_a_policy_that_cannot_be_given_back_is_reported_and_hides_no_error(tmp_path, monkeypatch):
+    calls = []
+
+    def set_once(*args):  # granted, then refused when the run gives it back (nothing really changes here)
+        calls.append(args)
+        if len(calls) > 1:
+            raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_getscheduler", lambda pid: os.SCHED_OTHER)
+    monkeypatch.setattr(os, "sched_getparam", lambda pid: os.sched_param(0))
+    monkeypatch.setattr(os, "sched_setscheduler", set_once)
+    session, sink = _session(tmp_path, realtime=True, speed=8.0)
+    _run(session, sink)
+    assert session.scheduling == f"SCHED_RR {live_run.RT_PRIORITY} (not given back: Operation not permitted)"
+    assert session.report()["scheduling"] == session.scheduling
+    calls.clear()
+    session, sink = _session(tmp_path, realtime=True, speed=8.0)
+    session.source = _Interrupted(session.source, 5)
+    with pytest.raises(KeyboardInterrupt):  # the run's own exception, not the failed restore's
+        _run(session, sink)
+    assert len(calls) == 2

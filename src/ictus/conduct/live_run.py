@@ -98,11 +98,24 @@ def request_realtime(priority: int = RT_PRIORITY) -> tuple[str, object]:
     return f"SCHED_RR {priority}", before
 
 
-def restore_scheduling(token: object) -> None:
-    """Undo :func:`request_realtime` (``token`` is what it returned; ``None`` does nothing)."""
-    if token is not None:
-        policy, param = token
+def restore_scheduling(token: object) -> str | None:
+    """Undo :func:`request_realtime` (``token`` is what it returned; ``None`` does nothing).
+
+    Returns
+    -------
+    str or None
+        ``None`` when the previous policy is back (or there was nothing to undo), else why it could not be
+        restored (logged as a warning too; the thread then keeps the real-time policy).
+    """
+    if token is None:
+        return None
+    policy, param = token
+    try:
         os.sched_setscheduler(0, policy, param)
+    except OSError as exc:
+        logger.warning("could not restore the scheduling policy after the live run: %s", exc)
+        return str(exc.strerror or exc)
+    return None
 
 
 @dataclass
@@ -304,16 +317,18 @@ class LiveSession:
         """Conduct the source to its end (``realtime``: at real-time scheduling priority while it runs, where
         allowed — a live run's latency tail on a loaded machine is the wait for a CPU, not the compute)."""
         token = None
-        if self.realtime:
-            self.scheduling, token = request_realtime()
-            logger.debug("live run scheduling: %s", self.scheduling)
         self._t0 = time.perf_counter()
-        try:
+        try:  # asked for inside the try: an interrupt right after the grant still gives it back
+            if self.realtime:
+                self.scheduling, token = request_realtime()
+                logger.debug("live run scheduling: %s", self.scheduling)
             run(self.conductor, self.source, speed=self.speed, speaker=self.speaker, max_s=self.max_s)
             self.ended = "end of input"
         finally:
             self.wall_s = time.perf_counter() - self._t0
-            restore_scheduling(token)
+            failed = restore_scheduling(token)
+            if failed is not None:
+                self.scheduling += f" (not given back: {failed})"
 
     def stop(self, reason: str | None = None) -> None:
         if reason is not None:
