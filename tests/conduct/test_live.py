@@ -209,18 +209,20 @@ def _glide_clicks(a: float, b: float, seconds: float = 24.0) -> tuple[np.ndarray
     return y, times
 
 
-def _track(y: np.ndarray):
+def _track(y: np.ndarray, method: str = "score"):
     from ictus.music.live_beats import LiveBeatTracker
     from ictus.music.onset_stream import OnsetStream
 
     stream = OnsetStream(sr=SR)
-    tracker = LiveBeatTracker(fps=stream.fps)
+    tracker = LiveBeatTracker(fps=stream.fps, method=method)
     worst = 0.0  # largest timing correction seen, in periods
+    pending = 0  # most beats ever waiting for their timing feedback
     for i in range(0, y.size, 512):
         tracker.process(stream.process(y[i : i + 512]))
+        pending = max(pending, len(tracker._beat_exact))
         if np.isfinite(tracker._period):
             worst = max(worst, abs(tracker._phase_corr) / tracker._period)
-    return tracker, np.array([e.time for e in tracker.state.beats]), worst
+    return tracker, np.array([e.time for e in tracker.state.beats]), worst, pending
 
 
 def _offsets_ms(est: np.ndarray, ref: np.ndarray, after: float = 6.0) -> np.ndarray:
@@ -233,12 +235,12 @@ def test_timing_feedback_follows_a_glide_that_the_tempo_estimate_lags(a, b, monk
     import ictus.music.live_beats as live_beats
 
     y, times = _glide_clicks(a, b)
-    _, est, worst = _track(y)
+    _, est, worst, _ = _track(y)
     with_feedback = np.median(np.abs(_offsets_ms(est, times)))
     assert with_feedback < 20.0
     assert 0.0 < worst <= live_beats.PHASE_MAX  # bounded, and it did act
     monkeypatch.setattr(live_beats, "PHASE_GAIN", 0.0)
-    _, est0, worst0 = _track(y)
+    _, est0, worst0, _ = _track(y)
     without = _offsets_ms(est0, times)
     assert worst0 == 0.0
     # without it every prediction is early while the tempo falls and late while it rises (the lag of the
@@ -249,6 +251,15 @@ def test_timing_feedback_follows_a_glide_that_the_tempo_estimate_lags(a, b, monk
 
 def test_timing_feedback_stays_near_zero_on_steady_clicks():
     y, times = clicks(100.0, 16.0)
-    _, est, worst = _track(y)
+    _, est, worst, _ = _track(y)
     assert worst < 0.05  # under 5 % of a period: steady music needs no correction
     assert np.median(np.abs(_offsets_ms(est, times))) < 15.0
+
+
+@pytest.mark.parametrize(("method", "most"), [("score", 2), ("pll", 0)])
+def test_beats_waiting_for_timing_feedback_stay_bounded(method, most):
+    # the score tracker keeps a beat until its onsets are in (an eighth of a period later); the PLL has no
+    # timing feedback and keeps none (it kept every beat of the run)
+    y, _ = clicks(100.0, 16.0)
+    tracker, est, _, pending = _track(y, method)
+    assert est.size >= 15 and pending <= most and len(tracker._beat_exact) <= most

@@ -578,7 +578,8 @@ class LiveBeatTracker:
                 self.state.beats.append(ev)
                 new.append(ev)
                 self._feature_due.append((round(beat_frame), round(beat_frame - p / 2)))
-                self._beat_exact.append(beat_frame)
+                if self.method == "score":  # only the score tracker's timing feedback reads (and pops) them
+                    self._beat_exact.append(beat_frame)
                 self._last_beat = beat_frame
                 if self.method == "pll":
                     self._next = beat_frame + p  # corrected when the onsets around the beat have arrived
