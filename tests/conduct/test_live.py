@@ -20,13 +20,18 @@ def clicks(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clicks (1 kHz decaying tone) on every beat, an accent every fourth; audio and beat times."""
     times = np.arange(first, seconds - 0.2, 60.0 / bpm)
+    return click_track(times, seconds, sr), times
+
+
+def click_track(times: np.ndarray, seconds: float, sr: int = SR) -> np.ndarray:
+    """``seconds`` of audio with a click (1 kHz decaying tone) at each of ``times``, every fourth accented."""
     y = np.zeros(round(seconds * sr), dtype=np.float32)
     k = np.arange(400)
     click = (np.sin(2 * np.pi * 1000 * k / sr) * np.exp(-k / 80)).astype(np.float32)
     for i, t in enumerate(times):
         j = round(t * sr)
         y[j : j + 400] += (1.0 if i % 4 == 0 else 0.5) * click
-    return y, times
+    return y
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -200,13 +205,7 @@ def _glide_clicks(a: float, b: float, seconds: float = 24.0) -> tuple[np.ndarray
     bpm = np.interp(t, [0.0, 4.0, seconds - 4.0, seconds], [a, a, b, b])
     phase = np.cumsum(bpm / 60.0 * 0.001)  # beats elapsed
     times = np.interp(np.arange(1, phase[-1] - 0.3), phase, t)
-    y = np.zeros(round(seconds * SR), dtype=np.float32)
-    k = np.arange(400)
-    click = (np.sin(2 * np.pi * 1000 * k / SR) * np.exp(-k / 80)).astype(np.float32)
-    for i, tt in enumerate(times):
-        j = round(tt * SR)
-        y[j : j + 400] += (1.0 if i % 4 == 0 else 0.5) * click
-    return y, times
+    return click_track(times, seconds), times
 
 
 def _track(y: np.ndarray, method: str = "score"):
