@@ -137,6 +137,15 @@ def test_jerk_relative_needs_a_truth_with_jerk():
         metrics.jerk_rel_error(np.sin(2 * np.pi * T), np.ones(N), dt=1 / N)
 
 
+def test_jerk_relative_needs_the_two_sampled_alike():
+    # like every other metric of two trajectories: an estimate on another grid is an error, not a number
+    y = np.column_stack([np.sin(2 * np.pi * T), np.cos(4 * np.pi * T)])
+    with pytest.raises(DataError, match="sampled alike"):
+        metrics.jerk_rel_error(y[::2], y, dt=1 / N)
+    with pytest.raises(DataError, match="sampled alike"):
+        metrics.jerk_rel_error(y[:, :1], y, dt=1 / N)
+
+
 def test_jerk_rejects_short_input():
     with pytest.raises(DataError, match="n_samples >= 5"):
         metrics.jerk_ms(np.zeros(3), dt=0.1)

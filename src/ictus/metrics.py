@@ -470,22 +470,37 @@ def jerk_rel_error(estimate: Any, truth: Any, *, dt: float, periodic: bool = Tru
     are equally wrong (1). It is reported beside the raw jerk, which stays as it is, and only against a
     noise-free truth (the simulator's template): a recorded demonstration's jerk is mostly its noise.
 
+    Parameters
+    ----------
+    estimate, truth : array, shape (n_samples, n_dims)
+        Positions (metres) sampled at the same instants, every ``dt`` seconds.
+    dt : float
+        Sample spacing in seconds.
+    periodic : bool
+        Whether the stencil wraps (a closed cycle) or skips the two samples at each end.
+
+    Returns
+    -------
+    float
+        :math:`E_J`, dimensionless (0 is the truth's own mean squared jerk).
+
+    Raises
+    ------
+    DataError
+        If the two are not sampled alike, or the truth has no jerk (a constant or linear signal).
+
     Examples
     --------
     >>> t = np.arange(200) / 200
     >>> y = np.sin(2 * np.pi * t)[:, None]
     >>> round(jerk_rel_error(0.5 * y, y, dt=1 / 200), 6)
     0.75
-
-    Raises
-    ------
-    DataError
-        If the truth has no jerk (a constant or linear signal).
     """
-    reference = jerk_ms(truth, dt=dt, periodic=periodic)
+    est, ref = _pair(estimate, truth)
+    reference = jerk_ms(ref, dt=dt, periodic=periodic)
     if not reference > 0:
         raise DataError("the truth has no jerk (constant or linear); the relative jerk error is undefined")
-    return float(abs(jerk_ms(estimate, dt=dt, periodic=periodic) / reference - 1.0))
+    return float(abs(jerk_ms(est, dt=dt, periodic=periodic) / reference - 1.0))
 
 
 def fit_seconds(estimator: Any) -> float:
