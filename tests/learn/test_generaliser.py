@@ -399,3 +399,21 @@ def test_open_default_refines_the_reference_until_it_stops_changing(shared_data)
     assert first.gesture_.method == "keypoint,refine=0"
     paper = KeypointGeneraliser(periodic=False, method="paper", random_state=0).fit(g)
     assert paper.refine_changes_.size == 0 and paper.gesture_.method == "keypoint_paper"
+
+
+@pytest.mark.parametrize(("model", "harmonics"), [(1, 10.0), (6, 7.5), (7, 5.0)])  # 4/4, 3/4, 2/4
+def test_default_cut_off_follows_the_beat(model, harmonics):
+    # 2.5 harmonics per beat: at one tempo every meter gets the same cut-off in Hz (docs/method.md)
+    from ictus.learn.generaliser import SMOOTHING_PER_BEAT
+    from ictus.learn.spline import jerk_penalty
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    g = preprocess(simulate(model=model, n_bars=8, random_state=1).recording)
+    est = KeypointGeneraliser(random_state=0).fit(g)
+    assert SMOOTHING_PER_BEAT * g.meter == harmonics and est.gesture_.method == "keypoint"
+    dt = g.bar_duration / g.n_samples
+    assert est.jerk_penalty_ == pytest.approx(jerk_penalty(harmonics / g.bar_duration, dt), rel=1e-12)
+    assert harmonics / g.bar_duration == pytest.approx(5.0)  # Hz at 120 BPM, whatever the meter
+    per_bar = KeypointGeneraliser(random_state=0, smoothing=10.0).fit(g)
+    assert (per_bar.gesture_.method == "keypoint") == (g.meter == 4)

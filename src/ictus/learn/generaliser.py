@@ -45,9 +45,11 @@ logger = logging.getLogger(__name__)
 STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
 #: Widest DTW band (samples of a bar) accepted: far beyond any bar's length, and an integer every reader accepts.
 MAX_DTW_WINDOW = 10**6
-#: the default's smoothing cut-off, harmonics per bar (``smoothing``); chosen on tuning takes (simulator seeds
-#: 100-101, subjects 1-2, models 1-7), never on the benchmark's seeds 0-2 (docs/method.md)
-SMOOTHING = 10.0
+#: the default's smoothing cut-off for bars, harmonics per *beat*: 10 per 4/4 bar (chosen on tuning takes, simulator
+#: seeds 100-101, subjects 1-2, models 1-7), 7.5 per 3/4 bar, 5 per 2/4 (or 6/8 in two) bar — a cut-off that
+#: follows the beat, not the bar (third session, seeds 100-105; never the benchmark's seeds 0-2; docs/method.md)
+SMOOTHING_PER_BEAT = 2.5
+SMOOTHING = 4 * SMOOTHING_PER_BEAT  # the 4/4 bar's, harmonics per bar
 HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
 #: open shapes (``periodic=False``, LASA): the default refines the reference until it changes by less than
 #: REFINE_TOL (RMS, relative to the reference's RMS) or REFINE_ROUNDS rounds, then retimes, and smooths with a
@@ -89,12 +91,13 @@ def _extrema_and_goal_times(mean: np.ndarray, g: Gestures, *, periodic: bool) ->
     return np.concatenate([*found, goals])
 
 
-def _method_defaults(paper: bool, periodic: bool) -> dict[str, Any]:
-    """What ``method`` sets when the options are left at ``None`` / ``"auto"`` (periodic bars or open shapes)."""
+def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, Any]:
+    """What ``method`` sets when the options are left at ``None`` / ``"auto"`` (bars of ``meter`` beats, or open
+    shapes)."""
     if paper:
         return {"retime": False, "extra_knots": False, "smoothing": None, "refine": 0}
     if periodic:
-        return {"retime": True, "extra_knots": True, "smoothing": SMOOTHING, "refine": 0}
+        return {"retime": True, "extra_knots": True, "smoothing": SMOOTHING_PER_BEAT * meter, "refine": 0}
     return {"retime": True, "extra_knots": True, "smoothing": SMOOTHING_OPEN, "refine": "auto"}
 
 
@@ -107,10 +110,12 @@ def _gesture_method(
     *,
     periodic: bool = True,
     refine: Any = 0,
+    meter: int = 4,
 ) -> str:
     """The gesture's method name: ``keypoint`` (ictus's default), ``keypoint_paper`` or what was changed."""
     used = {"retime": retime, "extra_knots": extra_knots, "smoothing": smoothing, "refine": refine}
-    changed = [f"{k}={v}" for k, v in used.items() if v != _method_defaults(paper, periodic)[k]]
+    defaults = _method_defaults(paper, periodic, meter)
+    changed = [f"{k}={v}" for k, v in used.items() if v != defaults[k]]
     if duration_model != "hmm":
         changed.append(f"duration_model={duration_model}")
     return ",".join(["keypoint_paper" if paper else "keypoint", *changed])
@@ -208,9 +213,11 @@ class KeypointGeneraliser(BaseGeneraliser):
         integrated squared jerk that halves the ``h``-th harmonic of the bar and passes the lower ones
         (:func:`~ictus.learn.spline.fit_smoothing_spline`, :func:`~ictus.learn.spline.jerk_penalty`; the HMM,
         extrema and beat knots stay knots, ``knot_spacing`` adds more). ``"auto"`` (default) follows ``method``:
-        10 harmonics for ``"ictus"`` (7 per movement for open shapes), ``None`` for ``"paper"``. On tuning takes (not the benchmark's) 10 was the
+        2.5 harmonics per beat for ``"ictus"`` (10 per 4/4 bar, 7.5 per 3/4, 5 per 2/4 or 6/8 bar; 7 per movement
+        for open shapes), ``None`` for ``"paper"``. On tuning takes (not the benchmark's) 10 per 4/4 bar was the
         best of 6-16 and, against the unpenalised fit, lowered the shape error 3.85 → 3.75 mm, the extrema timing
-        error 6.7 → 4.7 ms and the mean squared jerk 3.1 → 2.1 ×10³ m²/s⁶ (``docs/method.md``).
+        error 6.7 → 4.7 ms and the mean squared jerk 3.1 → 2.1 ×10³ m²/s⁶; the same 10 per bar left 3/4 and 2/4
+        bars (shorter) 12-34 % jerkier than the truth, a cut-off per beat 4-7 % (``docs/method.md``).
     knot_spacing : int or None
         With smoothing: knots added evenly in every gap between the key-point knots wider than this many samples
         (default 2; the penalty, not the knot count, sets the smoothness). ``None``: the key-point knots only.
@@ -342,7 +349,7 @@ class KeypointGeneraliser(BaseGeneraliser):
     def _fit_stages(self, g: Gestures, progress: Progress) -> None:
         min_segment = int(self.min_segment)
         paper = self.method == "paper"
-        auto = _method_defaults(paper, bool(self.periodic))
+        auto = _method_defaults(paper, bool(self.periodic), int(g.meter))
         retime = auto["retime"] if self.retime is None else bool(self.retime)
         extra_knots = auto["extra_knots"] if self.extra_knots is None else bool(self.extra_knots)
         smoothing = auto["smoothing"] if self.smoothing == "auto" else self.smoothing
@@ -517,6 +524,7 @@ class KeypointGeneraliser(BaseGeneraliser):
                 smoothing,
                 periodic=bool(self.periodic),
                 refine=refine,
+                meter=int(g.meter),
             ),
             metadata={
                 "n_cycles": n_cycles,
