@@ -63,17 +63,21 @@ def test_replay_writes_trajectory_beats_and_report(files, tmp_path, capsys):
     assert "F " in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("flag", [[], ["--no-realtime"]])
-def test_a_paced_run_reports_its_scheduling(files, tmp_path, flag):
+@pytest.mark.parametrize(("speed", "flag"), [("1", []), ("1", ["--no-realtime"]), ("8", [])])
+def test_a_paced_run_reports_its_scheduling(files, tmp_path, capsys, speed, flag):
     report = tmp_path / "r.json"
-    argv = ["live", files["song"], "-g", files["gesture"], "--speed", "8", "--no-osc", "--mute", "--report", report,
-            *flag]  # fmt: skip
+    argv = ["live", files["song"], "-g", files["gesture"], "--speed", speed, "--seconds", "1", "--no-osc", "--mute",
+            "--report", report, *flag]  # fmt: skip
     assert main([str(a) for a in argv]) == 0
     got = json.loads(report.read_text())["scheduling"]
     if flag:
         assert got == "normal"
-    else:  # asked for: granted, or refused with the reason
+    elif speed == "8":  # faster than real time: never asked for (it would hold a core at real-time priority)
+        assert got == "normal (faster than real time)"
+        assert "scheduling: normal (faster than real time)" in capsys.readouterr().out
+    else:  # asked for: granted, or refused with the reason (and then the summary says why)
         assert got == "SCHED_RR 10" or (got.startswith("normal (") and got.endswith(")"))
+        assert (f"scheduling: {got}" in capsys.readouterr().out) == got.startswith("normal (")
 
 
 def test_bad_input_is_one_line_and_nothing_written(files, tmp_path, capsys):

@@ -165,10 +165,15 @@ def register(app: typer.Typer) -> None:
                 s.close()
             raise
         pace = None if replay else (speed if speed is not None else 1.0)
+        # real-time priority only where a listener follows the music's own clock: a device, or a file at most at
+        # real-time pace (faster, the loop sleeps ever less and would hold a core at that priority)
+        realtime = not no_realtime and (input_device is not None or (pace is not None and pace <= 1.0))
         session = LiveSession(
             conductor, source, speed=None if input_device else pace, speaker=speaker, max_s=seconds,
-            realtime=not replay and not no_realtime,
+            realtime=realtime,
         )  # fmt: skip
+        if not replay and not realtime and not no_realtime:
+            session.scheduling = "normal (faster than real time)"
         where = [f"OSC → {osc}" if not no_osc else None, f"live page {page.url}" if page else None]
         con.print(f"conducting {song or input_device} live ({'replay' if replay else f'{pace or 1:g}× real time'}"
                   f"; {', '.join(w for w in where if w) or 'no output stream'}; Ctrl+C stops)")  # fmt: skip
@@ -243,6 +248,9 @@ def _summary(con, r: dict, out, report) -> None:
                   f"{f('goal_error_ms_median', '{:.1f}')} ms (p95 {f('goal_error_ms_p95', '{:.1f}')} ms)")  # fmt: skip
     con.print(f"per block {f('block_ms_median', '{:.2f}')} ms median, {f('block_ms_p99', '{:.2f}')} ms p99; latency "
               f"p99 {f('latency_ms_p99', '{:.2f}')} ms; peak jerk {r['jerk_peak']:.0f} m/s³")  # fmt: skip
+    sched = r.get("scheduling", "normal")
+    if sched.startswith("normal (") or "not given back" in sched:  # not what was asked for: say why
+        con.print(f"scheduling: {r['scheduling']}")
     written = [str(p) for p in (out, report) if p is not None]
     if written:
         con.print(f"wrote {', '.join(written)}")
