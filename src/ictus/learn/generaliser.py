@@ -53,7 +53,7 @@ SMOOTHING = 4 * SMOOTHING_PER_BEAT  # the 4/4 bar's, harmonics per bar
 HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
 #: open shapes (``periodic=False``, LASA): the default refines the reference until it changes by less than
 #: REFINE_TOL (RMS, relative to the reference's RMS) or REFINE_ROUNDS rounds, then retimes, and smooths with a
-#: cut-off of SMOOTHING_OPEN harmonics per movement; chosen on the odd-numbered LASA shapes (docs/method.md)
+#: cut-off of SMOOTHING_OPEN harmonics per movement; chosen on ``lasa_names()[0::2]`` (docs/method.md)
 REFINE_ROUNDS = 20
 REFINE_TOL = 3e-4
 SMOOTHING_OPEN = 7.0
