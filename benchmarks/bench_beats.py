@@ -80,6 +80,55 @@ def devset_results(parts: tuple[str, ...] = ("tune", "check")) -> dict:
     }
 
 
+#: Lengths (s) of the clips cut from every single-meter version (from 5 s on) for the meter-confidence
+#: calibration; None is the whole version.
+CALIBRATION_LENGTHS = (3.0, 4.0, 6.0, 8.0, None)
+
+
+def meter_calibration(parts: tuple[str, ...] = ("tune", "check")) -> dict:
+    """Is the meter confidence honest? Every single-meter version of the development set, whole and cut to
+    :data:`CALIBRATION_LENGTHS`, tracked with the meter estimated; per part: Brier score, ECE and reliability
+    table of ``meter_confidence`` against the meter being right, and accuracy / mean confidence per length."""
+    import warnings
+
+    from benchmarks import devset, devset_scores
+    from ictus.errors import IctusError
+    from ictus.music.beats import track_beats
+
+    out: dict = {}
+    for part in parts:
+        clips = []
+        for piece in devset.pieces(parts=(part,)):
+            if len(piece.sections) > 1:
+                continue
+            for length in CALIBRATION_LENGTHS:
+                lo = int(5.0 * piece.sr) if length else 0
+                hi = lo + int(length * piece.sr) if length else piece.y.size
+                if hi > piece.y.size:
+                    continue
+                try:
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")
+                        beats = track_beats(y=piece.y[lo:hi], sr=piece.sr)
+                except IctusError:
+                    clips.append({"length": length, "right": False, "confidence": 0.0})
+                    continue
+                clips.append({"length": length, "right": beats.metadata["time_signature"] == piece.sections[0][1],
+                              "confidence": float(beats.metadata["meter_confidence"])})  # fmt: skip
+        entry = devset_scores.calibration([c["confidence"] for c in clips], [c["right"] for c in clips])
+        entry["by_length"] = {
+            ("whole" if length is None else f"{length:g} s"): {
+                "n": len(sel),
+                "right": round(float(np.mean([c["right"] for c in sel])), 3),
+                "mean_confidence": round(float(np.mean([c["confidence"] for c in sel])), 3),
+            }
+            for length in CALIBRATION_LENGTHS
+            if (sel := [c for c in clips if c["length"] == length])
+        }
+        out[part] = entry
+    return out
+
+
 def _summary(rows: list[dict]) -> dict:
     from benchmarks.devset_scores import offset_breakdown
 
@@ -368,6 +417,26 @@ def offset_table(summary: dict) -> list[str]:
     return lines
 
 
+def calibration_table(cal: dict) -> list[str]:
+    """Markdown rows: the meter confidence's calibration per part (:func:`meter_calibration`)."""
+    lengths = list(next(iter(cal.values()))["by_length"])
+    lines = [
+        "Meter confidence against the meter being right, single-meter versions whole and cut from 5 s (right /",
+        "mean confidence per length; ECE = expected calibration error over 5 bins, Brier = mean squared error):",
+        "",
+        "| part | clips | " + " | ".join(lengths) + " | ECE | Brier |",
+        "|---|---|" + "---|" * len(lengths) + "---|---|",
+    ]
+    for part, e in cal.items():
+        cells = " | ".join(
+            f"{e['by_length'][k]['right']:.2f} / {e['by_length'][k]['mean_confidence']:.2f}" if k in e["by_length"]
+            else "–"
+            for k in lengths
+        )  # fmt: skip
+        lines.append(f"| {part} | {e['n']} | {cells} | {e['ece']:.3f} | {e['brier']:.3f} |")
+    return lines
+
+
 def _markdown(result: dict) -> str:
     lines = [
         "# Beat-tracking benchmark (`python -m benchmarks.bench_beats`)",
@@ -381,6 +450,8 @@ def _markdown(result: dict) -> str:
         "",
         *offset_table(result["devset"]["summary"]),
     ]
+    if "meter_calibration" in result:
+        lines += ["", *calibration_table(result["meter_calibration"])]
     lines += [
         "",
         "Every version (F / CMLt; octave: whole-piece error or number of 8-s windows at a wrong level; offset:",
@@ -492,7 +563,10 @@ def main(argv: list[str] | None = None) -> dict:
         return sp
     if args.part != "both":
         dev = devset_results((args.part,))
-        print(json.dumps(dev["summary"], indent=2))
+        dev["meter_calibration"] = meter_calibration((args.part,))
+        print(
+            json.dumps({"summary": dev["summary"], "meter_calibration": dev["meter_calibration"]}, indent=2)
+        )
         return dev
     result = {
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, Python {platform.python_version()}, "
@@ -502,6 +576,7 @@ def main(argv: list[str] | None = None) -> dict:
         "devset": devset_results(),
         "unannotated": unannotated(),
         "tempo_changes": tempo_changes(),
+        "meter_calibration": meter_calibration(),
         "speed": speed(args.repeats),
     }
     print(_markdown(result))

@@ -101,3 +101,27 @@ def offset_breakdown(rows: list[dict], tracker: str) -> dict[str, float]:
     for r in rows:
         groups.setdefault(offset_kind(r["name"]), []).extend(r[tracker]["offsets_ms"])
     return {k: round(float(np.median(v)), 1) for k, v in sorted(groups.items()) if v}
+
+
+def calibration(confidence, right, *, n_bins: int = 5) -> dict[str, Any]:
+    """How honest a confidence is: Brier score, expected calibration error (ECE) and the reliability table.
+
+    ``brier = mean((c − r)²)``; ``ece = Σ_b (n_b / n) · |mean(r)_b − mean(c)_b|`` over ``n_bins`` equal-width bins
+    of the confidence ``c`` in [0, 1], where ``r`` is 1 for a right answer. A calibrated confidence has ECE 0:
+    answers given at confidence 0.6 are right 60 % of the time.
+    """
+    c = np.asarray(confidence, dtype=float)
+    r = np.asarray(right, dtype=float)
+    if c.size == 0:
+        return {"n": 0, "brier": None, "ece": None, "bins": []}
+    edges = np.linspace(0.0, 1.0, n_bins + 1)
+    which = np.clip(np.digitize(c, edges[1:-1]), 0, n_bins - 1)
+    bins, ece = [], 0.0
+    for b in range(n_bins):
+        k = which == b
+        if k.any():
+            ece += k.sum() * abs(r[k].mean() - c[k].mean())
+            bins.append({"from": round(float(edges[b]), 2), "n": int(k.sum()), "right": round(float(r[k].mean()), 3),
+                         "confidence": round(float(c[k].mean()), 3)})  # fmt: skip
+    return {"n": int(c.size), "brier": round(float(np.mean((c - r) ** 2)), 4), "ece": round(ece / c.size, 4),
+            "bins": bins}  # fmt: skip

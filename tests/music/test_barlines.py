@@ -68,3 +68,51 @@ def test_a_given_meter_overrides(pieces):
     beats = track_beats(y=waltz.y, sr=waltz.sr, meter=TimeSignature(6, 8))
     assert beats.metadata["time_signature"] == "6/8" and beats.metadata["meter_source"] == "given"
     assert beats.metadata["meter_confidence"] == 1.0 and beats.meter == 2
+
+
+def _template_ll(meter: int, n_bars: int, *, noise: float, seed: int) -> tuple[np.ndarray, list]:
+    """Per-beat template log-likelihoods of ``n_bars`` bars whose accents are ``meter``'s template plus noise."""
+    from ictus.music import barlines
+
+    rng = np.random.default_rng(seed)
+    acc = np.array([barlines.TEMPLATES[meter][k % meter] for k in range(meter * n_bars)], dtype=float)
+    states, ll = barlines._emissions(acc + noise * rng.standard_normal(acc.shape))
+    return ll, states
+
+
+def test_meter_posterior_grows_with_the_bars_heard():
+    from ictus.music.barlines import METER_PRIOR, meter_posterior
+
+    ll, states = _template_ll(3, 12, noise=0.5, seed=0)
+    p = [meter_posterior(ll[: 3 * k], states) for k in (0, 1, 4, 12)]
+    assert all(abs(sum(q.values()) - 1.0) < 1e-12 and min(q.values()) >= 0.0 for q in p)
+    prior = np.exp([METER_PRIOR[m] for m in (2, 3, 4)])
+    np.testing.assert_allclose([p[0][m] for m in (2, 3, 4)], prior / prior.sum())  # no beats: the prior
+    # more bars of a waltz, more belief in three (bars of 3 beats: periodic evidence adds up)
+    assert p[3][3] > p[2][3] > p[0][3] and p[3][3] == max(p[3].values())
+    # a hotter temperature trusts the same beats less
+    assert meter_posterior(ll, states, temperature=8.0)[3] < meter_posterior(ll, states)[3]
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan")])
+def test_meter_posterior_refuses_a_bad_temperature(bad):
+    from ictus.errors import ParameterError
+    from ictus.music.barlines import meter_posterior
+
+    ll, states = _template_ll(4, 2, noise=0.5, seed=1)
+    with pytest.raises(ParameterError, match="temperature"):
+        meter_posterior(ll, states, temperature=bad)
+
+
+def test_a_few_seconds_of_a_real_clip_give_a_lower_meter_confidence_than_the_whole(shared_data):
+    from ictus.errors import QualityWarning
+    from ictus.music.audio import load_audio
+
+    audio = load_audio(shared_data / "beats_gtzan_country" / "country.00000.wav")
+    whole = track_beats(y=audio.y, sr=audio.sr)
+    assert whole.metadata["time_signature"] == "4/4"
+    for start in (5.0, 10.0, 15.0):  # 3 s: one to two bars, too little to tell 3 from 4 with confidence
+        lo = int(start * audio.sr)
+        with pytest.warns(QualityWarning, match="shorter than the 8-s tempo window"):
+            clip = track_beats(y=audio.y[lo : lo + 3 * audio.sr], sr=audio.sr)
+        assert 0.0 <= clip.metadata["meter_confidence"] < whole.metadata["meter_confidence"]

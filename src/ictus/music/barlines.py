@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ictus.errors import ParameterError
 from ictus.meter import TimeSignature, meter_for_beats
 from ictus.music.downbeat import assign_bars, beat_accents, downbeat_scores
 from ictus.music.features import SpectralFeatures
@@ -47,10 +48,16 @@ METER_PRIOR = {2: -0.3, 3: 0.0, 4: 0.0}
 COMPOUND_THRESHOLD = 0.3
 #: Delay of the onset envelope behind the sound (s), as in the beat tracker.
 ONSET_DELAY_S = 0.040
-#: Fewer beats than this (three bars of four) give the meter a confidence scaled by their number over it. (An
-#: earlier rule *assumed* 4/4 below it; on clips of 3–6 s cut from the tune part's pieces estimating was right
-#: on .41–.65 of them and assuming 4/4 on .29–.35, so the rule was removed.)
+#: Fewer beats than this (three bars of four) have no per-beat template fit (:func:`template_fit`). (An earlier
+#: rule *assumed* 4/4 below it; on clips of 3–6 s cut from the tune part's pieces estimating was right on
+#: .41–.65 of them and assuming 4/4 on .29–.35, so the rule was removed.)
 MIN_METER_BEATS = 12
+#: Temperature of the meter posterior (:func:`meter_posterior`): the four accents are correlated and the unit
+#: spread is not their real one, so the raw log-likelihoods overstate the evidence. Fitted on the tune part
+#: (460 clips: every single-meter version whole and cut to 3, 4, 6, 8 s, tracked beats) so that the posterior
+#: of the chosen meter is calibrated: expected calibration error 1.5 / 2 / 2.5 / 3 → .098 / .053 / .054 / .084
+#: (the earlier 1 − exp(−margin/6) · min(1, beats/12): .318, far too low on short clips).
+METER_TEMPERATURE = 2.0
 #: Sections shorter than this many beats are merged into their neighbour.
 MIN_SECTION_BEATS = 8
 
@@ -67,7 +74,8 @@ class MeterSection:
         Its time (s); the first section starts at 0.
     time_signature : TimeSignature
     confidence : float
-        In [0, 1]: how much better this meter explains the section's beats than the next best one.
+        In [0, 1]: the posterior probability of its beats per bar (:func:`meter_posterior`), calibrated on the
+        tune part so that sections read at confidence c are right about a fraction c of the time.
     subdivision_score : float
         Evidence for beats in threes (> :data:`COMPOUND_THRESHOLD`) rather than twos.
     """
@@ -151,6 +159,54 @@ def _best_single(ll: np.ndarray, states: list[tuple[int, int]], m: int) -> float
         k = (np.arange(n) + p) % m
         best = max(best, float(ll[np.arange(n), np.array(cols)[k]].sum()))
     return best + METER_PRIOR.get(m, 0.0)
+
+
+def meter_posterior(
+    ll: np.ndarray, states: list[tuple[int, int]], *, temperature: float = METER_TEMPERATURE
+) -> dict[int, float]:
+    """Posterior probability of each beats-per-bar given beats' template log-likelihoods, any bar phase.
+
+    ``P(m) ∝ exp(prior(m)) · (1/m) Σ_p exp(L(m, p) / T)``, where ``L(m, p) = Σ_i ll[i, (m, (i − p) mod m)]`` is
+    the log-likelihood of the beats as bars of ``m`` with the first downbeat at beat ``p``, ``prior`` is
+    :data:`METER_PRIOR` and ``T`` the temperature (:data:`METER_TEMPERATURE`). Few beats give little evidence and
+    a posterior near the prior; no beats give the prior itself.
+
+    Parameters
+    ----------
+    ll : array, shape (n_beats, n_states)
+        Per-beat log-likelihood of every (meter, position) state (``_emissions``).
+    states : list of (m, k)
+        The state of each column.
+    temperature : float
+        Divides the log-likelihoods (> 0).
+
+    Returns
+    -------
+    dict
+        ``{m: probability}`` over the meters of :data:`TEMPLATES`, summing to 1.
+
+    Examples
+    --------
+    >>> states = [(m, k) for m in (2, 3, 4) for k in range(m)]
+    >>> p = meter_posterior(np.zeros((0, len(states))), states)
+    >>> round(p[3], 3), round(sum(p.values()), 6)
+    (0.365, 1.0)
+    """
+    if not temperature > 0:
+        raise ParameterError(f"temperature must be > 0, got {temperature!r}")
+    ll = np.asarray(ll, dtype=float)
+    n = ll.shape[0]
+    idx = np.arange(n)
+    meters = sorted({m for m, _ in states})
+    log_p = []
+    for m in meters:
+        cols = np.array([i for i, (mm, _) in enumerate(states) if mm == m])
+        per_phase = np.array([ll[idx, cols[(idx - p) % m]].sum() for p in range(m)]) / temperature
+        top = float(per_phase.max())
+        log_p.append(METER_PRIOR.get(m, 0.0) + top + np.log(np.exp(per_phase - top).mean()))
+    log_p_arr = np.array(log_p)
+    w = np.exp(log_p_arr - log_p_arr.max())
+    return dict(zip(meters, (w / w.sum()).tolist(), strict=True))
 
 
 def template_fit(times: np.ndarray, features: SpectralFeatures) -> float:
@@ -250,9 +306,9 @@ def estimate_bars(
     for a, b in itertools.pairwise(bounds):
         seg_ll = ll[a:b]
         scores = {m: _best_single(seg_ll, states, m) for m in TEMPLATES}
-        ranked = sorted(scores, key=scores.get, reverse=True)
-        m = ranked[0]
-        margin = scores[ranked[0]] - scores[ranked[1]]
+        m = max(scores, key=scores.get)
+        # the chosen meter's posterior: calibrated, and low where few beats say little (a short clip)
+        conf = meter_posterior(seg_ll, states)[m]
         seg_times = times[a:b]
         sub_score = subdivision_score(seg_times, features)
         compound = m in (2, 4) and sub_score > COMPOUND_THRESHOLD
@@ -262,7 +318,6 @@ def estimate_bars(
             m, phase = 2, phase % 2
         bib[a:b] = assign_bars(b - a, meter=m, phase=phase)
         ts = meter_for_beats(m, compound=compound)
-        conf = float(1.0 - np.exp(-max(margin, 0.0) / 6.0)) * min(1.0, n / MIN_METER_BEATS)
         start = a
         if sections and bib[a] != 1:
             # a meter changes at a bar line: the beats before this section's first downbeat end the last bar
