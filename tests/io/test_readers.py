@@ -196,3 +196,12 @@ def test_take_validation(kwargs, message):
     } | kwargs
     with pytest.raises((DataError, FormatError), match=message):
         Take(**fields)
+
+
+@pytest.mark.parametrize("meter", [np.array([1.0, 2.0]), "3", 3.0, 0, True])
+@pytest.mark.parametrize("fmt", ["npz", "qualisys"])
+def test_meter_is_checked_before_it_is_compared_with_the_file(written, fmt, meter):
+    # an array meter reached `meter == recording.meter` and numpy's "ambiguous truth value" (bad-input sweep, seed 6)
+    paths, beats = written
+    with pytest.raises(ParameterError, match="meter must be"):
+        read_recording(paths[fmt], beats=None if fmt == "npz" else beats, meter=meter)

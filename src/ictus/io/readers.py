@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ictus._validate import positive_int
 from ictus.data import Recording
 from ictus.errors import DataError, FormatError, ParameterError
 from ictus.io.inputs import as_path, require_file
@@ -325,6 +326,8 @@ def read_recording(
     (2000, 100.0, 9)
     """
     path = as_path(path, "recording")
+    if meter is not None:  # before it is compared with the file's own meter
+        meter = positive_int(meter, "meter")
     fmt = detect_format(path)
     if fmt == "npz":
         _, arrays = read_npz(path, "ictus.recording")
