@@ -9,7 +9,6 @@ cases are pooled (the slowest kept per run).
 from __future__ import annotations
 
 import json
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -59,7 +58,15 @@ def merge(paths: list[Path]) -> dict:
 
 
 if __name__ == "__main__":
-    result = merge([Path(p) for p in sys.argv[1:]])
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="the JSON each `bad_input_sweep --out` wrote")
+    runs = parser.parse_args().runs
+    absent = [str(p) for p in runs if not p.is_file()]
+    if absent:
+        parser.error(f"no such sweep result: {', '.join(absent)}")
+    result = merge(runs)
     RESULTS.write_text(json.dumps(result, indent=1) + "\n")
     print(
         json.dumps(
