@@ -483,27 +483,21 @@ class KeypointGeneraliser(BaseGeneraliser):
         params = self.get_params(deep=False)
         if not isinstance(params["random_state"], int | None):
             params["random_state"] = None  # a Generator is not JSON
-        if smoothing is None:
-            knots, coefs = fit_periodic_spline(
-                g.t,
-                fit_values,
-                spline_knots + g.t[0],
-                g.bar_duration if self.periodic else None,
-                periodic=self.periodic,
-            )
+        if smoothing is None:  # the paper's least-squares fit on the key-point knots
+            fit, lam = fit_periodic_spline, None
         else:
             if self.knot_spacing is not None:
                 spline_knots = _fill_knots(spline_knots, period, int(self.knot_spacing) * dt)
-            lam = jerk_penalty(float(smoothing) / period, dt)
-            knots, coefs = fit_smoothing_spline(
-                g.t,
-                fit_values,
-                spline_knots + g.t[0],
-                g.bar_duration if self.periodic else None,
-                periodic=self.periodic,
-                lam=lam,
-            )
-        self.jerk_penalty_ = lam if smoothing is not None else 0.0
+            fit, lam = fit_smoothing_spline, jerk_penalty(float(smoothing) / period, dt)
+        knots, coefs = fit(
+            g.t,
+            fit_values,
+            spline_knots + g.t[0],
+            g.bar_duration if self.periodic else None,
+            periodic=self.periodic,
+            **({} if lam is None else {"lam": lam}),
+        )
+        self.jerk_penalty_ = 0.0 if lam is None else lam
         # variance along the gesture: the aligned cycles' spread around the trajectory, per sample and channel
         spread = spread_about(g.t, fit_values, knots, coefs, periodic=self.periodic)
         gesture = gesture_from_spline(
