@@ -165,13 +165,7 @@ def _subito_clicks(a: float, b: float, seconds: float = 24.0) -> tuple[np.ndarra
     first = np.arange(0.5, half, 60.0 / a)
     second = first[-1] + 60.0 / b * np.arange(1, int((seconds - 0.3 - first[-1]) * b / 60.0))
     times = np.concatenate([first, second])
-    y = np.zeros(round(seconds * SR), dtype=np.float32)
-    k = np.arange(400)
-    click = (np.sin(2 * np.pi * 1000 * k / SR) * np.exp(-k / 80)).astype(np.float32)
-    for i, t in enumerate(times):
-        j = round(t * SR)
-        y[j : j + 400] += (1.0 if i % 4 == 0 else 0.5) * click
-    return y, times
+    return click_track(times, seconds), times
 
 
 @pytest.mark.parametrize(("a", "b"), [(80.0, 125.0), (125.0, 80.0)])
