@@ -212,13 +212,23 @@ def test_busy_port_is_a_clear_error(server, site):
         PlayerServer(site, port=server.port)
 
 
-def test_ictus_serve_prints_the_url_and_serves(site):
+def _start_serve(site) -> subprocess.Popen:
+    """``ictus serve SITE --port 0`` in a real process (its output unbuffered, read by the test)."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     cmd = [sys.executable, "-c", "from ictus.cli.main import run; run()", "serve", str(site), "--port", "0"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _serving_line(proc: subprocess.Popen, site) -> str:
+    line = proc.stdout.readline()  # blocks until the socket listens
+    assert line.startswith(f"Serving {site} at http://127.0.0.1:"), line + proc.stderr.read()
+    return line
+
+
+def test_ictus_serve_prints_the_url_and_serves(site):
+    proc = _start_serve(site)
     try:
-        line = proc.stdout.readline()  # blocks until the socket listens
-        assert line.startswith(f"Serving {site} at http://127.0.0.1:"), line + proc.stderr.read()
+        line = _serving_line(proc, site)
         port = int(line.split("http://127.0.0.1:")[1].split("/")[0])
         conn = http.client.HTTPConnection("127.0.0.1", port, timeout=5)
         conn.request("GET", "/index.html")
@@ -238,12 +248,9 @@ def test_ictus_serve_stops_on_ctrl_c_with_exit_130_and_one_line(site, sig, code,
     # every command exits 130 on Ctrl+C (143 on SIGTERM) with one line; serve exited 0 with "Stopped."
     import signal
 
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    cmd = [sys.executable, "-c", "from ictus.cli.main import run; run()", "serve", str(site), "--port", "0"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = _start_serve(site)
     try:
-        line = proc.stdout.readline()  # blocks until the socket listens
-        assert line.startswith(f"Serving {site} at http://127.0.0.1:"), line + proc.stderr.read()
+        line = _serving_line(proc, site)
         url = line.split(" at ")[1].split()[0]
         os.kill(proc.pid, getattr(signal, sig))
         out, err = proc.communicate(timeout=30)
