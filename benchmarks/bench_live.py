@@ -213,7 +213,7 @@ def devset_summary(rows: list[dict]) -> list[dict]:
     return out
 
 
-def cost(minutes: float = 10.0) -> dict:
+def cost(minutes: float = 10.0, method: str = "score") -> dict:
     """A long piece at 44.1 kHz replayed: speed, per-block time against the block period, traced peak memory."""
     from ictus.conduct.live import LiveConductor
     from ictus.music.synth import synthesise_demo
@@ -221,7 +221,7 @@ def cost(minutes: float = 10.0) -> dict:
     g = _gesture()
     music = synthesise_demo(duration=60.0 * minutes, sr=44100, random_state=0)
     y, sr = music.y, music.sr
-    c = LiveConductor(g, sr=sr, rate=100.0)
+    c = LiveConductor(g, sr=sr, rate=100.0, method=method)
     cpu_ms = []
     t0, c0 = time.perf_counter(), time.process_time()
     for i in range(0, y.size, 512):
@@ -234,7 +234,7 @@ def cost(minutes: float = 10.0) -> dict:
     period_ms = 512 / sr * 1000
     # memory: a second run of the first 2 minutes under tracemalloc, peak sampled after each minute
     tracemalloc.start()
-    c2 = LiveConductor(g, sr=sr, rate=100.0)
+    c2 = LiveConductor(g, sr=sr, rate=100.0, method=method)
     peaks = []
     for i in range(0, min(y.size, 120 * sr), 512):
         c2.process(y[i : i + 512])

@@ -63,6 +63,14 @@ def test_replay_writes_trajectory_beats_and_report(files, tmp_path, capsys):
     assert "F " in capsys.readouterr().out
 
 
+def test_the_beat_pointer_method_runs_from_the_command_line(files, tmp_path, capsys):
+    report = tmp_path / "r.json"
+    argv = ["live", files["song"], "-g", files["gesture"], "--replay", "--no-osc", "--method", "pointer",
+            "--reference", files["beats"], "--report", report]  # fmt: skip
+    assert main([str(a) for a in argv]) == 0
+    assert json.loads(report.read_text())["f_measure"] > 0.9
+
+
 @pytest.mark.parametrize(("speed", "flag"), [("1", []), ("1", ["--no-realtime"]), ("8", [])])
 def test_a_paced_run_reports_its_scheduling(files, tmp_path, capsys, speed, flag):
     report = tmp_path / "r.json"
@@ -85,6 +93,7 @@ def test_bad_input_is_one_line_and_nothing_written(files, tmp_path, capsys):
     _one_error_line(capsys, ["live", files["song"]], "--gesture is required")
     _one_error_line(capsys, [*base, "--rate", "5000"], "--rate must lie in")
     _one_error_line(capsys, [*base, "--speed", "2"], "not both")
+    _one_error_line(capsys, [*base, "--method", "bogus"], "--method must be one of score, pll, pointer")
     _one_error_line(capsys, [*base, "--report", tmp_path / "r.txt"], "must end in .json")
     _one_error_line(capsys, [*base, "--meter", "3/4"], "differs from the gesture")
     _one_error_line(capsys, ["live", files["song"], "-g", files["gesture"], "--replay", "--osc", "no-such-host.invalid:9000"],

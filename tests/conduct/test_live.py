@@ -256,3 +256,39 @@ def test_beats_waiting_for_timing_feedback_stay_bounded(method, most):
     y, _ = clicks(100.0, 16.0)
     tracker, est, _, pending = _track(y, method)
     assert est.size >= 15 and pending <= most and len(tracker._beat_exact) <= most
+
+
+def _pointer_beats(y: np.ndarray) -> tuple[np.ndarray, object]:
+    from ictus.music.live_beats import LiveBeatTracker
+    from ictus.music.onset_stream import OnsetStream
+
+    stream = OnsetStream(sr=SR)
+    tracker = LiveBeatTracker(fps=stream.fps, method="pointer")
+    for i in range(0, y.size, 512):
+        tracker.process(stream.process(y[i : i + 512]))
+    return np.array([e.time for e in tracker.state.beats]), tracker
+
+
+@pytest.mark.parametrize("bpm", [70.0, 100.0, 150.0])
+def test_the_beat_pointer_tracks_clicks_and_looks_no_further_than_the_current_block(bpm):
+    y, times = clicks(bpm, 14.0)
+    c = LiveConductor(make_gesture(), sr=SR, rate=100.0, method="pointer")
+    for i in range(0, y.size, 512):
+        c.process(y[i : i + 512])
+    scores = live_scores(times, c.beat_times(), c.goal_times())
+    assert scores["f_measure"] > 0.9 and scores["lock_start"] is not None and scores["lock_start"] <= 6
+    assert scores["goal_error_ms_median"] < 25.0  # the hand is aimed at fixed predictions, not the raw filter
+    assert abs(c.tracker.state.bpm / bpm - 1) < 0.03
+    y2 = y.copy()
+    y2[8 * SR :] = np.random.default_rng(0).standard_normal(y2.size - 8 * SR).astype(np.float32) * 0.1
+    a, b = c.beat_times(), _pointer_beats(y2)[0]
+    np.testing.assert_array_equal(a[a < 7.9], b[b < 7.9])
+
+
+@pytest.mark.parametrize(("a", "b"), [(80.0, 125.0), (125.0, 80.0)])
+def test_the_beat_pointer_follows_a_sudden_tempo_change(a, b):
+    y, times = _subito_clicks(a, b)
+    est, tracker = _pointer_beats(y)
+    scores = live_scores(times, est, est)
+    assert tracker.state.bpm == pytest.approx(b, rel=0.03)
+    assert scores["lock_changes"] and scores["lock_changes"][0] is not None and scores["lock_changes"][0] <= 6

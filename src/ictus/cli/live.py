@@ -41,7 +41,9 @@ def register(app: typer.Typer) -> None:
             None, "--meter", help="Time signature, e.g. 4/4 (default: the gesture's)."
         ),
         first_downbeat: float | None = typer.Option(None, "--first-downbeat", help="Time (s) of a downbeat."),
-        method: str = typer.Option("score", "--method", help="Phase tracker: score (default) or pll."),
+        method: str = typer.Option(
+            "score", "--method", help="Phase tracker: score (default), pll or pointer."
+        ),
         no_loudness: bool = typer.Option(False, "--no-loudness", help="Keep the amplitude constant."),
         mute: bool = typer.Option(False, "--mute", help="Do not play the file on the sound card."),
         no_realtime: bool = typer.Option(
@@ -72,6 +74,7 @@ def register(app: typer.Typer) -> None:
         from ictus.cli._checks import check_output_file, check_output_folder
         from ictus.cli.conduct import parse_meter
         from ictus.conduct.live import MAX_RATE, MIN_RATE
+        from ictus.music.live_beats import METHODS
 
         if gesture is None:
             raise ParameterError("--gesture is required: the learned gesture JSON written by ictus learn")
@@ -89,8 +92,8 @@ def register(app: typer.Typer) -> None:
             raise ParameterError(f"--rate must lie in {MIN_RATE:g}..{MAX_RATE:g} Hz, got {rate:g}")
         if not 32 <= block <= 16384:
             raise ParameterError(f"--block must lie in 32..16384 samples, got {block}")
-        if method not in ("score", "pll"):
-            raise ParameterError(f"--method must be score or pll, got {method!r}")
+        if method not in METHODS:
+            raise ParameterError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
         if seconds is not None:
             positive_float(seconds, "--seconds")
         if first_downbeat is not None and not first_downbeat >= 0:

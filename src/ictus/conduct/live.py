@@ -378,7 +378,7 @@ class LiveConductor:
         Scale the amplitude by the causal loudness gain (0.6–1×).
     first_downbeat : float, optional
         Time (s) of a downbeat, else estimated.
-    method : {"score", "pll"}
+    method : {"score", "pll", "pointer"}
         Phase tracker (docs/live.md).
     record : bool
         Keep every tick (for ``--out``; memory grows with the length), else only running statistics.

@@ -19,12 +19,13 @@ import numpy as np
 
 from ictus._validate import positive_int
 from ictus.errors import ParameterError
+from ictus.music.beat_pointer import BeatPointerFilter
 from ictus.music.onset_stream import OnsetFrames
 from ictus.music.tempo import TempoPrior
 
 logger = logging.getLogger(__name__)
 
-METHODS = ("score", "pll")
+METHODS = ("score", "pll", "pointer")
 #: Onset history kept for tempo and phase (s): bounded memory whatever the length of the piece.
 HISTORY_S = 8.0
 #: Recent-weighted tempo window: weights fall as exp(-age / TEMPO_DECAY_S) over the history.
@@ -82,6 +83,20 @@ PHASE_RADIUS = 0.125
 #: periods is no evidence.
 PHASE_MAX = 0.25
 PHASE_MIN_REL = 0.6
+#: Beat-pointer tracker (``method="pointer"``, :mod:`ictus.music.beat_pointer`): the next beat is fixed when the
+#: filter puts it within this fraction of a period (as the score tracker's half-beat refinement) …
+POINTER_FREEZE = 0.5
+#: … and at least this fraction of a period after the previous beat; its delay of the beat behind the frame
+#: whose onset it expects (s; chosen on tune material only, docs/live.md).
+POINTER_REFRACTORY = 0.6
+POINTER_LATENCY_S = -0.03
+#: The filter's observation (onsets expected in the first 1/32 of a beat, onset ratio cubed) and its tempo
+#: change per beat (``exp(-λ |P'/P - 1|)``, and a jump anywhere, drawn from the prior, with this probability).
+POINTER_OBS_LAMBDA = 32.0
+POINTER_OBS_POWER = 3.0
+POINTER_TEMPO_LAMBDA = 60.0
+POINTER_JUMP = 1e-3
+POINTER_FLOOR = 0.01
 #: Bar phase is decided once after this many beats (then kept, so the hand never skips a bar later).
 BAR_DECISION_BEATS = 12
 #: … from the beats after the first few (which come before the tracker has locked).
@@ -149,8 +164,9 @@ class LiveBeatTracker:
         Tempo range (BPM), the conducting range by default.
     prior : TempoPrior
         Log-normal tempo prior (centred at 90 BPM).
-    method : {"score", "pll"}
-        Phase tracker: forward cumulative beat score (default) or phase-locked loop.
+    method : {"score", "pll", "pointer"}
+        Phase tracker: forward cumulative beat score (default), phase-locked loop, or the beat-pointer filter
+        (:class:`~ictus.music.beat_pointer.BeatPointerFilter`, tempo and phase jointly; no tempo filter).
 
     Examples
     --------
@@ -218,6 +234,13 @@ class LiveBeatTracker:
         self._window_start = 0
         self._challenger: tuple[float, int] | None = None  # competing tempo (BPM) and updates it has held
         self.n_switches = 0
+        self._pointer: BeatPointerFilter | None = None
+        if method == "pointer":
+            self._pointer = BeatPointerFilter(
+                fps=self.fps, min_bpm=min_bpm, max_bpm=max_bpm, prior=self.prior, obs_lambda=POINTER_OBS_LAMBDA,
+                obs_power=POINTER_OBS_POWER, tempo_lambda=POINTER_TEMPO_LAMBDA, jump=POINTER_JUMP, floor=POINTER_FLOOR,
+            )  # fmt: skip
+        self._frozen: int | None = None  # pointer: the next beat's frame, once fixed
 
         self.state = TrackerState()
 
@@ -542,6 +565,11 @@ class LiveBeatTracker:
             self._peak_db = max(self._peak_db, db)
             self._quiet_frames = self._quiet_frames + 1 if db < self._peak_db - SILENCE_DB else 0
             self._onset_norm = max(0.999 * self._onset_norm, 1e-9) if o < self._onset_norm else o
+            if self._pointer is not None:
+                ev = self._pointer_frame(o)
+                if ev is not None:
+                    new.append(ev)
+                continue
             self._since_tempo += 1
             if self._n >= START_S * self.fps and self._since_tempo >= TEMPO_EVERY_S * self.fps:
                 self._since_tempo = 0
@@ -619,6 +647,66 @@ class LiveBeatTracker:
         self._publish(frames)
         return new
 
+    def _pointer_frame(self, onset: float) -> BeatEvent | None:
+        """One frame of the beat-pointer tracker: predict (before this frame's onset), declare a beat whose
+        fixed time has come, fix the next one when it is near, then weigh the filter by the onset."""
+        assert self._pointer is not None
+        now = self._n - 1
+        period, to_beat = self._pointer.predict()
+        self._period = float(period)
+        self._pointer.update(onset, self._onset_norm)
+        p = self._period
+        if now < START_S * self.fps:  # as the score tracker: no beat (the hand waits) before START_S of audio
+            return None
+        if self._quiet_frames > STOP_BEATS * p:
+            self.state.stopped = self.state.active or self.state.stopped
+            self.state.active = False
+            self._frozen = None
+            self._next = float("nan")
+            return None
+        self.state.active = True
+        self.state.stopped = False
+        ev = None
+        if self._frozen is not None and now >= self._frozen:
+            ev = self._declare(self._frozen, POINTER_LATENCY_S)
+            self._frozen = None
+        if self._frozen is None:
+            last = self._last_beat if math.isfinite(self._last_beat) else -math.inf
+            if to_beat <= POINTER_FREEZE * p and now + to_beat - last > POINTER_REFRACTORY * p:
+                if to_beat == 0 and ev is None:
+                    ev = self._declare(now, POINTER_LATENCY_S)
+                else:
+                    self._frozen = now + to_beat
+        if self._frozen is not None:
+            self._next = float(self._frozen)
+        elif math.isfinite(self._last_beat) and self._last_beat + p > now:
+            # the first guess until the filter fixes it (as the score tracker)
+            self._next = self._last_beat + p
+        else:
+            self._next = float(now + max(to_beat, 1))
+        self._collect_features(now)
+        return ev
+
+    def _declare(self, beat_frame: float, latency: float) -> BeatEvent:
+        """Record a beat at ``beat_frame`` (pointer tracker)."""
+        index = len(self.state.beats)
+        time = self._t(beat_frame) - latency
+        self._decide_bar(index, time)
+        ev = BeatEvent(index, time, self._label(index), 60.0 * self.fps / self._period)
+        self.state.beats.append(ev)
+        self._feature_due.append((round(beat_frame), round(beat_frame - self._period / 2)))
+        self._last_beat = float(beat_frame)
+        return ev
+
+    def _collect_features(self, now: int) -> None:
+        """The low band and the level around a declared beat once its onset is in (for the bar phase)."""
+        if self._feature_due and now >= self._feature_due[0][0] + 3:
+            beat_f, _ = self._feature_due.pop(0)
+            if self._bar_phase is None:
+                self._beat_low.append(
+                    (self._window_max(self._low, now, beat_f), self._window_max(self._db, now, beat_f))
+                )
+
     def _publish(self, frames: OnsetFrames) -> None:
         st = self.state
         if frames.times.size:
@@ -628,7 +716,8 @@ class LiveBeatTracker:
             st.bpm = 60.0 * self.fps / p
             st.period_s = p / self.fps
         if st.active and np.isfinite(self._next):
-            st.next_beat = self._t(self._next) - ONSET_LATENCY_S
+            latency = POINTER_LATENCY_S if self._pointer is not None else ONSET_LATENCY_S
+            st.next_beat = self._t(self._next) - latency
             st.next_beat_in_bar = self._label(len(st.beats))
         else:
             st.next_beat = float("nan")
