@@ -41,3 +41,14 @@ def test_ten_minute_claim_matches_the_recorded_run():
         f"(peak {r['peak_rss_mib']:.1f} MiB)"
     ) in readme
     assert f"latency p99 {rep['latency_ms_p99']:.1f} ms" in readme
+
+
+def test_beat_pointer_claim_matches_the_recorded_run():
+    res = json.loads((ROOT / "benchmarks" / "results" / "bench_live_pointer.json").read_text())
+    o = next(g for g in res["devset"]["summary"] if g["group"] == "all")
+    gtzan = next(r for r in res["accuracy"] if r["case"].startswith("GTZAN"))
+    n_pass = round(o["share_f85_cmlt75"] * o["n"])
+    assert (
+        f"mean F {o['f_mean']:.3f}, CMLt {o['cmlt_mean']:.3f}, {n_pass} of {o['n']} passing, {o['locks_never']} of "
+        f"{o['n_locks']} locks never reached; but on GTZAN CMLt {gtzan['cmlt']:.3f}"
+    ) in _readme()
