@@ -166,3 +166,40 @@ def test_mean_path_time_by_hand():
     np.testing.assert_allclose(mean_path_time([a, b], 4), [0.25, 1.5, 2.0, 2.75])
     identity = np.column_stack([np.arange(6), np.arange(6)])
     np.testing.assert_allclose(mean_path_time([identity, identity], 6), np.arange(6.0))
+
+
+def test_mean_path_time_bias_correction_recovers_the_inverse_of_the_mean_warp():
+    # cycles x(w_c(t)) with w_c(t) = t + a_c s(t), s = T sin(2 pi t / T) / (2 pi), a_c = ±0.15 in pairs: the mean
+    # warp is the identity, so every reference sample's true population time is its own index; the mean of the
+    # inverse warps is off by about var(a) s s' (Jensen), which the correction removes (docs/method.md)
+    from ictus.learn.dtw import mean_path_time
+
+    n = 200
+    t = np.arange(n, dtype=np.float64)
+
+    def signal(phase):
+        u = 2 * np.pi * phase / n
+        return np.column_stack([np.sin(u) + 0.3 * np.sin(3 * u), np.cos(2 * u) + 0.2 * np.cos(5 * u)])
+
+    amplitudes = np.repeat([0.05, 0.1, 0.15, 0.2], 2) * np.tile([1.0, -1.0], 4)
+    cycles = np.stack([signal(t + a * n * np.sin(2 * np.pi * t / n) / (2 * np.pi)) for a in amplitudes])
+    _, paths = warp_to_reference(cycles, signal(t))
+    plain = mean_path_time(paths, n)
+    corrected = mean_path_time(paths, n, bias_harmonics=2)
+    # the bias predicted, var(a) s s' = var(a) T sin(4 pi t / T) / (4 pi): its sin(4 pi t / T) component
+    predicted = np.mean(amplitudes**2) * n / (4 * np.pi)
+    basis = np.sin(4 * np.pi * t / n)
+    assert 2 * np.mean((plain - t) * basis) == pytest.approx(predicted, rel=0.2)
+    assert abs(2 * np.mean((corrected - t) * basis)) < 0.1 * predicted
+    inner = slice(10, n - 10)
+    assert np.sqrt(np.mean((corrected - t)[inner] ** 2)) < 0.5 * np.sqrt(np.mean((plain - t)[inner] ** 2))
+    assert (np.diff(corrected) >= 0).all() and corrected[0] >= 0 and corrected[-1] <= n - 1
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_mean_path_time_bad_bias_harmonics(bad):
+    from ictus.learn.dtw import mean_path_time
+
+    identity = np.column_stack([np.arange(6), np.arange(6)])
+    with pytest.raises(ParameterError, match="bias_harmonics"):
+        mean_path_time([identity], 6, bias_harmonics=bad)

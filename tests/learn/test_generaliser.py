@@ -157,6 +157,8 @@ def test_one_component_needs_n_states():
         ({"dtw_window": 10**20}, "dtw_window"),  # its metadata would be an integer no reader accepts
         ({"refine": -1}, "refine"),
         ({"refine": "always"}, "refine"),
+        ({"retime_bias": 0}, "retime_bias"),
+        ({"retime_bias": "always"}, "retime_bias"),
     ],
 )
 def test_bad_parameters(kwargs, match):
@@ -417,3 +419,34 @@ def test_default_cut_off_follows_the_beat(model, harmonics):
     assert harmonics / g.bar_duration == pytest.approx(5.0)  # Hz at 120 BPM, whatever the meter
     per_bar = KeypointGeneraliser(random_state=0, smoothing=10.0).fit(g)
     assert (per_bar.gesture_.method == "keypoint") == (g.meter == 4)
+
+
+@pytest.mark.parametrize("model", [1, 6])  # 4/4, 3/4
+def test_default_retiming_corrects_the_inverse_warp_bias_on_four_four_bars(model):
+    # 4/4 bars: the mean DTW timing corrected to the inverse of the mean warp (dtw.mean_path_time with
+    # bias_harmonics); other meters, the paper's method and retime_bias=None: the plain mean (docs/method.md)
+    from ictus.learn.dtw import mean_path_time
+    from ictus.learn.generaliser import RETIME_BIAS_HARMONICS, RETIME_BIAS_METER
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    g = preprocess(simulate(model=model, n_bars=8, random_state=1).recording)
+    est = KeypointGeneraliser(random_state=0).fit(g)
+    plain = mean_path_time(est.paths_, g.n_samples)
+    on = g.meter == RETIME_BIAS_METER
+    expected = mean_path_time(est.paths_, g.n_samples, bias_harmonics=RETIME_BIAS_HARMONICS) if on else plain
+    np.testing.assert_array_equal(est.mean_time_, expected)
+    assert est.gesture_.method == "keypoint"
+    off = KeypointGeneraliser(random_state=0, retime_bias=None).fit(g)
+    np.testing.assert_array_equal(off.mean_time_, plain)
+    assert off.gesture_.method == ("keypoint,retime_bias=None" if on else "keypoint")
+    if on:  # the correction moves the timing (by a fraction of a sample), and the knots with it
+        assert 0.01 < np.abs(est.mean_time_ - plain).max() < 2.0
+        knots, knots_off = est.gesture_.knots, off.gesture_.knots
+        assert knots.shape != knots_off.shape or not np.allclose(knots, knots_off)
+    paper = KeypointGeneraliser(method="paper", retime=True, random_state=0).fit(g)
+    np.testing.assert_array_equal(paper.mean_time_, plain)
+    assert paper.gesture_.method == "keypoint_paper,retime=True"
+    three = KeypointGeneraliser(random_state=0, retime_bias=3).fit(g)
+    np.testing.assert_array_equal(three.mean_time_, mean_path_time(est.paths_, g.n_samples, bias_harmonics=3))
+    assert three.gesture_.method == "keypoint,retime_bias=3"

@@ -248,20 +248,73 @@ def warp_to_reference(
     return warped, paths
 
 
-def mean_path_time(paths: list[np.ndarray], n_reference: int) -> np.ndarray:
+def mean_path_time(
+    paths: list[np.ndarray], n_reference: int, *, bias_harmonics: int | None = None
+) -> np.ndarray:
     """Mean cycle time of every reference sample over the DTW paths, shape (n_reference,), in samples.
 
     For each path, reference index ``j`` is matched to the mean of the cycle indices the path pairs with it;
     averaging that over cycles gives the population's own timing of each reference sample (non-decreasing,
     as an average of monotone maps).
+
+    That is the mean of the cycles' *inverse* warps, which is not the inverse of their mean warp: with cycle
+    warps ``w_c(t) = t + e_c(t)``, ``mean_c w_c^{-1} = w̄^{-1} + ½ d/dφ var_c(e_c) + O(e³)`` (Jensen; on the
+    simulator's warps ``a T sin(2πu)/(2π)`` up to ~0.4 samples). With ``bias_harmonics`` that second-order
+    term is removed: ``m(j) − ½ V'(j) / m'(j)``, with ``m`` the mean above and ``V`` the variance over cycles
+    of their times of reference sample ``j`` kept to its first ``bias_harmonics`` harmonics over the span
+    (the DTW's local alignment noise varies sample by sample and is not a warp; ``docs/method.md``); the
+    result is clipped to ``[0, n_reference - 1]`` and kept non-decreasing.
+
+    Parameters
+    ----------
+    paths : list of arrays of int, shape (n_steps, 2)
+        DTW paths (cycle index, reference index), as :func:`warp_to_reference` returns them.
+    n_reference : int
+        Samples of the reference.
+    bias_harmonics : int or None
+        None (default): the plain mean. An integer >= 1: the Jensen-corrected mean, the variance smoothed
+        to this many harmonics of the span.
+
+    Returns
+    -------
+    array, shape (n_reference,)
+        Cycle time of every reference sample, in samples.
+
+    Examples
+    --------
+    >>> identity = np.column_stack([np.arange(5), np.arange(5)])
+    >>> mean_path_time([identity, identity], 5).tolist()
+    [0.0, 1.0, 2.0, 3.0, 4.0]
+    >>> mean_path_time([identity, identity], 5, bias_harmonics=2).tolist()  # no spread: nothing to correct
+    [0.0, 1.0, 2.0, 3.0, 4.0]
     """
     if not paths:
         raise DataError("need at least one DTW path")
+    if bias_harmonics is not None and (
+        isinstance(bias_harmonics, bool)
+        or not isinstance(bias_harmonics, int | np.integer)
+        or bias_harmonics < 1
+    ):
+        raise ParameterError(f"bias_harmonics must be None or an integer >= 1, got {bias_harmonics!r}")
+    correct = bias_harmonics is not None and n_reference >= 3
     total = np.zeros(n_reference)
+    total_sq = np.zeros(n_reference) if correct else None
     for path in paths:
         counts = np.bincount(path[:, 1], minlength=n_reference)
-        total += np.bincount(path[:, 1], weights=path[:, 0], minlength=n_reference) / counts
-    return total / len(paths)
+        time_j = np.bincount(path[:, 1], weights=path[:, 0], minlength=n_reference) / counts
+        total += time_j
+        if total_sq is not None:
+            total_sq += time_j**2
+    mean = total / len(paths)
+    if total_sq is None:
+        return mean
+    # variance over cycles; streaming sums keep memory flat in the number of cycles (10,000-bar takes)
+    spectrum = np.fft.rfft(np.maximum(total_sq / len(paths) - mean**2, 0.0))
+    spectrum[int(bias_harmonics) + 1 :] = 0.0
+    variance = np.fft.irfft(spectrum, n=n_reference)  # [samples²]
+    # m' floored at 0.2: where the mean timing all but stops, the correction must not blow up
+    corrected = mean - 0.5 * np.gradient(variance) / np.maximum(np.gradient(mean), 0.2)
+    return np.maximum.accumulate(np.clip(corrected, 0.0, n_reference - 1.0))
 
 
 def retime(warped: np.ndarray, mean_time: np.ndarray) -> np.ndarray:

@@ -57,6 +57,12 @@ HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes
 REFINE_ROUNDS = 20
 REFINE_TOL = 3e-4
 SMOOTHING_OPEN = 7.0
+#: the default's retiming for 4/4 bars: the mean of the cycles' inverse warps corrected to the inverse of their
+#: mean warp (second order, ``dtw.mean_path_time``), the cycle-time variance kept to this many harmonics per bar;
+#: chosen on tuning takes (simulator seeds 100-105, checked on 106-108; never the benchmark's seeds 0-2). Only for
+#: bars of RETIME_BIAS_METER beats: on the 3/4 and 2/4 patterns it cost shape or extrema timing (docs/method.md)
+RETIME_BIAS_HARMONICS = 2
+RETIME_BIAS_METER = 4
 
 
 def _extrema(mean: np.ndarray, n_spatial: int, *, periodic: bool) -> list[tuple[int, int, np.ndarray]]:
@@ -95,10 +101,22 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
     """What ``method`` sets when the options are left at ``None`` / ``"auto"`` (bars of ``meter`` beats, or open
     shapes)."""
     if paper:
-        return {"retime": False, "extra_knots": False, "smoothing": None, "refine": 0}
+        return {"retime": False, "extra_knots": False, "smoothing": None, "refine": 0, "retime_bias": None}
     if periodic:
-        return {"retime": True, "extra_knots": True, "smoothing": SMOOTHING_PER_BEAT * meter, "refine": 0}
-    return {"retime": True, "extra_knots": True, "smoothing": SMOOTHING_OPEN, "refine": "auto"}
+        return {
+            "retime": True,
+            "extra_knots": True,
+            "smoothing": SMOOTHING_PER_BEAT * meter,
+            "refine": 0,
+            "retime_bias": RETIME_BIAS_HARMONICS if meter == RETIME_BIAS_METER else None,
+        }
+    return {
+        "retime": True,
+        "extra_knots": True,
+        "smoothing": SMOOTHING_OPEN,
+        "refine": "auto",
+        "retime_bias": None,
+    }
 
 
 def _gesture_method(
@@ -111,10 +129,18 @@ def _gesture_method(
     periodic: bool = True,
     refine: Any = 0,
     meter: int = 4,
+    retime_bias: Any = None,
 ) -> str:
     """The gesture's method name: ``keypoint`` (ictus's default), ``keypoint_paper`` or what was changed."""
-    used = {"retime": retime, "extra_knots": extra_knots, "smoothing": smoothing, "refine": refine}
     defaults = _method_defaults(paper, periodic, meter)
+    used = {
+        "retime": retime,
+        "extra_knots": extra_knots,
+        "smoothing": smoothing,
+        "refine": refine,
+        # without retiming there is no timing to correct: not a change of the method
+        "retime_bias": retime_bias if retime else defaults["retime_bias"],
+    }
     changed = [f"{k}={v}" for k, v in used.items() if v != defaults[k]]
     if duration_model != "hmm":
         changed.append(f"duration_model={duration_model}")
@@ -189,6 +215,15 @@ class KeypointGeneraliser(BaseGeneraliser):
         After DTW, move the warped cycles from the reference cycle's own timing to the population's mean timing
         (:func:`~ictus.learn.dtw.retime`) before the spline fit, and the knots with them. On the simulator this
         halves the shape RMSE (``docs/method.md``). ``None``: on for ``method="ictus"``, off for ``"paper"``.
+    retime_bias : "auto", int or None
+        With ``retime``: the mean of the cycles' DTW times of each reference sample is the mean of their
+        *inverse* warps, biased (Jensen, second order in the warps' spread) against the inverse of their mean
+        warp; an integer ``k`` removes that term, the cycle-time variance kept to ``k`` harmonics of the bar
+        (:func:`~ictus.learn.dtw.mean_path_time`). ``None``: the plain mean. ``"auto"`` (default):
+        ``RETIME_BIAS_HARMONICS`` = 2 for 4/4 bars with ``method="ictus"``; ``None`` for other meters (on the
+        3/4 and 2/4 patterns it cost shape or extrema timing), for ``"paper"`` and for open shapes (not measured
+        on LASA). On 4/4 tuning takes (simulator models 1-5, seeds 100-105) it lowered the extrema timing error
+        and the shape RMSE on every model (``docs/method.md``).
     duration_model : {"hmm", "hsmm"}
         ``"hmm"``: key points and time vector from the Bakis HMM's Viterbi paths (paper). ``"hsmm"``: explicit
         Gaussian state durations (paper §5's hidden semi-Markov model; :mod:`ictus.learn.hsmm`) estimated from
@@ -247,7 +282,8 @@ class KeypointGeneraliser(BaseGeneraliser):
     warped_ : array, shape (n_cycles, n_samples, n_dims)
         Every cycle DTW-warped onto the reference; ``paths_`` the DTW paths.
     mean_time_ : array, shape (n_samples,) or None
-        With ``retime``: the population's mean time (samples) of every reference sample.
+        With ``retime``: the population's mean time (samples) of every reference sample (with ``retime_bias``,
+        corrected to the inverse of the mean warp).
     fit_values_ : array, shape (n_cycles, n_samples, n_dims)
         What the spline was fitted to: ``warped_``, or its retimed version.
     dtw_keypoints_ : array, shape (n_cycles, n_states_ - 1, n_dims)
@@ -279,6 +315,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         "hmm_max_cycles": [Interval(Integral, 3, None, closed="left"), None],
         "method": [StrOptions({"ictus", "paper"})],
         "retime": ["boolean", None],
+        "retime_bias": [StrOptions({"auto"}), Interval(Integral, 1, None, closed="left"), None],
         "duration_model": [StrOptions({"hmm", "hsmm"})],
         "refine": [Interval(Integral, 0, None, closed="left"), StrOptions({"auto"})],
         "extra_knots": ["boolean", None],
@@ -302,6 +339,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         hmm_max_cycles: int | None = 500,
         method: str = "ictus",
         retime: bool | None = None,
+        retime_bias: int | str | None = "auto",
         duration_model: str = "hmm",
         refine: int | str = "auto",
         extra_knots: bool | None = None,
@@ -321,6 +359,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.hmm_max_cycles = hmm_max_cycles
         self.method = method
         self.retime = retime
+        self.retime_bias = retime_bias
         self.duration_model = duration_model
         self.refine = refine
         self.extra_knots = extra_knots
@@ -354,6 +393,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         extra_knots = auto["extra_knots"] if self.extra_knots is None else bool(self.extra_knots)
         smoothing = auto["smoothing"] if self.smoothing == "auto" else self.smoothing
         refine = auto["refine"] if self.refine == "auto" else int(self.refine)
+        retime_bias = auto["retime_bias"] if self.retime_bias == "auto" else self.retime_bias
+        retime_bias = None if retime_bias is None else int(retime_bias)
         hmm_iter = int(self.hmm_iter)
         if self.n_states is not None:
             if self.n_states > g.n_samples // 2:
@@ -462,7 +503,7 @@ class KeypointGeneraliser(BaseGeneraliser):
             if refine == "auto" and changes[-1] < REFINE_TOL:
                 break
         if retime:
-            mean_time = mean_path_time(paths, n_samples)  # [samples]
+            mean_time = mean_path_time(paths, n_samples, bias_harmonics=retime_bias)  # [samples]
             fit_values = retime_cycles(warped, mean_time)
             grid = np.arange(n_samples, dtype=np.float64)
             knot_times = np.interp(markers / dt, grid, mean_time) * dt  # [s]
@@ -519,6 +560,7 @@ class KeypointGeneraliser(BaseGeneraliser):
                 periodic=bool(self.periodic),
                 refine=refine,
                 meter=int(g.meter),
+                retime_bias=retime_bias,
             ),
             metadata={
                 "n_cycles": n_cycles,
