@@ -11,9 +11,9 @@ import pytest
 import soundfile as sf
 from test_conduct_cli import _gesture
 
+from click_audio import SR, clicks
 from ictus.cli.main import main
 
-SR = 22050
 REPORT_KEYS = ("f_measure", "cmlt", "amlt", "lock_beats", "goal_error_ms_median", "goal_error_ms_p95",
                "block_ms_p99", "latency_ms_p99", "jerk_peak", "n_beats")  # fmt: skip
 
@@ -21,12 +21,7 @@ REPORT_KEYS = ("f_measure", "cmlt", "amlt", "lock_beats", "goal_error_ms_median"
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("live")
-    times = np.arange(0.5, 11.8, 0.6)  # 100 BPM
-    y = np.zeros(12 * SR, dtype=np.float32)
-    k = np.arange(400)
-    click = (np.sin(2 * np.pi * 1000 * k / SR) * np.exp(-k / 80)).astype(np.float32)
-    for i, t in enumerate(times):
-        y[round(t * SR) : round(t * SR) + 400] += (1.0 if i % 4 == 0 else 0.5) * click
+    y, times = clicks(100.0, 12.0)
     sf.write(folder / "song.wav", y, SR)
     (folder / "song.beats").write_text("".join(f"{t:.4f}\n" for t in times))
     return {

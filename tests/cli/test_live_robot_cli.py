@@ -10,19 +10,14 @@ import pytest
 import soundfile as sf
 from test_conduct_cli import _gesture
 
+from click_audio import SR, clicks
 from ictus.cli.main import main
-
-SR = 22050
 
 
 @pytest.fixture(scope="module")
 def song(tmp_path_factory):
     folder = tmp_path_factory.mktemp("live_robot")
-    y = np.zeros(5 * SR, dtype=np.float32)
-    k = np.arange(400)
-    click = (np.sin(2 * np.pi * 1000 * k / SR) * np.exp(-k / 80)).astype(np.float32)
-    for i, t in enumerate(np.arange(0.5, 4.8, 0.6)):
-        y[round(t * SR) : round(t * SR) + 400] += (1.0 if i % 4 == 0 else 0.5) * click
+    y, _ = clicks(100.0, 5.0)
     sf.write(folder / "song.wav", y, SR)
     return {"song": folder / "song.wav", "gesture": _gesture(folder / "g.json")}
 

@@ -12,7 +12,8 @@ import time
 import numpy as np
 import pytest
 from test_adapt import make_gesture
-from test_live import clicks
+
+from click_audio import clicks
 
 pytestmark = pytest.mark.slow
 

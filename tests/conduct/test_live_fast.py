@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_live import clicks
 
+from click_audio import clicks
 from ictus.conduct.live import DurationLog, monotone_piece
 from ictus.music.loudness_stream import CausalGain
 from ictus.music.onset_stream import OnsetStream

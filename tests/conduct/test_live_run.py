@@ -6,8 +6,8 @@ import os
 
 import pytest
 from test_adapt import make_gesture
-from test_live import SR, clicks
 
+from click_audio import SR, clicks
 from ictus.conduct import live_run
 from ictus.conduct.live import LiveConductor
 from ictus.conduct.live_run import FileSource, LiveSession, request_realtime, restore_scheduling

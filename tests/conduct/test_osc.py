@@ -9,8 +9,8 @@ import time
 import numpy as np
 import pytest
 from test_adapt import make_gesture
-from test_live import SR, clicks
 
+from click_audio import SR, clicks
 from ictus.conduct.live import LiveConductor
 from ictus.conduct.live_run import FileSource, LiveSession
 from ictus.conduct.osc import OscSink, parse_host_port

@@ -15,17 +15,13 @@ import pytest
 import soundfile as sf
 from test_player_browser import CHROMIUM, CHROMIUM_ARGS
 
+from click_audio import clicks
+
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
 def _clicks(path, seconds=9.0, bpm=120.0, sr=22050):
-    times = np.arange(0.5, seconds - 0.2, 60.0 / bpm)
-    y = np.zeros(round(seconds * sr), dtype=np.float32)
-    k = np.arange(400)
-    click = (np.sin(2 * np.pi * 1000 * k / sr) * np.exp(-k / 80)).astype(np.float32)
-    for i, t in enumerate(times):
-        y[round(t * sr) : round(t * sr) + 400] += (1.0 if i % 4 == 0 else 0.5) * click
-    sf.write(path, y, sr)
+    sf.write(path, clicks(bpm, seconds, sr=sr)[0], sr)
 
 
 def test_live_page_shows_the_hand_moving_and_beats_changing(tmp_path):
