@@ -22,7 +22,7 @@ from ictus.errors import ParameterError
 def test_score_of_the_truth_itself_is_perfect():
     t = np.arange(200) / 100
     truth = np.column_stack([np.sin(np.pi * t), np.cos(2 * np.pi * t)])
-    s = score_trajectory(truth, truth, period=2.0, goal_times=np.arange(4) * 0.5)
+    s = score_trajectory(truth, truth, period=2.0, goal_times=np.arange(4) * 0.5, smooth_truth=True)
     assert s["shape_rmse"] == s["tw_rmse"] == s["goal_point_error"] == 0.0
     assert s["area"] == pytest.approx(0.0, abs=1e-12)
     assert s["extrema_amplitude_ratio"] == pytest.approx(1.0)
@@ -32,22 +32,24 @@ def test_score_of_the_truth_itself_is_perfect():
 
 def test_score_without_extrema_or_goals_gives_nan():
     line = np.column_stack([np.linspace(0, 1, 50), np.linspace(0, 2, 50)])
-    s = score_trajectory(line, line, period=1.0, goal_times=None, periodic=False)
+    s = score_trajectory(line, line, period=1.0, goal_times=None, periodic=False, smooth_truth=True)
     assert np.isnan(s["goal_point_error"]) and np.isnan(s["extrema_amplitude_ratio"])
     # a straight line at constant speed has no jerk to compare with
     exact = np.column_stack([np.arange(50.0), 2 * np.arange(50.0)])
     assert np.isnan(
-        score_trajectory(exact, exact, period=1.0, goal_times=None, periodic=False)["jerk_rel_error"]
+        score_trajectory(exact, exact, period=1.0, goal_times=None, periodic=False, smooth_truth=True)[
+            "jerk_rel_error"
+        ]
     )
 
 
 def test_jerk_relative_to_the_truth_only_for_a_noise_free_truth():
     t = np.arange(200) / 100
     truth = np.column_stack([np.sin(np.pi * t), np.cos(2 * np.pi * t)])
-    s = score_trajectory(1.5 * truth, truth, period=2.0, goal_times=None)
+    s = score_trajectory(1.5 * truth, truth, period=2.0, goal_times=None, smooth_truth=True)
     assert s["jerk_rel_error"] == pytest.approx(1.25)  # 1.5² − 1: mean squared jerk scales with the square
     assert s["jerk_ms"] == pytest.approx(
-        2.25 * score_trajectory(truth, truth, period=2.0, goal_times=None)["jerk_ms"]
+        2.25 * score_trajectory(truth, truth, period=2.0, goal_times=None, smooth_truth=True)["jerk_ms"]
     )
     real = score_trajectory(1.5 * truth, truth, period=2.0, goal_times=None, smooth_truth=False)
     assert np.isnan(real["jerk_rel_error"]) and real["jerk_ms"] == s["jerk_ms"]

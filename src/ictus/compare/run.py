@@ -123,13 +123,15 @@ def score_trajectory(
     period: float,
     goal_times: np.ndarray | None,
     periodic: bool = True,
-    smooth_truth: bool = True,
+    smooth_truth: bool,
 ) -> dict[str, float]:
     """Every template metric of one estimated trajectory against the truth (both (n_samples, n_dims)).
 
     Extrema metrics are NaN when the truth has no prominent extremum; ``goal_point_error`` is NaN when
     ``goal_times`` is None; ``jerk_rel_error`` is NaN unless ``smooth_truth`` (a noise-free template, whose jerk
-    is the gesture's own) and the truth has jerk. The jerk is taken on the same grid as the truth (the recording rate).
+    is the gesture's own) and the truth has jerk. ``smooth_truth`` has no default: a recorded demonstration's
+    jerk is mostly its noise, so every caller says which kind of truth it scores against. The jerk is taken on the
+    same grid as the truth (the recording rate).
     """
     n = truth.shape[0]
     dt = period / n if periodic else period / (n - 1)
@@ -427,7 +429,11 @@ def run_cell(
     for method, gesture in fitted.items():
         est = gesture.position(phase * gesture.period)
         scores = score_trajectory(
-            est, truth_pos, period=truth.bar_duration, goal_times=np.asarray(truth.goal_times)
+            est,
+            truth_pos,
+            period=truth.bar_duration,
+            goal_times=np.asarray(truth.goal_times),
+            smooth_truth=True,
         )
         scores["fit_seconds"] = seconds[method]
         for metric in metrics.METRICS:
