@@ -375,8 +375,8 @@ def test_default_smooths_with_a_jerk_penalty_and_the_paper_does_not():
 
 def test_open_default_refines_the_reference_until_it_stops_changing(shared_data):
     # open shapes (LASA): the reference becomes the aligned mean, round after round, until it changes by less
-    # than REFINE_TOL, then the cycles are retimed (docs/method.md); the paper's method and periodic bars never
-    # refine
+    # than REFINE_TOL, and the spline is fitted on the refined average's own time axis, not retimed (docs/method.md);
+    # the paper's method and periodic bars never refine
     from ictus.compare.lasa import lasa_gestures, load_lasa
     from ictus.learn import generaliser
     from ictus.learn.dtw import dtw_path
@@ -385,7 +385,18 @@ def test_open_default_refines_the_reference_until_it_stops_changing(shared_data)
     first = KeypointGeneraliser(periodic=False, random_state=0, refine=0).fit(g)
     est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
     changes = est.refine_changes_
-    assert est.gesture_.method == "keypoint" and est.mean_time_ is not None
+    assert est.gesture_.method == "keypoint" and est.mean_time_ is None
+    np.testing.assert_array_equal(est.fit_values_, est.warped_)
+    retimed = KeypointGeneraliser(periodic=False, random_state=0, retime=True).fit(g)
+    assert retimed.gesture_.method == "keypoint,retime=True" and retimed.mean_time_ is not None
+    # the open default's cut-off: SMOOTHING_OPEN harmonics over the movement (6, chosen with the learned ends)
+    from ictus.learn.spline import jerk_penalty
+
+    span = float(g.t[-1] - g.t[0])
+    assert generaliser.SMOOTHING_OPEN == 6.0
+    assert est.jerk_penalty_ == pytest.approx(
+        jerk_penalty(6.0 / span, g.bar_duration / g.n_samples), rel=1e-12
+    )
     assert 1 <= changes.size <= generaliser.REFINE_ROUNDS
     assert (changes[:-1] >= generaliser.REFINE_TOL).all()
     assert changes[-1] < generaliser.REFINE_TOL or changes.size == generaliser.REFINE_ROUNDS

@@ -52,11 +52,12 @@ SMOOTHING_PER_BEAT = 2.5
 SMOOTHING = 4 * SMOOTHING_PER_BEAT  # the 4/4 bar's, harmonics per bar
 HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
 #: open shapes (``periodic=False``, LASA): the default refines the reference until it changes by less than
-#: REFINE_TOL (RMS, relative to the reference's RMS) or REFINE_ROUNDS rounds, then retimes, and smooths with a
-#: cut-off of SMOOTHING_OPEN harmonics per movement; chosen on ``lasa_names()[0::2]`` (docs/method.md)
+#: REFINE_TOL (RMS, relative to the reference's RMS) or REFINE_ROUNDS rounds, keeps the refined average's own time
+#: axis (no retiming since issue 14's fifth session) and smooths with a cut-off of SMOOTHING_OPEN harmonics per
+#: movement; chosen on ``lasa_names()[0::2]`` only (docs/method.md)
 REFINE_ROUNDS = 20
 REFINE_TOL = 3e-4
-SMOOTHING_OPEN = 7.0
+SMOOTHING_OPEN = 6.0
 #: the default's retiming for 4/4 bars: the mean of the cycles' inverse warps corrected to the inverse of their
 #: mean warp (second order, ``dtw.mean_path_time``), the cycle-time variance kept to this many harmonics per bar;
 #: chosen on tuning takes (simulator seeds 100-105, checked on 106-108; never the benchmark's seeds 0-2). Only for
@@ -111,7 +112,7 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
             "retime_bias": RETIME_BIAS_HARMONICS if meter == RETIME_BIAS_METER else None,
         }
     return {
-        "retime": True,
+        "retime": False,
         "extra_knots": True,
         "smoothing": SMOOTHING_OPEN,
         "refine": "auto",
@@ -208,13 +209,15 @@ class KeypointGeneraliser(BaseGeneraliser):
         ``"paper"``: exactly the paper's method (every cycle on the reference cycle's time axis, knots at the
         time vector only). ``"ictus"`` (default): the variant that wins the benchmark (``docs/benchmark.md``):
         ``retime`` and ``extra_knots`` on, a jerk-penalised spline; for open shapes (``periodic=False``) the
-        reference is also refined until it stops changing. ``retime``, ``extra_knots``, ``refine``
-        and ``smoothing`` left at ``None`` / ``"auto"`` follow ``method`` (and ``periodic``); a value overrides
-        it.
+        reference is refined until it stops changing and the spline fitted on its own time axis instead of
+        retimed. ``retime``, ``retime_bias``, ``extra_knots``, ``refine`` and ``smoothing`` left at ``None`` /
+        ``"auto"`` follow ``method`` (and ``periodic``); a value overrides it.
     retime : bool or None
         After DTW, move the warped cycles from the reference cycle's own timing to the population's mean timing
         (:func:`~ictus.learn.dtw.retime`) before the spline fit, and the knots with them. On the simulator this
-        halves the shape RMSE (``docs/method.md``). ``None``: on for ``method="ictus"``, off for ``"paper"``.
+        halves the shape RMSE (``docs/method.md``). ``None``: on for ``method="ictus"`` on bars, off for open
+        shapes (on LASA the refined reference's own time axis is held out better, above all where the
+        demonstrations take different paths; ``docs/method.md``) and for ``"paper"``.
     retime_bias : "auto", int or None
         With ``retime``: the mean of the cycles' DTW times of each reference sample is the mean of their
         *inverse* warps, biased (Jensen, second order in the warps' spread) against the inverse of their mean
@@ -248,7 +251,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         integrated squared jerk that halves the ``h``-th harmonic of the bar and passes the lower ones
         (:func:`~ictus.learn.spline.fit_smoothing_spline`, :func:`~ictus.learn.spline.jerk_penalty`; the HMM,
         extrema and beat knots stay knots, ``knot_spacing`` adds more). ``"auto"`` (default) follows ``method``:
-        2.5 harmonics per beat for ``"ictus"`` (10 per 4/4 bar, 7.5 per 3/4, 5 per 2/4 or 6/8 bar; 7 per movement
+        2.5 harmonics per beat for ``"ictus"`` (10 per 4/4 bar, 7.5 per 3/4, 5 per 2/4 or 6/8 bar; 6 per movement
         for open shapes), ``None`` for ``"paper"``. On tuning takes (not the benchmark's) 10 per 4/4 bar was the
         best of 6-16 and, against the unpenalised fit, lowered the shape error 3.85 → 3.75 mm, the extrema timing
         error 6.7 → 4.7 ms and the mean squared jerk 3.1 → 2.1 ×10³ m²/s⁶; the same 10 per bar left 3/4 and 2/4
