@@ -37,16 +37,26 @@ def _peer_beats(name: str, y, sr) -> np.ndarray:
     raise ValueError(name)
 
 
+def devset_pieces(parts: tuple[str, ...]):
+    """The development set's versions of ``parts`` (``tune``, ``check``), then, if ``extra`` is asked for, the
+    extra tuning-only material (``benchmarks/devset_extra.py``)."""
+    from benchmarks import devset, devset_extra
+
+    yield from devset.pieces(parts=tuple(p for p in parts if p != devset_extra.PART))
+    if devset_extra.PART in parts:
+        yield from devset_extra.pieces()
+
+
 def devset_results(parts: tuple[str, ...] = ("tune", "check")) -> dict:
     """Every version of the development set: ictus (meter estimated) and the peers, scored per version."""
     import warnings
 
-    from benchmarks import devset, devset_scores
+    from benchmarks import devset_scores
     from ictus.errors import QualityWarning
     from ictus.music.beats import track_beats
 
     rows = []
-    for piece in devset.pieces(parts=parts):
+    for piece in devset_pieces(parts):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", QualityWarning)
             t0 = time.perf_counter()
@@ -91,14 +101,14 @@ def meter_calibration(parts: tuple[str, ...] = ("tune", "check")) -> dict:
     table of ``meter_confidence`` against the meter being right, and accuracy / mean confidence per length."""
     import warnings
 
-    from benchmarks import devset, devset_scores
+    from benchmarks import devset_scores
     from ictus.errors import IctusError
     from ictus.music.beats import track_beats
 
     out: dict = {}
     for part in parts:
         clips = []
-        for piece in devset.pieces(parts=(part,)):
+        for piece in devset_pieces((part,)):
             if len(piece.sections) > 1:
                 continue
             for length in CALIBRATION_LENGTHS:
@@ -535,8 +545,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--readme", action="store_true", help="rewrite README's beat table from the results")
     parser.add_argument("--from-json", action="store_true", help="with --readme: use the recorded results")
     parser.add_argument(
-        "--part", choices=("tune", "check", "both"), default="both",
-        help="development-set part to run; one part only prints its summary (the results file keeps both)",
+        "--part", choices=("tune", "check", "extra", "tune+extra", "both"), default="both",
+        help="development-set part to run (extra: the tuning-only material of benchmarks/devset_extra.py); "
+        "anything but both only prints its summary (the results file keeps tune and check)",
     )  # fmt: skip
     parser.add_argument(
         "--speed-only", action="store_true",
@@ -562,8 +573,8 @@ def main(argv: list[str] | None = None) -> dict:
             write_readme(result, Path(__file__).resolve().parent.parent / "README.md")
         return sp
     if args.part != "both":
-        dev = devset_results((args.part,))
-        dev["meter_calibration"] = meter_calibration((args.part,))
+        dev = devset_results(tuple(args.part.split("+")))
+        dev["meter_calibration"] = meter_calibration(tuple(args.part.split("+")))
         print(
             json.dumps({"summary": dev["summary"], "meter_calibration": dev["meter_calibration"]}, indent=2)
         )

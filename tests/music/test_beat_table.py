@@ -40,6 +40,25 @@ def test_split_is_stratified_and_deterministic():
         assert "tune" in parts and "check" in parts
 
 
+def test_extra_material_is_new_pieces_with_new_seeds_and_only_for_tuning():
+    """The extra tuning material never reuses a development-set piece, name or seed (so it cannot hold a check
+    piece), every kind of it gets its versions, and it is its own part, never tune or check."""
+    _, devset = _bench()
+    sys.path.insert(0, str(ROOT))
+    try:
+        from benchmarks import devset_extra
+    finally:
+        sys.path.remove(str(ROOT))
+    extra = devset_extra.specs()
+    names = [name for name, _, _ in extra]
+    assert len(set(names)) == len(names) and all(n.startswith("extra:") for n in names)
+    dev_seeds = {s["seed"] for s in devset._synth_specs()} | set(range(600, 606)) | set(range(700, 706))
+    assert not dev_seeds & {spec["seed"] for _, spec, _ in extra}
+    assert {name.split(":")[1].split("-")[0] for name in names} == {k for k, *_ in devset_extra.FAMILIES}
+    assert all(len(alts) == 4 and set(alts) <= set(devset.ALTERATIONS) for _, _, alts in extra)
+    assert devset_extra.PART not in {"tune", "check"}
+
+
 def test_offset_breakdown_separates_vocoded_versions_and_styles():
     sys.path.insert(0, str(ROOT))
     try:
