@@ -351,6 +351,23 @@ def test_beats_follow_rubato_where_nothing_sounds_between_them(monkeypatch):
         np.testing.assert_array_equal(placed, frames)  # a steady pulse is placed the same either way
 
 
+@pytest.mark.parametrize(
+    ("gain", "ratio", "compound", "bpm", "expected"),
+    [
+        (0.7, 0.5, 0.0, 70.0, True),  # off-beats as onsets
+        (0.7, 0.0, -0.08, 55.0, True),  # sparse off-beats (a median of 0) but the beats divide in two
+        (0.7, 0.0, 0.0, 70.0, False),  # silent off-beats
+        (0.4, 0.5, -0.08, 70.0, False),  # the bars do not say so clearly enough
+        (0.7, 0.5, -0.08, 100.0, False),  # 200 BPM: beaten in two
+    ],
+)
+def test_doubling_by_the_bars_table(gain, ratio, compound, bpm, expected):
+    from ictus.music.beats import doubles_by_bars
+
+    fit = {"bar_fit_gain": gain, "double_ratio": ratio, "compound": compound}
+    assert doubles_by_bars(fit, bpm) is expected
+
+
 def test_legato_two_four_is_beaten_per_beat_not_per_bar():
     """Legato strings in 2/4 at 140 BPM: the tempo path follows the bars (70 BPM); the beats at twice its tempo fit
     a 2-beat bar far better, so they are the beat ("doubled (bars)"), and the meter is 2/4."""

@@ -1,5 +1,5 @@
-"""The tempo-octave decision: octave-apart sections put on one level, compound beats never halved, a level allowed
-by the piece's tempo rather than its slowest window."""
+"""The tempo-octave decision: octave-apart sections put on one level, beats that divide in three or in two never
+halved, a level allowed by the piece's tempo rather than its slowest window."""
 
 from __future__ import annotations
 
@@ -96,15 +96,47 @@ def _pulses(
 
 @pytest.mark.parametrize(
     ("inside", "expected"),
-    [((1 / 3, 2 / 3), "path"), ((0.5,), "halved"), ((), "halved")],
+    [((1 / 3, 2 / 3), "path"), ((0.5,), "path"), ((0.25, 0.5, 0.75), "path"), ((), "halved")],
 )
-def test_compound_beats_are_not_halved(inside, expected):
-    """Every other beat weak: two bars of subdivided quarter notes (or bare ones) are halved, but beats that divide
-    in three are dotted quarters of 6/8, whose weak beat is the bar's second."""
+def test_divided_beats_are_not_halved(inside, expected):
+    """Every other beat weak: bare beats (nothing inside them: subdivisions of a slower beat) are halved, but beats
+    that divide in three (dotted quarters of 6/8, whose weak beat is the bar's second) or in two (beats with a
+    subdivision of their own) are kept."""
     onset, frames = _pulses(40, 24, 0.4, inside)
     choice, _, evidence = octave_choice(onset, frames, None, True, None)
     assert choice == expected
-    assert (evidence["compound"] >= octave.COMPOUND_MIN) == (expected == "path")
+    divided = evidence["compound"] >= octave.COMPOUND_MIN or evidence["compound"] <= -octave.DIVIDED_MIN
+    assert divided == (expected == "path")
+
+
+@pytest.mark.parametrize(
+    ("prefer", "compound", "expected"),
+    [
+        (None, None, "path"),  # its own beats divide in two
+        (None, 0.0, "halved"),  # the piece's beats (measured per section) do not
+        ("path", None, "path"),
+        ("halved", None, "halved"),  # a halved piece's section is not moved back: the rule keeps levels
+    ],
+)
+def test_divided_rule_keeps_a_level_and_takes_the_piece_compound(prefer, compound, expected):
+    onset, frames = _pulses(40, 24, 0.3, (0.5,))
+    choice, _, evidence = octave_choice(onset, frames, None, True, None, prefer=prefer, compound=compound)
+    assert choice == expected
+    assert evidence["compound"] == (compound if compound is not None else compound_strength(onset, frames))
+
+
+def test_piece_compound_is_the_least_divided_section():
+    """A sudden change with one section tracked at the subdivision level (bare pulses) and the other at the beat
+    (strong eighths inside): the piece counts as divided only if every section is."""
+    bare, _ = _pulses(30, 14, 0.3, ())
+    divided, _ = _pulses(30, 20, 0.3, (0.5,))
+    onset = np.concatenate([bare[: 30 * 14], divided[: 30 * 20]])
+    frames = np.concatenate([np.arange(30) * 14 + 5, 30 * 14 + np.arange(30) * 20 + 5])
+    bounds = [(0, 30 * 14), (30 * 14, onset.size)]
+    each = [compound_strength(onset[a:b], frames[(frames >= a) & (frames < b)] - a) for a, b in bounds]
+    assert each[0] > -octave.DIVIDED_MIN >= each[1]
+    assert octave.sectionwise_compound(onset, frames, bounds) == max(each)
+    assert octave.sectionwise_compound(onset, frames, bounds[1:]) == each[1]
 
 
 @pytest.mark.parametrize(
@@ -157,6 +189,7 @@ def test_ictus_beats_prints_every_rule_with_the_thresholds_in_use():
     assert "octave unified 0.50" in text and "section 14.6 s–end: too few beats to check" in text
     for value in (
         octave.COMPOUND_MIN,
+        octave.DIVIDED_MIN,
         tracker.BAR_FIT_DOUBLE,
         octave.DOUBLE_THRESHOLD,
         octave.HALVE_THRESHOLD,

@@ -49,8 +49,8 @@ LOOSE_TIGHTNESS = 100.0
 #: (0.15 was tried: on the tune part it fixed two versions of a 4/4 glide to 166 BPM, gain 0.21 and 0.28, but on
 #: the check part it doubled three versions at the right level and fixed none, so it stays 0.5; docs/beats.md.)
 BAR_FIT_DOUBLE = 0.5
-#: … and whose off-beats are real onsets (alternate-beat ratio at least this), are the beat: the path was
-#: following the bars.
+#: … and whose off-beats are real onsets (alternate-beat ratio at least this, or the path's beats divide in two:
+#: :data:`ictus.music.octave.DIVIDED_MIN`), are the beat: the path was following the bars.
 BAR_FIT_MIN_RATIO = 0.3
 #: … unless the faster level would be above this tempo (BPM), where conductors beat in two (the tested choice for
 #: a 200 BPM metronome with a 12 dB accent every other click, whose accents fit a 2-beat bar by 0.55).
@@ -61,16 +61,42 @@ def bar_fit_gain(frames: np.ndarray, double: np.ndarray, onset: np.ndarray, feat
     """How much better beats at twice the tempo fit a bar of 2, 3 or 4 beats than the beats themselves.
 
     Returns ``{"bar_fit_gain": per-beat log-likelihood gain (nats) of the best meter template at the faster
-    level over the slower, "double_ratio": alternate-beat ratio at the faster level}`` (gain ``-inf`` with too few
-    beats). Bars are made of beats: a level whose accents fall into a bar pattern much better is the beat.
+    level over the slower, "double_ratio": alternate-beat ratio at the faster level, "compound": the slower
+    beats' :func:`~ictus.music.octave.compound_strength`}`` (gain ``-inf`` with too few beats). Bars are made of
+    beats: a level whose accents fall into a bar pattern much better is the beat.
     """
     from ictus.music.barlines import template_fit
-    from ictus.music.octave import parity_ratio
+    from ictus.music.octave import compound_strength, parity_ratio
 
     t1 = np.maximum(frames / features.fps - ONSET_LATENCY_S, 0.0)
     t2 = np.maximum(double / features.fps - ONSET_LATENCY_S, 0.0)
     gain = template_fit(t2, features) - template_fit(t1, features)
-    return {"bar_fit_gain": float(gain), "double_ratio": float(parity_ratio(onset, double)[0])}
+    return {
+        "bar_fit_gain": float(gain),
+        "double_ratio": float(parity_ratio(onset, double)[0]),
+        "compound": compound_strength(onset, frames),
+    }
+
+
+def doubles_by_bars(fit: dict[str, float], median_bpm: float) -> bool:
+    """Whether the beats at twice the tempo are the beat, by the bars (:func:`bar_fit_gain`'s ``fit``).
+
+    They must fit the bar templates better by :data:`BAR_FIT_DOUBLE` nats per beat, their off-beats must be real
+    onsets — an alternate-beat ratio of at least :data:`BAR_FIT_MIN_RATIO`, or, where the off-beats are too sparse
+    for a median (notes on some of them, rests on the others), the slower beats dividing in two
+    (:data:`ictus.music.octave.DIVIDED_MIN`) — and the faster tempo at most :data:`BAR_FIT_MAX_BPM`.
+
+    Examples
+    --------
+    >>> doubles_by_bars({"bar_fit_gain": 0.7, "double_ratio": 0.0, "compound": -0.08}, 60.0)
+    True
+    >>> doubles_by_bars({"bar_fit_gain": 0.7, "double_ratio": 0.0, "compound": 0.0}, 60.0)  # silent off-beats
+    False
+    """
+    from ictus.music.octave import DIVIDED_MIN
+
+    offbeats = fit["double_ratio"] >= BAR_FIT_MIN_RATIO or fit.get("compound", 0.0) <= -DIVIDED_MIN
+    return bool(fit["bar_fit_gain"] >= BAR_FIT_DOUBLE and offbeats and 2 * median_bpm <= BAR_FIT_MAX_BPM)
 
 
 def _place_beats(
@@ -283,11 +309,7 @@ def track_beats(
     if features is not None and octave == "path" and double is not None:
         fit = bar_fit_gain(frames, double, onset_n, features)
         decision.evidence[0].update(fit)
-        if (
-            fit["bar_fit_gain"] >= BAR_FIT_DOUBLE
-            and fit["double_ratio"] >= BAR_FIT_MIN_RATIO
-            and 2 * float(np.median(bpm_path)) <= BAR_FIT_MAX_BPM
-        ):
+        if doubles_by_bars(fit, float(np.median(bpm_path))):
             frames, bpm_path, octave, double = double, 2 * bpm_path, "doubled (bars)", None
     frames, subdivision_ratio, used_tightness = _place_beats(
         onset_n, frames, bpm_path, sal.times, fps, tightness, double_frames=double

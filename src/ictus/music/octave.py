@@ -39,6 +39,13 @@ TIMBRE_THRESHOLD = 0.95
 #: (:func:`compound_strength`) divide in three and are never halved. Tune part, beats along the tempo path:
 #: every 6/8 version tracked at the dotted quarter 0.05–0.52, every other version at most 0.02.
 COMPOUND_MIN = 0.04
+#: Beats whose onsets halfway through exceed those at 1/3 and 2/3 by more than this fraction of the beat's own
+#: (:func:`compound_strength` at most ``-DIVIDED_MIN``) divide in two: they have a subdivision of their own, so
+#: they are beats, not the subdivisions of a slower beat (those have nothing inside them), and are not halved.
+#: Tune part and the extra tuning material (``benchmarks/devset_extra.py``), beats along the tempo path: the
+#: versions rightly halved −0.01 … +0.03, those wrongly halved (legato strings, glides) −0.04 … −0.09; 0.02 and
+#: 0.03 give the same results there, 0.045 and 0.06 lose 1 and 8 of the 11 fixes (docs/beats.md).
+DIVIDED_MIN = 0.03
 #: The octave check needs at least this many beats (a short clip keeps the Viterbi path's level).
 MIN_PARITY_BEATS = 8
 #: Two adjacent sections whose tempi (at their chosen levels) are within this fraction of a 2:1 ratio are one
@@ -203,13 +210,16 @@ def octave_choice(
     *,
     prefer: str | None = None,
     can_third: bool = False,
+    compound: float | None = None,
 ) -> tuple[str, int, dict[str, float]]:
     """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity,
     evidence)``.
 
     Subdivisions (``fast``: beats tracked at twice the path) as strong as the beats make the faster level the
     beat; every other beat weak makes the slower level the beat (keeping ``parity``), unless the weak beats
-    are clear events that sound like the strong ones (an accented metronome). With ``prefer`` (the whole
+    are clear events that sound like the strong ones (an accented metronome) or the beats divide in three
+    (:data:`COMPOUND_MIN`) or in two (:data:`DIVIDED_MIN`; :func:`compound_strength`, or ``compound`` if given:
+    the whole piece's, measured per section). With ``prefer`` (the whole
     piece's choice, for one section of it) the thresholds have a hysteresis of :data:`SECTION_MARGIN`:
     a section leaves the preferred level only on clear evidence. ``evidence`` holds the measured ratios
     (``double_ratio``: weaker/stronger parity at twice the tempo; ``parity_ratio``, ``standout``, ``timbre``
@@ -228,10 +238,12 @@ def octave_choice(
         evidence.update(parity_ratio=ratio, standout=standout, timbre=timbre)
         metronome = standout >= STANDOUT_THRESHOLD and timbre >= TIMBRE_THRESHOLD
         # beats that divide in three are dotted quarters (6/8, beaten in 2): their weak every-other beat is
-        # the bar's second beat, not a subdivision, and halving would beat whole bars
-        evidence["compound"] = compound_strength(onset, frames)
-        compound = evidence["compound"] >= COMPOUND_MIN
-        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome and not compound:
+        # the bar's second beat, not a subdivision, and halving would beat whole bars; beats that divide in two
+        # have their own subdivision, so they are the beat. Neither is moved to the slower level (a section of
+        # a piece that was halved stays halved: the rule keeps a level, it does not move one)
+        evidence["compound"] = c = compound_strength(onset, frames) if compound is None else compound
+        kept = c >= COMPOUND_MIN or (c <= -DIVIDED_MIN and prefer != "halved")
+        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome and not kept:
             return "halved", strong, evidence
     if can_third:
         ratio3, strong3 = triple_ratio(onset, frames)
@@ -320,6 +332,44 @@ def unify_octaves(
     return choices
 
 
+def _frame_range(t0: float, t1: float, fps: float, n: int) -> tuple[int, int]:
+    """Frames ``[f0, f1)`` of the section ``[t0, t1)`` (s; infinite ends are the piece's)."""
+    f0 = max(0, int(np.floor(t0 * fps))) if np.isfinite(t0) else 0
+    f1 = min(n, int(np.ceil(t1 * fps))) if np.isfinite(t1) else n
+    return f0, f1
+
+
+def sectionwise_compound(onset: np.ndarray, frames: np.ndarray, bounds: list[tuple[int, int]]) -> float:
+    """The piece's :func:`compound_strength` for the rule that keeps divided beats: the largest of its sections'.
+
+    The piece's beats divide in two only if they do in every section: a sudden tempo change can leave one section
+    tracked at the subdivision level (nothing inside its beats) and another at the beat (eighths inside), and the
+    divided section alone must not keep the whole piece from halving.
+
+    Parameters
+    ----------
+    onset : array, shape (n_frames,)
+    frames : array of int, shape (n_beats,)
+        Beat frames of the whole piece.
+    bounds : list of (f0, f1)
+        Each section's frames ``[f0, f1)``.
+
+    Examples
+    --------
+    >>> onset = np.zeros(600)
+    >>> onset[::12] = 1.0
+    >>> onset[306::12] = 0.5        # the second half's beats divide in two, the first half's are bare
+    >>> frames = np.arange(0, 590, 12)
+    >>> round(compound_strength(onset[:300], frames[:25]), 2), round(compound_strength(onset[300:], frames[25:] - 300), 2)
+    (0.0, -0.17)
+    >>> sectionwise_compound(onset, frames, [(0, 300), (300, 600)])
+    0.0
+    """
+    return max(
+        compound_strength(onset[f0:f1], frames[(frames >= f0) & (frames < f1)] - f0) for f0, f1 in bounds
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class OctaveDecision:
     """The beat level chosen for a piece, with what it was decided on.
@@ -399,9 +449,12 @@ def decide_octave(
     if may_double or len(sections) > 1:
         fast_bpm = np.minimum(2 * bpm_path, max_bpm)
         fast = dp_beats(onset, period_frames(fast_bpm, sal.times, n, fps), tightness=tightness)
+    bounds = [_frame_range(t0, t1, fps, n) for t0, t1 in sections]
+    piece_compound = sectionwise_compound(onset, frames, bounds) if len(sections) > 1 else None
     choice, strong, evidence = octave_choice(
         onset, frames, fast if may_double else None, bool(np.median(bpm_path) / 2 >= min_bpm * 0.98), band_flux,
         can_third=bool(np.median(bpm_path) >= THIRD_MIN_BPM and np.median(bpm_path) / 3 >= min_bpm * 0.98),
+        compound=piece_compound,
     )  # fmt: skip
     choices, evidences = [choice], [evidence]
     if len(sections) > 1:
@@ -410,9 +463,7 @@ def decide_octave(
         # piece's level unless its evidence is clear (hysteresis)
         factor = np.ones(sal.times.size)
         choices = []
-        for t0, t1 in sections:
-            f0 = max(0, int(np.floor(t0 * fps))) if np.isfinite(t0) else 0
-            f1 = min(n, int(np.ceil(t1 * fps))) if np.isfinite(t1) else n
+        for (t0, t1), (f0, f1) in zip(sections, bounds, strict=True):
             win = (sal.times >= t0) & (sal.times < t1)
             sec = frames[(frames >= f0) & (frames < f1)] - f0
             sec_fast = None
