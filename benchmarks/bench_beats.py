@@ -537,6 +537,29 @@ def _write(result: dict) -> None:
         fh.write(_markdown(result))
 
 
+#: The extra tuning material's recorded run (``--part extra``): tuned on, never held out.
+EXTRA_RESULTS = RESULTS / "bench_beats_extra.json"
+
+
+def _write_extra(dev: dict, *, wall_s: float, cpu_s: float) -> None:
+    """The extra material's scores as ``bench_beats_extra.json`` (atomically), with the machine and its load."""
+    import librosa
+
+    from ictus.io.atomic import atomic_open
+
+    doc = {
+        "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, Python {platform.python_version()}, "
+        f"librosa {librosa.__version__}",
+        "load": [round(x, 2) for x in __import__("os").getloadavg()],
+        "wall_s": round(wall_s, 1),
+        "cpu_s": round(cpu_s, 1),
+        **dev,
+    }
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with atomic_open(EXTRA_RESULTS) as fh:
+        json.dump(doc, fh, indent=2)
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -546,8 +569,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--from-json", action="store_true", help="with --readme: use the recorded results")
     parser.add_argument(
         "--part", choices=("tune", "check", "extra", "tune+extra", "both"), default="both",
-        help="development-set part to run (extra: the tuning-only material of benchmarks/devset_extra.py); "
-        "anything but both only prints its summary (the results file keeps tune and check)",
+        help="development-set part to run (extra: the tuning-only material of benchmarks/devset_extra.py, whose "
+        "run is recorded in results/bench_beats_extra.json); the others only print their summary (the results "
+        "file keeps tune and check)",
     )  # fmt: skip
     parser.add_argument(
         "--speed-only", action="store_true",
@@ -573,11 +597,14 @@ def main(argv: list[str] | None = None) -> dict:
             write_readme(result, Path(__file__).resolve().parent.parent / "README.md")
         return sp
     if args.part != "both":
+        t0, c0 = time.perf_counter(), time.process_time()
         dev = devset_results(tuple(args.part.split("+")))
         dev["meter_calibration"] = meter_calibration(tuple(args.part.split("+")))
         print(
             json.dumps({"summary": dev["summary"], "meter_calibration": dev["meter_calibration"]}, indent=2)
         )
+        if args.part == "extra" and not args.no_write:
+            _write_extra(dev, wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0)
         return dev
     result = {
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, Python {platform.python_version()}, "

@@ -59,6 +59,23 @@ def test_extra_material_is_new_pieces_with_new_seeds_and_only_for_tuning():
     assert devset_extra.PART not in {"tune", "check"}
 
 
+def test_docs_quote_the_recorded_extra_run():
+    """docs/beats.md's numbers for the extra tuning material are those of its recorded run."""
+    doc = json.loads((ROOT / "benchmarks" / "results" / "bench_beats_extra.json").read_text(encoding="utf-8"))
+    e = doc["summary"]["extra"]["ictus"]
+    text = " ".join((ROOT / "docs" / "beats.md").read_text(encoding="utf-8").split())
+    quoted = (
+        f"now F {e['mean_f']:.3f}".replace("0.", ".")
+        + f", CMLt {e['mean_cmlt']:.3f}".replace("0.", ".")
+        + f", {e['octave_errors']} / {e['versions_with_local_octave_errors']}"
+        + f", offset {e['median_offset_ms']:+.1f} ms"
+        + f", meter {e['meter_right']:.3f}".replace("0.", ".")
+        + f", downbeat F {e['mean_downbeat_f']:.3f}".replace("0.", ".")
+    )
+    assert quoted in text
+    assert doc["summary"]["extra"]["n_versions"] == len(doc["versions"]) == 228
+
+
 def test_offset_breakdown_separates_vocoded_versions_and_styles():
     sys.path.insert(0, str(ROOT))
     try:
