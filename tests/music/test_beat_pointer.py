@@ -6,24 +6,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from click_audio import SR, clicks
 from ictus.errors import ParameterError
 from ictus.music.beat_pointer import BeatPointerFilter
 
 FPS = 86.13
 
 
-def _click_onsets(bpm: float, seconds: float, sr: int = 22050) -> tuple[np.ndarray, float, np.ndarray]:
+def _click_onsets(bpm: float, seconds: float) -> tuple[np.ndarray, float, np.ndarray]:
     """Onset strength of clicks at ``bpm`` through the live onset stream: (onsets, fps, click times from the
     first frame's time)."""
     from ictus.music.onset_stream import OnsetStream
 
-    times = np.arange(0.5, seconds - 0.2, 60.0 / bpm)
-    y = np.zeros(round(seconds * sr), dtype=np.float32)
-    k = np.arange(400)
-    click = (np.sin(2 * np.pi * 1000 * k / sr) * np.exp(-k / 80)).astype(np.float32)
-    for t in times:
-        y[round(t * sr) : round(t * sr) + 400] += click
-    stream = OnsetStream(sr=sr)
+    y, times = clicks(bpm, seconds)
+    stream = OnsetStream(sr=SR)
     frames = stream.process(y)
     return frames.onset, stream.fps, times - frames.times[0]
 
