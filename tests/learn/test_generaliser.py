@@ -414,22 +414,32 @@ def test_open_default_refines_the_reference_until_it_stops_changing(shared_data)
     assert paper.refine_changes_.size == 0 and paper.gesture_.method == "keypoint_paper"
 
 
-@pytest.mark.parametrize(("model", "harmonics"), [(1, 10.0), (6, 7.5), (7, 5.0)])  # 4/4, 3/4, 2/4
-def test_default_cut_off_follows_the_beat(model, harmonics):
-    # 2.5 harmonics per beat: at one tempo every meter gets the same cut-off in Hz (docs/method.md)
-    from ictus.learn.generaliser import SMOOTHING_PER_BEAT
+def test_default_cut_off_is_read_from_the_cycles():
+    # smoothing="risk" (the default for bars): SMOOTHING_RISK_FACTOR x the grid cut-off of least estimated
+    # position error, at most the previous default's 2.5 harmonics per beat; a legato circle (model 4, nothing
+    # above the 2nd harmonic) gets a lower cut-off than a staccato box (model 3, which stops at its corners); a
+    # number is a fixed cut-off (docs/method.md)
+    from ictus.learn.generaliser import SMOOTHING_PER_BEAT, SMOOTHING_RISK_FACTOR, SMOOTHING_RISK_GRID
     from ictus.learn.spline import jerk_penalty
     from ictus.preprocess import preprocess
     from ictus.simulate import simulate
 
-    g = preprocess(simulate(model=model, n_bars=8, random_state=1).recording)
-    est = KeypointGeneraliser(random_state=0).fit(g)
-    assert SMOOTHING_PER_BEAT * g.meter == harmonics and est.gesture_.method == "keypoint"
-    dt = g.bar_duration / g.n_samples
-    assert est.jerk_penalty_ == pytest.approx(jerk_penalty(harmonics / g.bar_duration, dt), rel=1e-12)
-    assert harmonics / g.bar_duration == pytest.approx(5.0)  # Hz at 120 BPM, whatever the meter
-    per_bar = KeypointGeneraliser(random_state=0, smoothing=10.0).fit(g)
-    assert (per_bar.gesture_.method == "keypoint") == (g.meter == 4)
+    cut = {}
+    for model in (3, 4):
+        g = preprocess(simulate(model=model, n_bars=20, random_state=1).recording)
+        est = KeypointGeneraliser(random_state=0).fit(g)
+        assert est.gesture_.method == "keypoint"
+        cut[model] = est.smoothing_cutoff_
+        assert (
+            cut[model] / SMOOTHING_RISK_FACTOR in SMOOTHING_RISK_GRID or cut[model] == SMOOTHING_PER_BEAT * 4
+        )
+        assert cut[model] <= SMOOTHING_PER_BEAT * 4  # never less smooth than the previous default
+        dt = g.bar_duration / g.n_samples
+        assert est.jerk_penalty_ == pytest.approx(jerk_penalty(cut[model] / g.bar_duration, dt), rel=1e-12)
+    assert cut[4] < 0.8 * cut[3]
+    fixed = KeypointGeneraliser(random_state=0, smoothing=10.0).fit(g)
+    assert fixed.smoothing_cutoff_ == 10.0 and fixed.gesture_.method == "keypoint,smoothing=10.0"
+    assert KeypointGeneraliser(random_state=0, method="paper").fit(g).smoothing_cutoff_ is None
 
 
 @pytest.mark.parametrize("model", [1, 6])  # 4/4, 3/4

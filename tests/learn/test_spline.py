@@ -161,6 +161,47 @@ def test_smoothing_spline_rejects_a_negative_penalty():
         fit_smoothing_spline(t, np.sin(2 * np.pi * t), [0.5], 1.0, lam=-1.0)
 
 
+def test_smoothing_risk_chooses_the_cut_off_of_least_true_error():
+    # Stein's estimate of ||fit - mu||^2 (mu the population mean, never seen by it) has its minimum near the true
+    # error's, and chooses more smoothing for the smoother pattern
+    from ictus.learn.spline import fit_smoothing_spline, jerk_penalty, smoothing_risk
+
+    t = np.arange(200) / 100  # 2 s bar at 100 Hz
+    knots = np.arange(1, 100) * 0.02
+    cutoffs = np.arange(2.0, 30.0, 0.5)  # harmonics per bar
+    lams = [jerk_penalty(c / 2.0, 0.01) for c in cutoffs]
+    rng = np.random.default_rng(7)
+    chosen = []
+    for harmonics in [(1,), (1, 2, 5, 9)]:  # a smooth and a detailed pattern
+        mu = sum(np.sin(2 * np.pi * k * t / 2.0 + k) / k for k in harmonics)[:, None] * np.array([0.1, 0.05])
+        cycles = mu[None] + 0.02 * rng.normal(size=(40, 200, 2))
+        risk = smoothing_risk(t, cycles, knots, 2.0, lams=lams)
+        true = []
+        for lam in lams:
+            k, c = fit_smoothing_spline(t, cycles, knots, 2.0, lam=lam)
+            true.append(float(np.sum((evaluate_spline(k, c, t) - mu) ** 2)))
+        i, best = int(np.argmin(risk)), int(np.argmin(true))
+        assert abs(cutoffs[i] - cutoffs[best]) <= 2.0
+        # what the choice gives away is a small part of what smoothing can gain over the least-penalised fit
+        assert true[i] - true[best] < 0.15 * (true[-1] - true[best])
+        assert cutoffs[i] > max(harmonics) or len(harmonics) == 1
+        one = smoothing_risk(t, cycles, knots, 2.0, lams=lams, channels=[0])
+        assert cutoffs[np.argmin(one)] == pytest.approx(cutoffs[i], abs=1.5)
+        chosen.append(cutoffs[i])
+    assert chosen[0] < chosen[1] / 3
+
+
+def test_smoothing_risk_needs_two_cycles_and_valid_penalties():
+    from ictus.learn.spline import smoothing_risk
+
+    t = np.arange(50) / 50
+    y = np.sin(2 * np.pi * t)
+    with pytest.raises(DataError, match="at least 2 cycles"):
+        smoothing_risk(t, y, [0.5], 1.0, lams=[0.0])
+    with pytest.raises(ParameterError, match="lams"):
+        smoothing_risk(t, np.stack([y, y]), [0.5], 1.0, lams=[-1.0])
+
+
 def test_fill_knots_keeps_the_given_knots_and_the_spacing():
     from ictus.learn.generaliser import _fill_knots
 

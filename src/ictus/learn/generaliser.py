@@ -36,6 +36,7 @@ from ictus.learn.spline import (
     fit_smoothing_spline,
     gesture_from_spline,
     jerk_penalty,
+    smoothing_risk,
     spread_about,
 )
 
@@ -45,11 +46,19 @@ logger = logging.getLogger(__name__)
 STAGES = ("dpgmm", "hmm", "viterbi", "reference", "dtw", "spline")
 #: Widest DTW band (samples of a bar) accepted: far beyond any bar's length, and an integer every reader accepts.
 MAX_DTW_WINDOW = 10**6
-#: the default's smoothing cut-off for bars, harmonics per *beat*: 10 per 4/4 bar (chosen on tuning takes, simulator
-#: seeds 100-101, subjects 1-2, models 1-7), 7.5 per 3/4 bar, 5 per 2/4 (or 6/8 in two) bar — a cut-off that
-#: follows the beat, not the bar (third session, seeds 100-105; never the benchmark's seeds 0-2; docs/method.md)
+#: the previous default's smoothing cut-off for bars, harmonics per *beat* (10 per 4/4 bar, 7.5 per 3/4, 5 per
+#: 2/4): one number cannot serve a legato circle and a staccato box (docs/method.md). Now the ceiling of the
+#: default's cut-off: the cycles may ask for more smoothing, never for less than this
 SMOOTHING_PER_BEAT = 2.5
-SMOOTHING = 4 * SMOOTHING_PER_BEAT  # the 4/4 bar's, harmonics per bar
+#: the default's cut-off for bars (``smoothing="risk"``): SMOOTHING_RISK_FACTOR times the cut-off, on the grid
+#: SMOOTHING_RISK_GRID (harmonics per bar), that minimises Stein's unbiased estimate of the position error against
+#: the cycles' population mean (``spline.smoothing_risk``), at most SMOOTHING_PER_BEAT per beat. The risk's own
+#: minimum is a little smooth for the jerk (it weighs position error only); the factor was chosen on tuning takes
+#: (simulator seeds 100-105, subjects 1-2, models 1-7) and checked on seeds 109-114, never the benchmark's seeds
+#: 0-2. The ceiling: an artefact the alignment leaves in every cycle alike (a kink at the bar line) has no spread
+#: over cycles, so the risk reads it as detail (docs/method.md, sixth session)
+SMOOTHING_RISK_FACTOR = 1.25
+SMOOTHING_RISK_GRID = np.arange(3.0, 24.0 + 1e-9, 0.25)
 HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes boundaries by < 1 sample)
 #: open shapes (``periodic=False``, LASA): the default refines the reference until it changes by less than
 #: REFINE_TOL (RMS, relative to the reference's RMS) or REFINE_ROUNDS rounds, keeps the refined average's own time
@@ -107,7 +116,7 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
         return {
             "retime": True,
             "extra_knots": True,
-            "smoothing": SMOOTHING_PER_BEAT * meter,
+            "smoothing": "risk",
             "refine": 0,
             "retime_bias": RETIME_BIAS_HARMONICS if meter == RETIME_BIAS_METER else None,
         }
@@ -163,6 +172,23 @@ def _fill_knots(knots: np.ndarray, span: float, spacing: float) -> np.ndarray:
         if n > 1:
             out.append(a + (b - a) * np.arange(1, n) / n)
     return np.unique(np.concatenate(out))[1:]  # 0 (the bar line) is the spline's own boundary knot
+
+
+def _risk_cutoff(
+    g: Gestures, cycles: np.ndarray, knots: np.ndarray, period: float, dt: float, *, periodic: bool
+) -> float:
+    """SMOOTHING_RISK_FACTOR x the grid cut-off (harmonics per ``period``) of least estimated position error."""
+    lams = [jerk_penalty(c / period, dt) for c in SMOOTHING_RISK_GRID]
+    risk = smoothing_risk(
+        g.t,
+        cycles,
+        knots + g.t[0],
+        g.bar_duration if periodic else None,
+        lams=lams,
+        periodic=periodic,
+        channels=slice(0, g.n_spatial),
+    )
+    return SMOOTHING_RISK_FACTOR * float(SMOOTHING_RISK_GRID[int(np.argmin(risk))])
 
 
 def _equal_segments(n_samples: int, n_states: int) -> tuple[np.ndarray, np.ndarray]:
@@ -250,12 +276,16 @@ class KeypointGeneraliser(BaseGeneraliser):
         The spline fit. ``None``: least squares on the knots (the paper). A number ``h``: a penalty on the
         integrated squared jerk that halves the ``h``-th harmonic of the bar and passes the lower ones
         (:func:`~ictus.learn.spline.fit_smoothing_spline`, :func:`~ictus.learn.spline.jerk_penalty`; the HMM,
-        extrema and beat knots stay knots, ``knot_spacing`` adds more). ``"auto"`` (default) follows ``method``:
-        2.5 harmonics per beat for ``"ictus"`` (10 per 4/4 bar, 7.5 per 3/4, 5 per 2/4 or 6/8 bar; 6 per movement
-        for open shapes), ``None`` for ``"paper"``. On tuning takes (not the benchmark's) 10 per 4/4 bar was the
-        best of 6-16 and, against the unpenalised fit, lowered the shape error 3.85 → 3.75 mm, the extrema timing
-        error 6.7 → 4.7 ms and the mean squared jerk 3.1 → 2.1 ×10³ m²/s⁶; the same 10 per bar left 3/4 and 2/4
-        bars (shorter) 12-34 % jerkier than the truth, a cut-off per beat 4-7 % (``docs/method.md``).
+        extrema and beat knots stay knots, ``knot_spacing`` adds more). ``"risk"``: the cut-off read from the
+        cycles, ``SMOOTHING_RISK_FACTOR`` (1.25) times the one on ``SMOOTHING_RISK_GRID`` (3-24 harmonics) that
+        minimises Stein's unbiased estimate of the position error against the cycles' population mean
+        (:func:`~ictus.learn.spline.smoothing_risk`), for bars at most ``SMOOTHING_PER_BEAT`` (2.5) per beat;
+        ``smoothing_cutoff_`` records it. ``"auto"`` (default)
+        follows ``method``: ``"risk"`` for bars with ``"ictus"``, 6 per movement for open shapes, ``None`` for
+        ``"paper"``. A fixed cut-off per bar (10 per 4/4 bar, the previous default) cannot serve a legato circle
+        (no content above the 6th harmonic) and a staccato box (which needs 12): on tuning takes (not the
+        benchmark's) the risk's choice took the mean squared jerk's distance to the truth's from 11 % to 6 % on
+        average, 31.5 → 8.2 % on the circle (``docs/method.md``).
     knot_spacing : int or None
         With smoothing: knots added evenly in every gap between the key-point knots wider than this many samples
         (default 2; the penalty, not the knot count, sets the smoothness). ``None``: the key-point knots only.
@@ -301,6 +331,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         Relative RMS change of the reference in each refinement round (empty without refinement).
     jerk_penalty_ : float
         The jerk-penalty weight of the spline fit (0 without smoothing).
+    smoothing_cutoff_ : float or None
+        The cut-off of that penalty, harmonics per bar (per movement for open shapes); None without smoothing.
     stage_cpu_seconds_ : dict of str to float
         The same in CPU seconds of this process (less sensitive to other jobs on a shared machine).
     """
@@ -322,7 +354,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         "duration_model": [StrOptions({"hmm", "hsmm"})],
         "refine": [Interval(Integral, 0, None, closed="left"), StrOptions({"auto"})],
         "extra_knots": ["boolean", None],
-        "smoothing": [StrOptions({"auto"}), Interval(Real, 0, None, closed="neither"), None],
+        "smoothing": [StrOptions({"auto", "risk"}), Interval(Real, 0, None, closed="neither"), None],
         "knot_spacing": [Interval(Integral, 2, None, closed="left"), None],
         "random_state": [Interval(Integral, 0, None, closed="left"), np.random.Generator, None],
     }
@@ -532,7 +564,13 @@ class KeypointGeneraliser(BaseGeneraliser):
         else:
             if self.knot_spacing is not None:
                 spline_knots = _fill_knots(spline_knots, period, int(self.knot_spacing) * dt)
-            fit, lam = fit_smoothing_spline, jerk_penalty(float(smoothing) / period, dt)
+            if smoothing == "risk":  # the cut-off the cycles' spread supports, then a little more detail
+                cutoff = _risk_cutoff(g, fit_values, spline_knots, period, dt, periodic=bool(self.periodic))
+                if self.periodic:
+                    cutoff = min(cutoff, SMOOTHING_PER_BEAT * int(g.meter))
+            else:
+                cutoff = float(smoothing)
+            fit, lam = fit_smoothing_spline, jerk_penalty(cutoff / period, dt)
         knots, coefs = fit(
             g.t,
             fit_values,
@@ -542,6 +580,7 @@ class KeypointGeneraliser(BaseGeneraliser):
             **({} if lam is None else {"lam": lam}),
         )
         self.jerk_penalty_ = 0.0 if lam is None else lam
+        self.smoothing_cutoff_ = None if lam is None else cutoff
         # variance along the gesture: the aligned cycles' spread around the trajectory, per sample and channel
         spread = spread_about(g.t, fit_values, knots, coefs, periodic=self.periodic)
         gesture = gesture_from_spline(

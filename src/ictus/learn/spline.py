@@ -22,6 +22,7 @@ __all__ = [
     "fit_smoothing_spline",
     "gesture_from_spline",
     "jerk_penalty",
+    "smoothing_risk",
 ]
 
 DEGREE = 3
@@ -297,14 +298,44 @@ def fit_smoothing_spline(
     >>> bool(np.allclose(coefs, fit_periodic_spline(t, y, [0.25, 0.5, 0.75], 1.0)[1]))
     True
     """
-    t = as_float_array(t, "t", ndim=1)
-    if t.size > 1 and (np.diff(t) <= 0).any():
-        raise DataError("t must be strictly increasing")
     lam = float(lam)
     if not np.isfinite(lam) or lam < 0:
         raise ParameterError(f"lam must be a finite number >= 0, got {lam!r}")
-    cycles = _as_cycles(values, t.size)
-    n = cycles.shape[1]
+    cycles = _as_cycles(values, np.size(t))
+    knots, n_free, design, inv_l, s, u = _demmler_reinsch(
+        t, cycles.shape[1], interior_knots, period, periodic, min_gap
+    )
+    z = u.T @ (inv_l @ (design.T @ cycles.mean(axis=0)))  # (n_free, n_dims)
+    free = inv_l.T @ (u @ (z / (1.0 + lam * s[:, None])))
+    n_coef = knots.size - DEGREE - 1
+    return knots, free[np.arange(n_coef) % n_free]
+
+
+def jerk_penalty(cutoff: float, sample_period: float) -> float:
+    """The :func:`fit_smoothing_spline` weight that halves a sinusoid of frequency ``cutoff`` (Hz).
+
+    ``lam = 1 / (dt (2 pi f_c)^6)``: components well below ``f_c`` pass, those above are damped as ``(f_c/f)^6``.
+
+    Examples
+    --------
+    >>> f"{jerk_penalty(5.0, 0.01):.3e}"
+    '1.040e-07'
+    """
+    dt = positive_float(sample_period, "sample_period")
+    return 1.0 / (dt * (2 * np.pi * positive_float(cutoff, "cutoff")) ** 6)
+
+
+def _demmler_reinsch(
+    t: Any, n: int, interior_knots: Any, period: float | None, periodic: bool, min_gap: float | None
+) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Knots, free coefficients, design ``B``, ``L^-1``, penalty eigenvalues ``s`` (>= 0) and ``U``.
+
+    gram = B'B = L L', L^-1 penalty L^-T = U diag(s) U': in the coordinates ``Q' y`` (``Q = B L^-T U``,
+    orthonormal columns) the penalised fit is a diagonal shrinkage by ``1 / (1 + lam s)``.
+    """
+    t = as_float_array(t, "t", ndim=1)
+    if t.size > 1 and (np.diff(t) <= 0).any():
+        raise DataError("t must be strictly increasing")
     step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     gap = 2 * step if min_gap is None else positive_float(min_gap, "min_gap")
     if periodic:
@@ -323,27 +354,83 @@ def fit_smoothing_spline(
     edges = np.unique(np.r_[t[0], inner, end])
     third = _basis(knots, n_free, 0.5 * (edges[1:] + edges[:-1]), nu=3)  # constant on every knot interval
     penalty = third.T @ (np.diff(edges)[:, None] * third)
-    try:  # Demmler–Reinsch: gram = L L', L^-1 penalty L^-T = U diag(s) U' → the penalty is a diagonal shrinkage
+    try:
         chol = np.linalg.cholesky(design.T @ design)
     except np.linalg.LinAlgError:
         raise DataError(f"the knots {inner.round(4).tolist()} leave a basis function without data") from None
     inv_l = np.linalg.inv(chol)
     s, u = np.linalg.eigh(inv_l @ penalty @ inv_l.T)
-    z = u.T @ (inv_l @ (design.T @ cycles.mean(axis=0)))  # (n_free, n_dims)
-    free = inv_l.T @ (u @ (z / (1.0 + lam * np.clip(s, 0.0, None)[:, None])))
-    n_coef = knots.size - DEGREE - 1
-    return knots, free[np.arange(n_coef) % n_free]
+    return knots, n_free, design, inv_l, np.clip(s, 0.0, None), u
 
 
-def jerk_penalty(cutoff: float, sample_period: float) -> float:
-    """The :func:`fit_smoothing_spline` weight that halves a sinusoid of frequency ``cutoff`` (Hz).
+def smoothing_risk(
+    t: Any,
+    values: Any,
+    interior_knots: Any,
+    period: float | None = None,
+    *,
+    lams: Any,
+    periodic: bool = True,
+    channels: Any = None,
+    min_gap: float | None = None,
+) -> np.ndarray:
+    r"""Stein's unbiased estimate of the squared error of :func:`fit_smoothing_spline`, for every ``lam``.
 
-    ``lam = 1 / (dt (2 pi f_c)^6)``: components well below ``f_c`` pass, those above are damped as ``(f_c/f)^6``.
+    The error is against the cycles' *population* mean ``mu`` (what their mean ``ybar`` estimates), summed over
+    the samples of one cycle and over ``channels``. In the orthonormal Demmler–Reinsch coordinates ``z = Q' ybar``
+    the fit shrinks ``z_i`` by ``d_i = 1 / (1 + lam s_i)`` and ``z_i`` has the variance ``v_i`` of ``Q' y_c``
+    over cycles divided by their number, so
+
+    .. math:: R(\lambda) = \sum_i (1 - d_i)^2 (z_i^2 - v_i) + d_i^2 v_i
+
+    estimates ``||fit - mu||^2`` up to a term that does not depend on ``lam`` (the part of ``mu`` outside the
+    spline's span); its minimum is where noise left in costs as much as detail smoothed away. It assumes the
+    cycles are independent draws around ``mu``.
+
+    Parameters
+    ----------
+    t, values, interior_knots, period, periodic, min_gap
+        As :func:`fit_smoothing_spline`; ``values`` must hold at least 2 cycles.
+    lams : array-like, shape (n_lams,)
+        Penalty weights, >= 0.
+    channels : slice, sequence of int or None
+        The channels the error is summed over (default: all).
+
+    Returns
+    -------
+    array, shape (n_lams,)
+        :math:`R(\lambda)` in the squared units of ``values``.
+
+    Raises
+    ------
+    DataError
+        Fewer than 2 cycles, or as :func:`fit_smoothing_spline`.
+    ParameterError
+        A negative or non-finite ``lam``.
 
     Examples
     --------
-    >>> f"{jerk_penalty(5.0, 0.01):.3e}"
-    '1.040e-07'
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> t = np.arange(100) / 100
+    >>> cycles = np.sin(2 * np.pi * t)[None, :, None] + 0.3 * rng.standard_normal((20, 100, 1))
+    >>> knots = np.arange(1, 50) / 50
+    >>> risk = smoothing_risk(t, cycles, knots, 1.0, lams=[0.0, jerk_penalty(3.0, 0.01)])
+    >>> bool(risk[1] < risk[0])  # smoothing the noise away beats the unpenalised fit
+    True
     """
-    dt = positive_float(sample_period, "sample_period")
-    return 1.0 / (dt * (2 * np.pi * positive_float(cutoff, "cutoff")) ** 6)
+    lams = as_float_array(lams, "lams", ndim=1)
+    if not np.isfinite(lams).all() or (lams < 0).any():
+        raise ParameterError(f"lams must be finite numbers >= 0, got {lams.tolist()!r}")
+    cycles = _as_cycles(values, np.size(t))
+    if cycles.shape[0] < 2:
+        raise DataError(f"the risk needs at least 2 cycles for their spread, got {cycles.shape[0]}")
+    cycles = cycles[..., slice(None) if channels is None else channels]
+    _, _, design, inv_l, s, u = _demmler_reinsch(
+        t, cycles.shape[1], interior_knots, period, periodic, min_gap
+    )
+    zc = np.einsum("nf,cnd->cfd", design @ (inv_l.T @ u), cycles)  # (n_cycles, n_free, n_channels)
+    z2 = zc.mean(axis=0) ** 2
+    v = zc.var(axis=0, ddof=1) / cycles.shape[0]
+    d = 1.0 / (1.0 + lams[:, None, None] * s[None, :, None])  # (n_lams, n_free, 1)
+    return np.sum((1.0 - d) ** 2 * (z2 - v) + d**2 * v, axis=(1, 2))
