@@ -196,3 +196,28 @@ def test_ictus_beats_prints_every_rule_with_the_thresholds_in_use():
     ):
         assert f"{value:.2f}" in text
     assert f"±{100 * octave.OCTAVE_TOLERANCE:.0f} %" in text
+
+
+@pytest.mark.parametrize(
+    ("bpm", "previous", "levels", "prefer", "expected"),
+    [
+        (142.0, 88.0, ["path", "halved"], "path", "halved"),  # ×1.61 up: the halved level is ×0.81
+        (123.0, 88.0, ["path", "halved"], "path", "path"),  # ×1.4: a tempo change, not a level change
+        (142.0, 88.0, ["path"], "path", "path"),  # halving not allowed here
+        (142.0, None, ["path", "halved"], "path", "path"),  # the first section has nothing to be near
+        (100.0, 62.0, ["path", "halved", "doubled"], "halved", "halved"),  # halved is ×0.81 already: kept
+        (50.0, 160.0, ["path", "halved", "doubled"], "path", "doubled"),  # ×0.31 down: doubled is ×0.63
+        (200.0, 160.0, ["path", "halved"], "halved", "path"),  # halved is ×0.63, the path ×1.25: back to it
+    ],
+)
+def test_nearest_level_favours_the_smaller_tempo_change_beyond_three_to_two(
+    bpm, previous, levels, prefer, expected
+):
+    assert octave.nearest_level(bpm, previous, levels, prefer=prefer) == expected
+
+
+def test_nearest_level_threshold_is_three_to_two():
+    """The move is favoured exactly where the section's tempo is more than 3:2 off the previous one."""
+    assert octave.nearest_level(88.0 * 1.49, 88.0, ["path", "halved"], prefer="path") == "path"
+    assert octave.nearest_level(88.0 * 1.51, 88.0, ["path", "halved"], prefer="path") == "halved"
+    assert octave.nearest_level(88.0 / 1.51, 88.0, ["path", "doubled"], prefer="path") == "doubled"

@@ -55,6 +55,11 @@ OCTAVE_TOLERANCE = 0.08
 MIN_SECTION_BEATS = 16
 #: … and leave the whole piece's octave level only when their parity ratio clears the threshold by this much.
 SECTION_MARGIN = 0.1
+#: … except that the hysteresis favours, instead of the piece's level, the level nearest in tempo to the previous
+#: section's when that shrinks the tempo change at their boundary by at least this (octaves): 2·log2(3/2) − 1,
+#: i.e. only where the section's tempo is more than 3:2 off its predecessor's (the development set's sudden
+#: changes are ×0.7–1.4, 0.51 octave at most; a path that jumps further has most likely changed level).
+NEARER_OCTAVES = 2.0 * np.log2(1.5) - 1.0
 
 
 def parity_ratio(onset: np.ndarray, frames: np.ndarray) -> tuple[float, int, float]:
@@ -332,6 +337,44 @@ def unify_octaves(
     return choices
 
 
+def nearest_level(bpm: float, previous: float | None, levels: list[str], *, prefer: str) -> str:
+    """The level a section's hysteresis favours: ``prefer`` (the whole piece's level), unless moving the section
+    to another of ``levels`` brings its tempo nearer the previous section's by at least :data:`NEARER_OCTAVES`.
+
+    A sudden tempo change makes the path take whichever level of the new tempo is most salient; one that lands
+    more than 3:2 away from the tempo before it has more likely changed metrical level than tempo, so the
+    section then leaves the piece's level on the evidence that would keep it there (docs/beats.md, step 4).
+
+    Parameters
+    ----------
+    bpm : float
+        The section's median tempo along the path (BPM).
+    previous : float or None
+        The previous section's tempo at its chosen level (BPM); ``None`` for the first section.
+    levels : list of str
+        The levels this section may take (``path``, ``halved``, ``doubled``).
+    prefer : str
+        The whole piece's level.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> nearest_level(142.0, 88.0, ["path", "halved"], prefer="path")  # ×1.61: halved is ×0.81
+    'halved'
+    >>> nearest_level(123.0, 88.0, ["path", "halved"], prefer="path")  # ×1.4 is a tempo change
+    'path'
+    """
+    if previous is None or prefer not in _FACTOR:
+        return prefer
+    candidates = list(dict.fromkeys([prefer, *levels]))  # prefer first: it wins ties
+    change = [abs(float(np.log2(bpm * _FACTOR[lev] / previous))) for lev in candidates]
+    best = int(np.argmin(change))
+    return candidates[best] if change[0] - change[best] >= NEARER_OCTAVES else prefer
+
+
 def _frame_range(t0: float, t1: float, fps: float, n: int) -> tuple[int, int]:
     """Frames ``[f0, f1)`` of the section ``[t0, t1)`` (s; infinite ends are the piece's)."""
     f0 = max(0, int(np.floor(t0 * fps))) if np.isfinite(t0) else 0
@@ -463,6 +506,7 @@ def decide_octave(
         # piece's level unless its evidence is clear (hysteresis)
         factor = np.ones(sal.times.size)
         choices = []
+        previous = None  # the previous section's tempo (BPM) at its chosen level
         for (t0, t1), (f0, f1) in zip(sections, bounds, strict=True):
             win = (sal.times >= t0) & (sal.times < t1)
             sec = frames[(frames >= f0) & (frames < f1)] - f0
@@ -471,9 +515,19 @@ def decide_octave(
                 sec_fast = fast[(fast >= f0) & (fast < f1)] - f0
             sec_band = band_flux[:, f0:f1] if band_flux is not None else None
             can_halve = bool(np.median(bpm_path[win]) / 2 >= min_bpm * 0.98)
+            sec_bpm = float(np.median(bpm_path[win])) if win.any() else float(np.median(bpm_path))
+            levels = [
+                "path",
+                *(["halved"] if can_halve else []),
+                *(["doubled"] if sec_fast is not None else []),
+            ]
+            favoured = nearest_level(sec_bpm, previous, levels, prefer=choice)
             sec_choice, _, sec_evidence = octave_choice(
-                onset[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=choice
+                onset[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=favoured
             )
+            if favoured != choice:
+                sec_evidence["favoured"] = favoured
+            previous = sec_bpm * _FACTOR[sec_choice]
             factor[win] = {"doubled": 2.0, "halved": 0.5, "thirded": 1 / 3}.get(sec_choice, 1.0)
             choices.append(sec_choice)
             evidences.append(sec_evidence)
