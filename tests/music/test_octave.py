@@ -221,3 +221,21 @@ def test_nearest_level_threshold_is_three_to_two():
     assert octave.nearest_level(88.0 * 1.49, 88.0, ["path", "halved"], prefer="path") == "path"
     assert octave.nearest_level(88.0 * 1.51, 88.0, ["path", "halved"], prefer="path") == "halved"
     assert octave.nearest_level(88.0 / 1.51, 88.0, ["path", "doubled"], prefer="path") == "doubled"
+
+
+@pytest.mark.parametrize(
+    ("inside", "fast_path", "expected"),
+    [
+        ((), True, "halved"),  # fast bare beats, weak ones at 0.7: subdivisions of a slower beat
+        ((), False, "path"),  # the same at a moderate tempo: 0.7 is above the usual halving threshold
+        ((0.5,), True, "path"),  # fast beats with their own subdivision are beats
+        ((1 / 3, 2 / 3), True, "path"),  # fast beats in threes too
+    ],
+)
+def test_fast_bare_beats_are_halved_on_weaker_evidence(inside, fast_path, expected):
+    onset, frames = _pulses(40, 12, 0.7, inside)
+    ratio = octave.parity_ratio(onset, frames)[0]
+    assert octave.HALVE_THRESHOLD < ratio < octave.BARE_HALVE_THRESHOLD  # the case the rule is for
+    choice, _, evidence = octave_choice(onset, frames, None, True, None, fast_path=fast_path)
+    assert choice == expected
+    assert ("halve_below" in evidence) == (fast_path and not inside)

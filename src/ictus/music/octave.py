@@ -60,6 +60,13 @@ SECTION_MARGIN = 0.1
 #: i.e. only where the section's tempo is more than 3:2 off its predecessor's (the development set's sudden
 #: changes are ×0.7–1.4, 0.51 octave at most; a path that jumps further has most likely changed level).
 NEARER_OCTAVES = 2.0 * np.log2(1.5) - 1.0
+#: Bare beats (nothing inside them: :func:`compound_strength` between ``-DIVIDED_MIN`` and ``COMPOUND_MIN``)
+#: along a path of at least :data:`THIRD_MIN_BPM` are halved when every other one is weaker than this fraction
+#: of the others (not :data:`HALVE_THRESHOLD`): fast beats with no subdivision of their own are most likely the
+#: subdivisions of a slower beat. Tune part and extra material: 0.75 / 0.8 / 0.85 → extra octave errors 26 / 26
+#: / 26 (from 30), CMLt .859 / .864 / .864; 0.85 halves a tune-part 6/8 piece; from 100 BPM instead of 120, one
+#: more fix and two breaks (docs/beats.md).
+BARE_HALVE_THRESHOLD = 0.8
 
 
 def parity_ratio(onset: np.ndarray, frames: np.ndarray) -> tuple[float, int, float]:
@@ -216,6 +223,7 @@ def octave_choice(
     prefer: str | None = None,
     can_third: bool = False,
     compound: float | None = None,
+    fast_path: bool = False,
 ) -> tuple[str, int, dict[str, float]]:
     """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity,
     evidence)``.
@@ -226,7 +234,9 @@ def octave_choice(
     (:data:`COMPOUND_MIN`) or in two (:data:`DIVIDED_MIN`; :func:`compound_strength`, or ``compound`` if given:
     the whole piece's, measured per section). With ``prefer`` (the whole
     piece's choice, for one section of it) the thresholds have a hysteresis of :data:`SECTION_MARGIN`:
-    a section leaves the preferred level only on clear evidence. ``evidence`` holds the measured ratios
+    a section leaves the preferred level only on clear evidence. ``fast_path`` (the path at least
+    :data:`THIRD_MIN_BPM`) halves bare beats, neither divided nor compound, below :data:`BARE_HALVE_THRESHOLD`
+    instead of :data:`HALVE_THRESHOLD` (``halve_below`` in the evidence). ``evidence`` holds the measured ratios
     (``double_ratio``: weaker/stronger parity at twice the tempo; ``parity_ratio``, ``standout``, ``timbre``
     at the path's tempo; absent when not measured).
     """
@@ -248,7 +258,11 @@ def octave_choice(
         # a piece that was halved stays halved: the rule keeps a level, it does not move one)
         evidence["compound"] = c = compound_strength(onset, frames) if compound is None else compound
         kept = c >= COMPOUND_MIN or (c <= -DIVIDED_MIN and prefer != "halved")
-        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome and not kept:
+        threshold = HALVE_THRESHOLD
+        if fast_path and -DIVIDED_MIN < c < COMPOUND_MIN:
+            # fast bare beats: nothing inside them, so most likely the subdivisions of a slower beat
+            threshold = evidence["halve_below"] = BARE_HALVE_THRESHOLD
+        if ratio < threshold + (h if prefer == "halved" else -h) and not metronome and not kept:
             return "halved", strong, evidence
     if can_third:
         ratio3, strong3 = triple_ratio(onset, frames)
@@ -497,7 +511,7 @@ def decide_octave(
     choice, strong, evidence = octave_choice(
         onset, frames, fast if may_double else None, bool(np.median(bpm_path) / 2 >= min_bpm * 0.98), band_flux,
         can_third=bool(np.median(bpm_path) >= THIRD_MIN_BPM and np.median(bpm_path) / 3 >= min_bpm * 0.98),
-        compound=piece_compound,
+        compound=piece_compound, fast_path=bool(np.median(bpm_path) >= THIRD_MIN_BPM),
     )  # fmt: skip
     choices, evidences = [choice], [evidence]
     if len(sections) > 1:
@@ -523,10 +537,16 @@ def decide_octave(
             ]
             favoured = nearest_level(sec_bpm, previous, levels, prefer=choice)
             sec_choice, _, sec_evidence = octave_choice(
-                onset[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=favoured
+                onset[f0:f1],
+                sec,
+                sec_fast,
+                can_halve,
+                sec_band,
+                prefer=favoured,
+                fast_path=sec_bpm >= THIRD_MIN_BPM,
             )
             if favoured != choice:
-                sec_evidence["favoured"] = favoured
+                sec_evidence["nearer_factor"] = _FACTOR[favoured]
             previous = sec_bpm * _FACTOR[sec_choice]
             factor[win] = {"doubled": 2.0, "halved": 0.5, "thirded": 1 / 3}.get(sec_choice, 1.0)
             choices.append(sec_choice)
