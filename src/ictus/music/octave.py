@@ -55,6 +55,18 @@ OCTAVE_TOLERANCE = 0.08
 MIN_SECTION_BEATS = 16
 #: … and leave the whole piece's octave level only when their parity ratio clears the threshold by this much.
 SECTION_MARGIN = 0.1
+#: … except that the hysteresis favours, instead of the piece's level, the level nearest in tempo to the previous
+#: section's when that shrinks the tempo change at their boundary by at least this (octaves): 2·log2(3/2) − 1,
+#: i.e. only where the section's tempo is more than 3:2 off its predecessor's (the development set's sudden
+#: changes are ×0.7–1.4, 0.51 octave at most; a path that jumps further has most likely changed level).
+NEARER_OCTAVES = 2.0 * np.log2(1.5) - 1.0
+#: Bare beats (nothing inside them: :func:`compound_strength` between ``-DIVIDED_MIN`` and ``COMPOUND_MIN``)
+#: along a path of at least :data:`THIRD_MIN_BPM` are halved when every other one is weaker than this fraction
+#: of the others (not :data:`HALVE_THRESHOLD`): fast beats with no subdivision of their own are most likely the
+#: subdivisions of a slower beat. Tune part and extra material: 0.75 / 0.8 / 0.85 → extra octave errors 26 / 26
+#: / 26 (from 30), CMLt .859 / .864 / .864; 0.85 halves a tune-part 6/8 piece; from 100 BPM instead of 120, one
+#: more fix and two breaks (docs/beats.md).
+BARE_HALVE_THRESHOLD = 0.8
 
 
 def parity_ratio(onset: np.ndarray, frames: np.ndarray) -> tuple[float, int, float]:
@@ -211,6 +223,7 @@ def octave_choice(
     prefer: str | None = None,
     can_third: bool = False,
     compound: float | None = None,
+    fast_path: bool = False,
 ) -> tuple[str, int, dict[str, float]]:
     """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity,
     evidence)``.
@@ -221,7 +234,9 @@ def octave_choice(
     (:data:`COMPOUND_MIN`) or in two (:data:`DIVIDED_MIN`; :func:`compound_strength`, or ``compound`` if given:
     the whole piece's, measured per section). With ``prefer`` (the whole
     piece's choice, for one section of it) the thresholds have a hysteresis of :data:`SECTION_MARGIN`:
-    a section leaves the preferred level only on clear evidence. ``evidence`` holds the measured ratios
+    a section leaves the preferred level only on clear evidence. ``fast_path`` (the path at least
+    :data:`THIRD_MIN_BPM`) halves bare beats, neither divided nor compound, below :data:`BARE_HALVE_THRESHOLD`
+    instead of :data:`HALVE_THRESHOLD` (``halve_below`` in the evidence). ``evidence`` holds the measured ratios
     (``double_ratio``: weaker/stronger parity at twice the tempo; ``parity_ratio``, ``standout``, ``timbre``
     at the path's tempo; absent when not measured).
     """
@@ -243,7 +258,11 @@ def octave_choice(
         # a piece that was halved stays halved: the rule keeps a level, it does not move one)
         evidence["compound"] = c = compound_strength(onset, frames) if compound is None else compound
         kept = c >= COMPOUND_MIN or (c <= -DIVIDED_MIN and prefer != "halved")
-        if ratio < HALVE_THRESHOLD + (h if prefer == "halved" else -h) and not metronome and not kept:
+        threshold = HALVE_THRESHOLD
+        if fast_path and -DIVIDED_MIN < c < COMPOUND_MIN:
+            # fast bare beats: nothing inside them, so most likely the subdivisions of a slower beat
+            threshold = evidence["halve_below"] = BARE_HALVE_THRESHOLD
+        if ratio < threshold + (h if prefer == "halved" else -h) and not metronome and not kept:
             return "halved", strong, evidence
     if can_third:
         ratio3, strong3 = triple_ratio(onset, frames)
@@ -330,6 +349,44 @@ def unify_octaves(
             if evidence is not None and len(evidence) > j + 1:
                 evidence[j + 1]["octave_unified"] = new
     return choices
+
+
+def nearest_level(bpm: float, previous: float | None, levels: list[str], *, prefer: str) -> str:
+    """The level a section's hysteresis favours: ``prefer`` (the whole piece's level), unless moving the section
+    to another of ``levels`` brings its tempo nearer the previous section's by at least :data:`NEARER_OCTAVES`.
+
+    A sudden tempo change makes the path take whichever level of the new tempo is most salient; one that lands
+    more than 3:2 away from the tempo before it has more likely changed metrical level than tempo, so the
+    section then leaves the piece's level on the evidence that would keep it there (docs/beats.md, step 4).
+
+    Parameters
+    ----------
+    bpm : float
+        The section's median tempo along the path (BPM).
+    previous : float or None
+        The previous section's tempo at its chosen level (BPM); ``None`` for the first section.
+    levels : list of str
+        The levels this section may take (``path``, ``halved``, ``doubled``).
+    prefer : str
+        The whole piece's level.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> nearest_level(142.0, 88.0, ["path", "halved"], prefer="path")  # ×1.61: halved is ×0.81
+    'halved'
+    >>> nearest_level(123.0, 88.0, ["path", "halved"], prefer="path")  # ×1.4 is a tempo change
+    'path'
+    """
+    if previous is None or prefer not in _FACTOR:
+        return prefer
+    candidates = list(dict.fromkeys([prefer, *levels]))  # prefer first: it wins ties
+    change = [abs(float(np.log2(bpm * _FACTOR[lev] / previous))) for lev in candidates]
+    best = int(np.argmin(change))
+    return candidates[best] if change[0] - change[best] >= NEARER_OCTAVES else prefer
 
 
 def _frame_range(t0: float, t1: float, fps: float, n: int) -> tuple[int, int]:
@@ -454,7 +511,7 @@ def decide_octave(
     choice, strong, evidence = octave_choice(
         onset, frames, fast if may_double else None, bool(np.median(bpm_path) / 2 >= min_bpm * 0.98), band_flux,
         can_third=bool(np.median(bpm_path) >= THIRD_MIN_BPM and np.median(bpm_path) / 3 >= min_bpm * 0.98),
-        compound=piece_compound,
+        compound=piece_compound, fast_path=bool(np.median(bpm_path) >= THIRD_MIN_BPM),
     )  # fmt: skip
     choices, evidences = [choice], [evidence]
     if len(sections) > 1:
@@ -463,6 +520,7 @@ def decide_octave(
         # piece's level unless its evidence is clear (hysteresis)
         factor = np.ones(sal.times.size)
         choices = []
+        previous = None  # the previous section's tempo (BPM) at its chosen level
         for (t0, t1), (f0, f1) in zip(sections, bounds, strict=True):
             win = (sal.times >= t0) & (sal.times < t1)
             sec = frames[(frames >= f0) & (frames < f1)] - f0
@@ -471,9 +529,25 @@ def decide_octave(
                 sec_fast = fast[(fast >= f0) & (fast < f1)] - f0
             sec_band = band_flux[:, f0:f1] if band_flux is not None else None
             can_halve = bool(np.median(bpm_path[win]) / 2 >= min_bpm * 0.98)
+            sec_bpm = float(np.median(bpm_path[win])) if win.any() else float(np.median(bpm_path))
+            levels = [
+                "path",
+                *(["halved"] if can_halve else []),
+                *(["doubled"] if sec_fast is not None else []),
+            ]
+            favoured = nearest_level(sec_bpm, previous, levels, prefer=choice)
             sec_choice, _, sec_evidence = octave_choice(
-                onset[f0:f1], sec, sec_fast, can_halve, sec_band, prefer=choice
+                onset[f0:f1],
+                sec,
+                sec_fast,
+                can_halve,
+                sec_band,
+                prefer=favoured,
+                fast_path=sec_bpm >= THIRD_MIN_BPM,
             )
+            if favoured != choice:
+                sec_evidence["nearer_factor"] = _FACTOR[favoured]
+            previous = sec_bpm * _FACTOR[sec_choice]
             factor[win] = {"doubled": 2.0, "halved": 0.5, "thirded": 1 / 3}.get(sec_choice, 1.0)
             choices.append(sec_choice)
             evidences.append(sec_evidence)
