@@ -53,7 +53,8 @@ PLAY_AND_SAMPLE = """async ([start, seconds]) => {
   const c0 = a.currentTime, w0 = performance.now(), samples = [];
   while (performance.now() - w0 < 1000 * seconds) {
     await ictusTest.nextFrame();
-    samples.push({hand: ictusTest.handPosition(), drawn: ictusTest.drawnTime(), ct: a.currentTime, w: performance.now()});
+    samples.push({hand: ictusTest.handPosition(), drawn: ictusTest.drawnTime(), fw: ictusTest.drawnWall(),
+                  ct: a.currentTime, w: performance.now()});
     await new Promise(r => setTimeout(r, 80));
   }
   const c1 = a.currentTime, w1 = performance.now();
@@ -251,7 +252,10 @@ def test_playing_advances_time_and_keeps_the_hand_in_sync(open_page, url, data, 
     assert slope == pytest.approx(rate, rel=0.15), (slope, res["ratio"])
     for s in res["samples"]:
         assert_hand_matches(data[MODELS[0]], s)
-        assert 0 <= s["ct"] - s["drawn"] < 0.1 * rate  # the frame used the audio clock of that moment
+        # the frame used the audio clock of its moment: what the clock read later is the frame's time plus what
+        # played between the frame and the read (a loaded machine can delay the read, not the frame's own time)
+        played_since = rate * (s["w"] - s["fw"]) / 1000
+        assert 0 <= s["ct"] - s["drawn"] < 0.1 * rate + played_since
     drawn = [s["drawn"] for s in res["samples"]]
     assert (np.diff(drawn) > 0).all()
     assert p.errors == []

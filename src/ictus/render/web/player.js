@@ -232,8 +232,8 @@
 
     // what was drawn, read back through the inverse transform (test hook)
     var back = L.toData(hp[0], hp[1]);
-    state.drawn = { t: now, px: hp[0], py: hp[1], x: back[0], y: back[1], beat: bi, beatInBar: beatNo, flashing: flashing,
-      pattern: pat ? pat.label : null, goals: gx.length };
+    state.drawn = { t: now, wall: performance.now(), px: hp[0], py: hp[1], x: back[0], y: back[1], beat: bi,
+      beatInBar: beatNo, flashing: flashing, pattern: pat ? pat.label : null, goals: gx.length };
     updateCounter(bi, beatNo, flashing, gx.length || p.meter);
   }
 
@@ -547,6 +547,8 @@
     handPixel: function () { return { x: state.drawn.px, y: state.drawn.py }; },
     /** audio time (s) the last frame was drawn for */
     drawnTime: function () { return state.drawn.t; },
+    /** page clock (performance.now(), ms) when the last frame was drawn */
+    drawnWall: function () { return state.drawn.wall; },
     time: function () { return audio.currentTime; },
     model: function () { return state.perf ? state.perf.model : null; },
     models: function () { return state.perfs.map(function (p) { return p.model; }); },
