@@ -118,19 +118,22 @@ def _synth_specs() -> list[dict[str, Any]]:
         for meter in METERS:
             laws = rng.choice(len(TEMPO_LAWS), size=2, replace=False)
             for law_i in laws:
-                law = TEMPO_LAWS[int(law_i)]
-                lo, hi = (45.0, 110.0) if meter == "6/8" else (50.0, 180.0)
-                bpm = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-                spec = {"style": style, "meter": meter, "law": law, "bpm": round(bpm, 1), "seed": 100 + k}
-                if law == "glide":
-                    spec["bpm_end"] = round(float(np.clip(bpm * rng.choice([0.7, 1.35]), lo, hi)), 1)
-                if law == "sudden":
-                    spec["bpm_end"] = round(
-                        float(np.clip(bpm * rng.choice([0.7, 0.8, 1.25, 1.4]), lo, hi)), 1
-                    )
-                specs.append(spec)
+                specs.append(draw_spec(style, meter, TEMPO_LAWS[int(law_i)], 100 + k, rng))
                 k += 1
     return specs
+
+
+def draw_spec(style: str, meter: str, law: str, seed: int, rng: np.random.Generator) -> dict[str, Any]:
+    """One synthesised piece's spec: a log-uniform tempo in the meter's range (6/8: 45–110 dotted quarters,
+    otherwise 50–180 BPM) and, for a glide or a sudden change, the tempo it ends at (drawn from ``rng``)."""
+    lo, hi = (45.0, 110.0) if meter == "6/8" else (50.0, 180.0)
+    bpm = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    spec: dict[str, Any] = {"style": style, "meter": meter, "law": law, "bpm": round(bpm, 1), "seed": seed}
+    if law == "glide":
+        spec["bpm_end"] = round(float(np.clip(bpm * rng.choice([0.7, 1.35]), lo, hi)), 1)
+    if law == "sudden":
+        spec["bpm_end"] = round(float(np.clip(bpm * rng.choice([0.7, 0.8, 1.25, 1.4]), lo, hi)), 1)
+    return spec
 
 
 def _tempo(spec: dict[str, Any], duration: float) -> tuple[Any, float]:

@@ -34,14 +34,7 @@ def extra_specs() -> list[dict]:
     for law, n in (("sudden", 20), ("glide", 8), ("rubato", 6), ("steady", 6)):
         for _ in range(n):
             style, meter = devset.STYLES[k % 4], devset.METERS[(k // 4) % 4]
-            lo, hi = (45.0, 110.0) if meter == "6/8" else (50.0, 180.0)
-            bpm = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-            spec = {"style": style, "meter": meter, "law": law, "bpm": round(bpm, 1), "seed": 9000 + k}
-            if law == "glide":
-                spec["bpm_end"] = round(float(np.clip(bpm * rng.choice([0.7, 1.35]), lo, hi)), 1)
-            if law == "sudden":
-                spec["bpm_end"] = round(float(np.clip(bpm * rng.choice([0.7, 0.8, 1.25, 1.4]), lo, hi)), 1)
-            out.append(spec)
+            out.append(devset.draw_spec(style, meter, law, 9000 + k, rng))
             k += 1
     return out
 
