@@ -596,19 +596,13 @@ class LiveBeatTracker:
                     self._predicted = True
             if now >= self._next - 1e-9:
                 beat_frame = self._next
-                index = len(self.state.beats)
                 time = self._t(beat_frame) - ONSET_LATENCY_S
                 if self.state.beats and time <= self.state.beats[-1].time + 0.2 * p / self.fps:
                     self._next = beat_frame + p
                     continue
-                self._decide_bar(index, time)
-                ev = BeatEvent(index, time, self._label(index), 60.0 * self.fps / p)
-                self.state.beats.append(ev)
-                new.append(ev)
-                self._feature_due.append((round(beat_frame), round(beat_frame - p / 2)))
+                new.append(self._declare(beat_frame, ONSET_LATENCY_S))
                 if self.method == "score":  # only the score tracker's timing feedback reads (and pops) them
                     self._beat_exact.append(beat_frame)
-                self._last_beat = beat_frame
                 if self.method == "pll":
                     self._next = beat_frame + p  # corrected when the onsets around the beat have arrived
                     self._pll_pending = beat_frame
@@ -621,16 +615,11 @@ class LiveBeatTracker:
                 and now >= self._beat_exact[0] + PHASE_RADIUS * p + 1
             ):
                 self._timing_feedback(now, self._beat_exact.pop(0))
-            if self._feature_due and now >= self._feature_due[0][0] + 3:
-                # the low band and the level around a beat, once its onset is in (frames beat-2 … beat+3), and
-                # the low band around the midpoint before it
-                beat_f, mid_f = self._feature_due.pop(0)
-                low_beat, level = (
-                    self._window_max(self._low, now, beat_f),
-                    self._window_max(self._db, now, beat_f),
-                )
-                if self._bar_phase is None:  # only the bar decision reads these
-                    self._beat_low.append((low_beat, level))
+            due = self._collect_features(now)
+            if (
+                due is not None
+            ):  # and the low band around the midpoint before the beat, for the metrical check
+                low_beat, mid_f = due
                 self._metric.append((low_beat, self._window_max(self._low, now, mid_f)))
                 if (
                     len(self._metric) > 8 * METRIC_BEATS
@@ -688,7 +677,8 @@ class LiveBeatTracker:
         return ev
 
     def _declare(self, beat_frame: float, latency: float) -> BeatEvent:
-        """Record a beat at ``beat_frame`` (pointer tracker)."""
+        """Record a beat at ``beat_frame``, heard ``latency`` s after the sound: its bar label, its event and the
+        frames whose features are due once its onset is in."""
         index = len(self.state.beats)
         time = self._t(beat_frame) - latency
         self._decide_bar(index, time)
@@ -698,14 +688,17 @@ class LiveBeatTracker:
         self._last_beat = float(beat_frame)
         return ev
 
-    def _collect_features(self, now: int) -> None:
-        """The low band and the level around a declared beat once its onset is in (for the bar phase)."""
-        if self._feature_due and now >= self._feature_due[0][0] + 3:
-            beat_f, _ = self._feature_due.pop(0)
-            if self._bar_phase is None:
-                self._beat_low.append(
-                    (self._window_max(self._low, now, beat_f), self._window_max(self._db, now, beat_f))
-                )
+    def _collect_features(self, now: int) -> tuple[float, int] | None:
+        """The low band and the level around the oldest declared beat once its onset is in (frames beat-2 …
+        beat+3), kept for the bar decision while it is open; returns that low band and the frame of the midpoint
+        before the beat (``None`` while no beat's features are due)."""
+        if not (self._feature_due and now >= self._feature_due[0][0] + 3):
+            return None
+        beat_f, mid_f = self._feature_due.pop(0)
+        low_beat = self._window_max(self._low, now, beat_f)
+        if self._bar_phase is None:  # only the bar decision reads these
+            self._beat_low.append((low_beat, self._window_max(self._db, now, beat_f)))
+        return low_beat, mid_f
 
     def _publish(self, frames: OnsetFrames) -> None:
         st = self.state
