@@ -548,7 +548,7 @@ def decide_octave(
             if favoured != choice:
                 sec_evidence["nearer_factor"] = _FACTOR[favoured]
             previous = sec_bpm * _FACTOR[sec_choice]
-            factor[win] = {"doubled": 2.0, "halved": 0.5, "thirded": 1 / 3}.get(sec_choice, 1.0)
+            factor[win] = _FACTOR[sec_choice]
             choices.append(sec_choice)
             evidences.append(sec_evidence)
         choices = unify_octaves(
