@@ -9,7 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ictus._validate import as_float_array
+from ictus._validate import as_float_array, positive_int
 from ictus.errors import DataError, ParameterError
 
 __all__ = ["dtw_brute_force", "dtw_path", "mean_path_time", "retime", "warp_to_reference", "warping_paths"]
@@ -290,12 +290,8 @@ def mean_path_time(
     """
     if not paths:
         raise DataError("need at least one DTW path")
-    if bias_harmonics is not None and (
-        isinstance(bias_harmonics, bool)
-        or not isinstance(bias_harmonics, int | np.integer)
-        or bias_harmonics < 1
-    ):
-        raise ParameterError(f"bias_harmonics must be None or an integer >= 1, got {bias_harmonics!r}")
+    if bias_harmonics is not None:
+        bias_harmonics = positive_int(bias_harmonics, "bias_harmonics")
     correct = bias_harmonics is not None and n_reference >= 3
     total = np.zeros(n_reference)
     total_sq = np.zeros(n_reference) if correct else None
@@ -310,7 +306,7 @@ def mean_path_time(
         return mean
     # variance over cycles; streaming sums keep memory flat in the number of cycles (10,000-bar takes)
     spectrum = np.fft.rfft(np.maximum(total_sq / len(paths) - mean**2, 0.0))
-    spectrum[int(bias_harmonics) + 1 :] = 0.0
+    spectrum[bias_harmonics + 1 :] = 0.0
     variance = np.fft.irfft(spectrum, n=n_reference)  # [samples²]
     # m' floored at 0.2: where the mean timing all but stops, the correction must not blow up
     corrected = mean - 0.5 * np.gradient(variance) / np.maximum(np.gradient(mean), 0.2)
