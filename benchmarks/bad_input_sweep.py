@@ -234,7 +234,7 @@ def _commands(pool: dict[str, list[Path]]) -> dict[str, dict[str, Any]]:
                  "one_bad_of": ["--bars", "--music-seconds", "--seed"]},
         "live": {"pos": p["audio"], "opts": {"--gesture": p["gesture"], "--out": OUTPUTS["dir"], "--rate": NUMBERS,
                  "--meter": meters, "--reference": p["beats"], "--block": NUMBERS, "--seconds": ["2", *NUMBERS],
-                 "--method": ["score", "pll", "x"], "--osc": ["127.0.0.1:9", "nohost", "1.2.3.4:99999"]},
+                 "--method": ["score", "pll", "pointer", "x"], "--osc": ["127.0.0.1:9", "nohost", "1.2.3.4:99999"]},
                  "always": ["--replay", "--no-osc", "--mute", "--seconds", "1"]},
         "robot": {"pos": p["performance"] + p["recording"][-9:], "opts": {"--robot": ["panda", "nope", ""],
                   "--out": ["outdir", *OUTPUTS["dir"]], "--rate": ["200", *NUMBERS], "--scale": NUMBERS,
