@@ -132,9 +132,20 @@ def test_jerk_relative_to_the_truth(scale, expected):
     assert metrics.jerk_rel_error(scale * y, y, dt=1 / N) == pytest.approx(expected, abs=1e-12)
 
 
-def test_jerk_relative_needs_a_truth_with_jerk():
+@pytest.mark.parametrize(("scale", "expected"), [(1.0, 0.0), (0.5, 0.5), (2.0, 1.0), (0.0, 1.0)])
+def test_peak_jerk_relative_to_the_truth(scale, expected):
+    # the peak scales linearly: a flat estimate is 100 % off, as is one with twice the truth's peak
+    y = np.column_stack([np.sin(2 * np.pi * T), np.cos(4 * np.pi * T)])
+    assert metrics.jerk_peak_rel_error(scale * y, y, dt=1 / N) == pytest.approx(expected, abs=1e-12)
+
+
+@pytest.mark.parametrize("fn", [metrics.jerk_rel_error, metrics.jerk_peak_rel_error])
+def test_jerk_relative_needs_a_truth_with_jerk(fn):
     with pytest.raises(DataError, match="no jerk"):
-        metrics.jerk_rel_error(np.sin(2 * np.pi * T), np.ones(N), dt=1 / N)
+        fn(np.sin(2 * np.pi * T), np.ones(N), dt=1 / N)
+    y = np.column_stack([np.sin(2 * np.pi * T), np.cos(4 * np.pi * T)])
+    with pytest.raises(DataError, match="sampled alike"):
+        fn(y[::2], y, dt=1 / N)
 
 
 def test_jerk_relative_needs_the_two_sampled_alike():

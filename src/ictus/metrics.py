@@ -26,13 +26,16 @@ __all__ = [
     "goal_point_error",
     "jerk_ms",
     "jerk_peak",
+    "jerk_peak_rel_error",
     "jerk_rel_error",
     "match_extrema",
     "shape_rmse",
     "tw_rmse",
 ]
 
-#: every metric the benchmark reports, in table order; lower is better except the amplitude ratio (1 = best)
+#: every metric the benchmark reports, in table order; lower is better except the amplitude ratio (1 = best) and
+#: the raw jerk (``jerk_ms``, ``jerk_peak``), which is reported but judged by its distance to the truth's own
+#: (``jerk_rel_error``, ``jerk_peak_rel_error``): below the truth's jerk, lower is only flatter
 METRICS = (
     "shape_rmse",
     "tw_rmse",
@@ -44,6 +47,7 @@ METRICS = (
     "jerk_ms",
     "jerk_peak",
     "jerk_rel_error",
+    "jerk_peak_rel_error",
     "fit_seconds",
 )
 
@@ -501,6 +505,48 @@ def jerk_rel_error(estimate: Any, truth: Any, *, dt: float, periodic: bool = Tru
     if not reference > 0:
         raise DataError("the truth has no jerk (constant or linear); the relative jerk error is undefined")
     return float(abs(jerk_ms(est, dt=dt, periodic=periodic) / reference - 1.0))
+
+
+def jerk_peak_rel_error(estimate: Any, truth: Any, *, dt: float, periodic: bool = True) -> float:
+    """How far the estimate's peak jerk is from the truth's own, relative to it (0 is exact).
+
+    .. math:: E_P = \\left| \\frac{\\max_i \\lVert \\dddot{\\hat x}(i) \\rVert}
+       {\\max_i \\lVert \\dddot y(i) \\rVert} - 1 \\right|
+
+    The peak-jerk counterpart of :func:`jerk_rel_error` (same stencil, :func:`jerk_peak`): a flattened estimate
+    (no jerk at all) is 1 off, as is one twice as jerky at its peak as the truth.
+
+    Parameters
+    ----------
+    estimate, truth : array, shape (n_samples, n_dims)
+        Positions (metres) sampled at the same instants, every ``dt`` seconds.
+    dt : float
+        Sample spacing in seconds.
+    periodic : bool
+        Whether the stencil wraps (a closed cycle) or skips the two samples at each end.
+
+    Returns
+    -------
+    float
+        :math:`E_P`, dimensionless (0 is the truth's own peak jerk).
+
+    Raises
+    ------
+    DataError
+        If the two are not sampled alike, or the truth has no jerk (a constant or linear signal).
+
+    Examples
+    --------
+    >>> t = np.arange(200) / 200
+    >>> y = np.sin(2 * np.pi * t)[:, None]
+    >>> round(jerk_peak_rel_error(0.5 * y, y, dt=1 / 200), 6), round(jerk_peak_rel_error(0 * y, y, dt=1 / 200), 6)
+    (0.5, 1.0)
+    """
+    est, ref = _pair(estimate, truth)
+    reference = jerk_peak(ref, dt=dt, periodic=periodic)
+    if not reference > 0:
+        raise DataError("the truth has no jerk (constant or linear); the relative jerk error is undefined")
+    return float(abs(jerk_peak(est, dt=dt, periodic=periodic) / reference - 1.0))
 
 
 def fit_seconds(estimator: Any) -> float:

@@ -48,11 +48,13 @@ def test_jerk_relative_to_the_truth_only_for_a_noise_free_truth():
     truth = np.column_stack([np.sin(np.pi * t), np.cos(2 * np.pi * t)])
     s = score_trajectory(1.5 * truth, truth, period=2.0, goal_times=None, smooth_truth=True)
     assert s["jerk_rel_error"] == pytest.approx(1.25)  # 1.5² − 1: mean squared jerk scales with the square
+    assert s["jerk_peak_rel_error"] == pytest.approx(0.5)  # the peak scales linearly
     assert s["jerk_ms"] == pytest.approx(
         2.25 * score_trajectory(truth, truth, period=2.0, goal_times=None, smooth_truth=True)["jerk_ms"]
     )
     real = score_trajectory(1.5 * truth, truth, period=2.0, goal_times=None, smooth_truth=False)
     assert np.isnan(real["jerk_rel_error"]) and real["jerk_ms"] == s["jerk_ms"]
+    assert np.isnan(real["jerk_peak_rel_error"]) and real["jerk_peak"] == s["jerk_peak"]
 
 
 def test_aggregate_mean_std_n_and_nan():

@@ -84,3 +84,52 @@ def test_win_table_marks_best_within_one_sd_and_the_gap():
     ]
     text = win_table({"results": rows, "config": {"default_method": "keypoint"}})
     assert text.splitlines()[2] == "| shape RMSE [mm] | best | ≤1 sd | +2.00 (mean) |"
+
+
+def _jerk_doc():
+    """Two models: the truth's jerk, an estimate close to it, and a flattened one with far less jerk."""
+    rows, ref = [], []
+    for model, (truth_ms, truth_peak) in ((1, (2000.0, 80.0)), (2, (500.0, 40.0))):
+        ref += [
+            {"model": model, "method": "truth", "metric": "jerk_ms", "mean": truth_ms, "std": 0.0, "n": 3},
+            {
+                "model": model,
+                "method": "truth",
+                "metric": "jerk_peak",
+                "mean": truth_peak,
+                "std": 0.0,
+                "n": 3,
+            },
+        ]
+        for method, factor in (("keypoint", 0.95), ("flat", 0.2)):
+            values = {
+                "jerk_ms": truth_ms * factor**2,
+                "jerk_peak": truth_peak * factor,
+                "jerk_rel_error": abs(factor**2 - 1),
+                "jerk_peak_rel_error": abs(factor - 1),
+            }
+            rows += [
+                {"model": model, "method": method, "metric": k, "mean": v, "std": 0.01 * v, "n": 3}
+                for k, v in values.items()
+            ]
+    return {"results": rows, "reference": ref, "config": {"default_method": "keypoint", "models": [1, 2]}}
+
+
+def test_a_flattened_trajectory_does_not_win_jerk():
+    from ictus.compare.summary import win_table
+
+    d = _jerk_doc()
+    wins = win_table(d).splitlines()
+    # jerk is judged by the distance to the truth's: the estimate near it wins, the flat one's low jerk does not
+    assert wins[2] == "| mean squared jerk vs truth [% off] | best | best |"
+    assert wins[3] == "| peak jerk vs truth [% off] | best | best |"
+    assert not any(line.startswith(("| mean squared jerk [", "| peak jerk [")) for line in wins)
+    table = markdown_table(d)
+    flat = next(line for line in table.splitlines() if line.startswith("| flat |"))
+    keypoint = next(line for line in table.splitlines() if line.startswith("| keypoint |"))
+    # the raw jerk stays reported, bold for no one: the flat row's low value is not "best"
+    assert flat.count("**") == 0 and "0.1 ± 0.0" in flat and "12 ± 0" in flat
+    assert keypoint.count("**") == 4  # the two "vs truth" cells only
+    text = render_summary({**d, "machine": {}})
+    assert "Raw jerk per model" in text
+    assert "| *truth* | 2.0 | 0.5 |" in text and "| *truth* | 80 | 40 |" in text

@@ -32,8 +32,13 @@ METHODS = (DEFAULT_METHOD, *DEFAULT_VARIANTS, *BASELINES)
 ALL_METHODS = (DEFAULT_METHOD, *VARIANTS, *BASELINES)
 #: metrics scored against a template; ``fit_seconds`` is added from the timing
 TEMPLATE_METRICS = tuple(m for m in metrics.METRICS if m != "fit_seconds")
-#: direction of "better" for each metric: -1 lower is better, 0 closest to 1 is better
-BETTER = {m: -1 for m in metrics.METRICS} | {"extrema_amplitude_ratio": 0}
+#: direction of "better" for each metric: -1 lower is better, 0 closest to 1 is better, None reported but not
+#: judged (the raw jerk: judged by its distance to the truth's, ``jerk_rel_error`` and ``jerk_peak_rel_error``)
+BETTER = {m: -1 for m in metrics.METRICS} | {
+    "extrema_amplitude_ratio": 0,
+    "jerk_ms": None,
+    "jerk_peak": None,
+}
 
 Progress = Callable[[str, int, int], None] | None
 #: maps ``fn`` over keyword-argument dicts, yielding the results in order (serial ``map`` by default)
@@ -128,7 +133,7 @@ def score_trajectory(
     """Every template metric of one estimated trajectory against the truth (both (n_samples, n_dims)).
 
     Extrema metrics are NaN when the truth has no prominent extremum; ``goal_point_error`` is NaN when
-    ``goal_times`` is None; ``jerk_rel_error`` is NaN unless ``smooth_truth`` (a noise-free template, whose jerk
+    ``goal_times`` is None; ``jerk_rel_error`` and ``jerk_peak_rel_error`` are NaN unless ``smooth_truth`` (a noise-free template, whose jerk
     is the gesture's own) and the truth has jerk. ``smooth_truth`` has no default: a recorded demonstration's
     jerk is mostly its noise, so every caller says which kind of truth it scores against. The jerk is taken on the
     same grid as the truth (the recording rate).
@@ -143,10 +148,14 @@ def score_trajectory(
         "jerk_peak": metrics.jerk_peak(estimate, dt=dt, periodic=periodic),
         "goal_point_error": float("nan"),
         "jerk_rel_error": float("nan"),
+        "jerk_peak_rel_error": float("nan"),
     }
     if smooth_truth:
         try:
             out["jerk_rel_error"] = metrics.jerk_rel_error(estimate, truth, dt=dt, periodic=periodic)
+            out["jerk_peak_rel_error"] = metrics.jerk_peak_rel_error(
+                estimate, truth, dt=dt, periodic=periodic
+            )
         except DataError:  # a truth without jerk (a straight line at constant speed)
             pass
     if goal_times is not None:

@@ -14,8 +14,12 @@ import numpy as np
 from ictus.errors import FormatError
 from ictus.io.jsonfile import read_json
 
-#: display name, unit, scale from SI, decimals, direction (-1 lower is better, 0 closest to 1)
-DISPLAY: dict[str, tuple[str, str, float, int, int]] = {
+#: display name, unit, scale from SI, decimals, direction (-1 lower is better, 0 closest to 1, None reported but
+#: not judged). The raw jerk is not judged: the truth's own gesture has jerk, and below it a lower value is only a
+#: flatter trajectory (the uniform spline and the DMP flatten the extrema to get it), so "lower is better" would
+#: rank a flattened estimate best. Jerk is judged by the distance to the truth's (the two "vs truth" columns);
+#: the raw values stay in the tables beside them, not bold, with the truth's own below.
+DISPLAY: dict[str, tuple[str, str, float, int, int | None]] = {
     "shape_rmse": ("shape RMSE", "mm", 1e3, 2, -1),
     "tw_rmse": ("time-warped RMSE", "mm", 1e3, 2, -1),
     "area": ("area between curves", "cm²", 1e4, 2, -1),
@@ -23,16 +27,17 @@ DISPLAY: dict[str, tuple[str, str, float, int, int]] = {
     "extrema_amplitude_error": ("extrema amplitude error", "%", 100.0, 1, -1),
     "extrema_timing_ms": ("extrema timing error", "ms", 1.0, 1, -1),
     "goal_point_error": ("goal-point error", "mm", 1e3, 2, -1),
-    "jerk_ms": ("mean squared jerk", "10³ m²/s⁶", 1e-3, 1, -1),
-    "jerk_peak": ("peak jerk", "m/s³", 1.0, 0, -1),
+    "jerk_ms": ("mean squared jerk", "10³ m²/s⁶", 1e-3, 1, None),
+    "jerk_peak": ("peak jerk", "m/s³", 1.0, 0, None),
     "jerk_rel_error": ("mean squared jerk vs truth", "% off", 100.0, 1, -1),
+    "jerk_peak_rel_error": ("peak jerk vs truth", "% off", 100.0, 1, -1),
     "fit_seconds": ("fit time", "s", 1.0, 3, -1),
 }
 
 #: handwriting is slow: jerk in plain SI units
-SLOW_DISPLAY = {
-    "jerk_ms": ("mean squared jerk", "m²/s⁶", 1.0, 3, -1),
-    "jerk_peak": ("peak jerk", "m/s³", 1.0, 2, -1),
+SLOW_DISPLAY: dict[str, tuple[str, str, float, int, int | None]] = {
+    "jerk_ms": ("mean squared jerk", "m²/s⁶", 1.0, 3, None),
+    "jerk_peak": ("peak jerk", "m/s³", 1.0, 2, None),
 }
 
 
@@ -54,8 +59,8 @@ def _table_cells(
     }
 
 
-def _best(values: dict[str, float], direction: int) -> set[str]:
-    if not values:
+def _best(values: dict[str, float], direction: int | None) -> set[str]:
+    if not values or direction is None:  # reported, not judged: nothing is bold
         return set()
     score = {m: (abs(v - 1.0) if direction == 0 else v) for m, v in values.items()}
     low = min(score.values())
@@ -68,12 +73,13 @@ def markdown_table(
     group: str = "model",
     groups: Sequence[Any] | None = None,
     spread: bool = True,
-    display: dict[str, tuple[str, str, float, int, int]] | None = None,
+    display: dict[str, tuple[str, str, float, int, int | None]] | None = None,
 ) -> str:
     """One row per method, one column per metric: the mean over ``groups`` of the per-group means.
 
     With ``spread``, each cell also shows ``±`` the mean over groups of the per-group standard deviations (the
-    typical spread over seeds or folds). The best value of each column is bold (closest to 1 for the ratio).
+    typical spread over seeds or folds). The best value of each column is bold (closest to 1 for the ratio; none
+    in the raw jerk columns, which are reported but not judged, see :data:`DISPLAY`).
     Units are converted for reading (mm, cm², ms; ``display`` overrides entries of :data:`DISPLAY`); the JSON
     stays in SI units.
     """
@@ -101,8 +107,11 @@ def markdown_table(
     return "\n".join(lines)
 
 
-def per_group_table(doc: dict[str, Any], metric: str, *, group: str = "model") -> str:
-    """One row per method, one column per group (model or shape), for one metric (mean over seeds/folds)."""
+def per_group_table(doc: dict[str, Any], metric: str, *, group: str = "model", truth: bool = False) -> str:
+    """One row per method, one column per group (model or shape), for one metric (mean over seeds/folds).
+
+    With ``truth``, a last row ``truth`` gives the true templates' own value (the JSON's ``reference`` rows).
+    """
     rows = [r for r in doc.get("results", []) if r.get("metric") == metric and r.get("mean") is not None]
     groups = list(dict.fromkeys(r[group] for r in rows))
     methods = list(dict.fromkeys(r["method"] for r in rows))
@@ -122,21 +131,29 @@ def per_group_table(doc: dict[str, Any], metric: str, *, group: str = "model") -
             text = f"{value[(m, g)] * scale:.{dec}f}"
             cells.append(f"**{text}**" if m in best[g] else text)
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    if truth:
+        ref = {r[group]: r["mean"] for r in doc.get("reference") or [] if r.get("metric") == metric}
+        cells = ["–" if ref.get(g) is None else f"{float(ref[g]) * scale:.{dec}f}" for g in groups]
+        lines.append("| *truth* | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 def win_table(doc: dict[str, Any], method: str | None = None, *, group: str = "model") -> str:
     """Where ``method`` (default: the JSON's ``config.default_method``) is best or within one std of the best.
 
-    One row per metric (fit time left out), one column per group. A cell is ``best``, ``≤1 sd`` (its mean is within
-    its own standard deviation over seeds/folds of the best mean; closest-to-1 for the ratio), or the gap to the
-    best as ``+x.y`` in the table's display unit with the best method's name.
+    One row per judged metric (fit time and the raw jerk, whose lowest value is a flattened trajectory, are left
+    out: jerk is judged by its distance to the truth's, see :data:`DISPLAY`), one column per group. A cell is
+    ``best``, ``≤1 sd`` (its mean is within its own standard deviation over seeds/folds of the best mean;
+    closest-to-1 for the ratio), or the gap to the best as ``+x.y`` in the table's display unit with the best
+    method's name.
     """
     method = method or doc.get("config", {}).get("default_method", "keypoint")
     rows = [r for r in doc.get("results", []) if r.get("mean") is not None]
     groups = list(dict.fromkeys(r[group] for r in rows))
     by = {(r["method"], r["metric"], r[group]): (float(r["mean"]), float(r["std"] or 0.0)) for r in rows}
-    metrics = [m for m in DISPLAY if m != "fit_seconds" and any(k[1] == m for k in by)]
+    metrics = [
+        m for m in DISPLAY if m != "fit_seconds" and DISPLAY[m][4] is not None and any(k[1] == m for k in by)
+    ]
     lines = [
         f"| {method} vs best | " + " | ".join(f"{group} {g}" for g in groups) + " |",
         "|---|" + "---:|" * len(groups),
@@ -198,6 +215,7 @@ def render_summary(doc: dict[str, Any]) -> str:
     error = per_group_table(doc, "extrema_amplitude_error", group="model")
     shape = per_group_table(doc, "shape_rmse", group="model")
     wins = win_table(doc, group="model")
+    raw = [per_group_table(doc, m, group="model", truth=bool(ref)) for m in ("jerk_ms", "jerk_peak")]
     default = config.get("default_method", "keypoint")
     return (
         f"{head}\n\n{overall}\n\n"
@@ -205,7 +223,10 @@ def render_summary(doc: dict[str, Any]) -> str:
         f"model; otherwise its gap to the best method:\n\n{wins}\n\n"
         f"Extrema amplitude ratio per model (1 = extrema kept exactly; below 1 = flattened):\n\n{ratio}\n\n"
         f"Extrema amplitude error per model (mean |ratio - 1|; over- and undershoots do not cancel):\n\n{error}\n\n"
-        f"Shape RMSE per model:\n\n{shape}\n"
+        f"Shape RMSE per model:\n\n{shape}\n\n"
+        "Raw jerk per model, beside the true template's own (reported, not judged: below the truth's jerk a "
+        'lower value is a flatter trajectory, so jerk is judged by the two "vs truth" columns):\n\n'
+        f"{raw[0]}\n\n{raw[1]}\n"
     )
 
 
