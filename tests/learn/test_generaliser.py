@@ -157,6 +157,7 @@ def test_one_component_needs_n_states():
         ({"dtw_window": 10**20}, "dtw_window"),  # its metadata would be an integer no reader accepts
         ({"refine": -1}, "refine"),
         ({"refine": "always"}, "refine"),
+        ({"refine_start": "medoid"}, "refine_start"),
         ({"retime_bias": 0}, "retime_bias"),
         ({"retime_bias": "always"}, "retime_bias"),
     ],
@@ -412,6 +413,36 @@ def test_open_default_refines_the_reference_until_it_stops_changing(shared_data)
     assert first.gesture_.method == "keypoint,refine=0"
     paper = KeypointGeneraliser(periodic=False, method="paper", random_state=0).fit(g)
     assert paper.refine_changes_.size == 0 and paper.gesture_.method == "keypoint_paper"
+
+
+@pytest.mark.parametrize("name", ["Multi_Models_1", "GShape"])
+def test_open_default_keeps_the_refinement_start_the_cycles_lie_closest_to(shared_data, name):
+    # the refinement is a local optimiser: the open default runs it from the key-point reference and from the
+    # plain mean and keeps the result with the lower summed DTW cost of the cycles (docs/method.md)
+    from ictus.compare.lasa import lasa_gestures, load_lasa
+
+    g = lasa_gestures(load_lasa(name, shared_data / "lasa_handwriting"))
+    est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
+    assert set(est.refine_costs_) == {"keypoint", "mean"}
+    assert est.refine_start_ == min(est.refine_costs_, key=est.refine_costs_.get)
+    assert est.gesture_.metadata["refine_start"] == est.refine_start_
+    x = np.array(g.data)
+    kept = sum(  # the recorded cost is the cycles' summed local distances along the kept paths
+        np.linalg.norm(c[p[:, 0]] - est.reference_[p[:, 1]], axis=1).sum()
+        for c, p in zip(x, est.paths_, strict=True)
+    )
+    assert kept == pytest.approx(est.refine_costs_[est.refine_start_], rel=1e-12)
+    # each start alone gives that start's result; the kept one is the default's, to the bit
+    for start in ("keypoint", "mean"):
+        one = KeypointGeneraliser(periodic=False, random_state=0, refine_start=start).fit(g)
+        assert one.refine_costs_ == {start: pytest.approx(est.refine_costs_[start], rel=1e-12)}
+        assert one.gesture_.method == f"keypoint,refine_start={start}"
+        if start == est.refine_start_:
+            np.testing.assert_array_equal(one.gesture_.coefs, est.gesture_.coefs)
+    # no refinement (bars, the paper's method, refine=0): nothing to start, the key-point reference is kept
+    none = KeypointGeneraliser(periodic=False, random_state=0, refine=0, refine_start="mean").fit(g)
+    assert none.refine_start_ == "keypoint" and none.refine_costs_ == {}
+    assert none.gesture_.method == "keypoint,refine=0"
 
 
 def test_default_cut_off_is_read_from_the_cycles():

@@ -63,7 +63,9 @@ HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes
 #: open shapes (``periodic=False``, LASA): the default refines the reference until it changes by less than
 #: REFINE_TOL (RMS, relative to the reference's RMS) or REFINE_ROUNDS rounds, keeps the refined average's own time
 #: axis (no retiming since issue 14's fifth session) and smooths with a cut-off of SMOOTHING_OPEN harmonics per
-#: movement; chosen on ``lasa_names()[0::2]`` only (docs/method.md)
+#: movement; chosen on ``lasa_names()[0::2]`` only (docs/method.md). The refinement starts from the key-point
+#: reference and from the plain mean, and keeps the result whose training demonstrations lie closer to it (the
+#: lower summed DTW cost), as a local optimiser is restarted (issue 14, seventh session; same tuning half)
 REFINE_ROUNDS = 20
 REFINE_TOL = 3e-4
 SMOOTHING_OPEN = 6.0
@@ -111,13 +113,21 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
     """What ``method`` sets when the options are left at ``None`` / ``"auto"`` (bars of ``meter`` beats, or open
     shapes)."""
     if paper:
-        return {"retime": False, "extra_knots": False, "smoothing": None, "refine": 0, "retime_bias": None}
+        return {
+            "retime": False,
+            "extra_knots": False,
+            "smoothing": None,
+            "refine": 0,
+            "refine_start": "keypoint",
+            "retime_bias": None,
+        }
     if periodic:
         return {
             "retime": True,
             "extra_knots": True,
             "smoothing": "risk",
             "refine": 0,
+            "refine_start": "keypoint",
             "retime_bias": RETIME_BIAS_HARMONICS if meter == RETIME_BIAS_METER else None,
         }
     return {
@@ -125,6 +135,7 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
         "extra_knots": True,
         "smoothing": SMOOTHING_OPEN,
         "refine": "auto",
+        "refine_start": "best",
         "retime_bias": None,
     }
 
@@ -140,6 +151,7 @@ def _gesture_method(
     refine: Any = 0,
     meter: int = 4,
     retime_bias: Any = None,
+    refine_start: str = "keypoint",
 ) -> str:
     """The gesture's method name: ``keypoint`` (ictus's default), ``keypoint_paper`` or what was changed."""
     defaults = _method_defaults(paper, periodic, meter)
@@ -148,6 +160,8 @@ def _gesture_method(
         "extra_knots": extra_knots,
         "smoothing": smoothing,
         "refine": refine,
+        # without refinement there is nothing to start: not a change of the method
+        "refine_start": refine_start if refine != 0 else defaults["refine_start"],
         # without retiming there is no timing to correct: not a change of the method
         "retime_bias": retime_bias if retime else defaults["retime_bias"],
     }
@@ -268,6 +282,13 @@ class KeypointGeneraliser(BaseGeneraliser):
         ``REFINE_TOL`` = 0.03 % (RMS, relative) or ``REFINE_ROUNDS`` = 20 rounds (on LASA it brings the held-out
         time-warped error to within 2 % of DBA's; ``docs/method.md``). ``refine_changes_`` records each round's
         change.
+    refine_start : {"auto", "keypoint", "mean", "best"}
+        Where the refinement starts (ignored without it): the key-point reference (the paper's), the plain
+        mean of the cycles (where DBA starts), or both, keeping the refined reference with the lower summed
+        DTW cost of the cycles to it (the objective both updates lower: they are local optimisers and stop in
+        different minima where demonstrations start from several places). ``"auto"`` (default): ``"best"``
+        for open shapes with ``method="ictus"``, ``"keypoint"`` otherwise (chosen on ``lasa_names()[0::2]``,
+        ``docs/method.md``). ``refine_start_`` records the start kept, ``refine_costs_`` each start's cost.
     extra_knots : bool or None
         Add knots at the prominent extrema of the aligned mean's position channels and at the goal points
         (beats), to the state-transition knots: HMM state changes do not fall on the extrema the paper wants
@@ -328,7 +349,12 @@ class KeypointGeneraliser(BaseGeneraliser):
     stage_seconds_ : dict of str to float
         Wall-clock seconds spent in each stage and ``total``.
     refine_changes_ : array, shape (n_rounds,)
-        Relative RMS change of the reference in each refinement round (empty without refinement).
+        Relative RMS change of the reference in each refinement round (empty without refinement; of the start
+        kept).
+    refine_start_ : str
+        The refinement start kept (``"keypoint"`` or ``"mean"``; ``"keypoint"`` without refinement);
+        ``refine_costs_`` (dict) the summed DTW cost of the cycles to each start's refined reference (empty
+        without refinement).
     jerk_penalty_ : float
         The jerk-penalty weight of the spline fit (0 without smoothing).
     smoothing_cutoff_ : float or None
@@ -353,6 +379,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         "retime_bias": [StrOptions({"auto"}), Interval(Integral, 1, None, closed="left"), None],
         "duration_model": [StrOptions({"hmm", "hsmm"})],
         "refine": [Interval(Integral, 0, None, closed="left"), StrOptions({"auto"})],
+        "refine_start": [StrOptions({"auto", "keypoint", "mean", "best"})],
         "extra_knots": ["boolean", None],
         "smoothing": [StrOptions({"auto", "risk"}), Interval(Real, 0, None, closed="neither"), None],
         "knot_spacing": [Interval(Integral, 2, None, closed="left"), None],
@@ -377,6 +404,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         retime_bias: int | str | None = "auto",
         duration_model: str = "hmm",
         refine: int | str = "auto",
+        refine_start: str = "auto",
         extra_knots: bool | None = None,
         smoothing: str | float | None = "auto",
         knot_spacing: int | None = 2,
@@ -397,6 +425,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.retime_bias = retime_bias
         self.duration_model = duration_model
         self.refine = refine
+        self.refine_start = refine_start
         self.extra_knots = extra_knots
         self.smoothing = smoothing
         self.knot_spacing = knot_spacing
@@ -428,6 +457,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         extra_knots = auto["extra_knots"] if self.extra_knots is None else bool(self.extra_knots)
         smoothing = auto["smoothing"] if self.smoothing == "auto" else self.smoothing
         refine = auto["refine"] if self.refine == "auto" else int(self.refine)
+        refine_start = auto["refine_start"] if self.refine_start == "auto" else str(self.refine_start)
         retime_bias = auto["retime_bias"] if self.retime_bias == "auto" else self.retime_bias
         retime_bias = None if retime_bias is None else int(retime_bias)
         hmm_iter = int(self.hmm_iter)
@@ -527,16 +557,18 @@ class KeypointGeneraliser(BaseGeneraliser):
 
         # 5. DTW of every cycle onto the reference (refined: the aligned mean becomes the reference, as DBA
         # updates its average); then the population's mean timing (retime) and the DTW key points
-        warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
-        changes: list[float] = []
-        for _ in range(REFINE_ROUNDS if refine == "auto" else refine):
-            new_reference = warped.mean(axis=0)
-            scale = max(float(np.sqrt(np.mean(reference**2))), np.finfo(float).tiny)
-            changes.append(float(np.sqrt(np.mean((new_reference - reference) ** 2))) / scale)
-            reference = new_reference
+        costs: dict[str, float] = {}
+        if refine == 0:
             warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
-            if refine == "auto" and changes[-1] < REFINE_TOL:
-                break
+            changes: list[float] = []
+            start_kept = "keypoint"
+        else:
+            starts = {"keypoint": reference, "mean": x.mean(axis=0)}
+            names = ["keypoint", "mean"] if refine_start == "best" else [refine_start]
+            results = {name: self._refine(x, starts[name], refine) for name in names}
+            costs = {name: results[name][4] for name in names}
+            start_kept = min(names, key=lambda name: costs[name])  # ties keep the key-point reference
+            reference, warped, paths, changes, _ = results[start_kept]
         if retime:
             mean_time = mean_path_time(paths, n_samples, bias_harmonics=retime_bias)  # [samples]
             fit_values = retime_cycles(warped, mean_time)
@@ -603,6 +635,7 @@ class KeypointGeneraliser(BaseGeneraliser):
                 refine=refine,
                 meter=int(g.meter),
                 retime_bias=retime_bias,
+                refine_start=refine_start,
             ),
             metadata={
                 "n_cycles": n_cycles,
@@ -610,6 +643,7 @@ class KeypointGeneraliser(BaseGeneraliser):
                 "dpgmm_components": mixture.n_components,
                 "best_gesture": best,
                 "reference_cycle": ref_index,
+                **({"refine_start": start_kept} if refine != 0 else {}),
                 "params": params,
                 # provenance of the demonstrations (model, subject …) when the gestures carry it
                 **{k: g.metadata[k] for k in ("model", "model_name", "subject", "seed") if k in g.metadata},
@@ -640,11 +674,38 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.mean_time_ = mean_time
         self.fit_values_ = fit_values
         self.refine_changes_ = np.asarray(changes)
+        self.refine_start_ = start_kept
+        self.refine_costs_ = costs
         self.dtw_keypoints_ = dtw_kp
         self.gesture_ = gesture
         self.stage_seconds_ = times
         self.stage_cpu_seconds_ = cpu
         logger.info("learned %d states from %d cycles in %.3f s", n_states, n_cycles, times["total"])
+
+    def _refine(
+        self, x: np.ndarray, reference: np.ndarray, refine: int | str
+    ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], list[float], float]:
+        """Refine ``reference``: the aligned mean becomes the reference and every cycle is aligned to it again
+        (DBA's update), ``refine`` times or (``"auto"``) until it changes by less than ``REFINE_TOL``.
+
+        Returns the last reference, the cycles warped onto it, their paths, each round's relative RMS change
+        and the summed DTW cost of the cycles to the last reference (local distances along the paths, Eq. 5).
+        """
+        warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+        changes: list[float] = []
+        for _ in range(REFINE_ROUNDS if refine == "auto" else int(refine)):
+            new_reference = warped.mean(axis=0)
+            scale = max(float(np.sqrt(np.mean(reference**2))), np.finfo(float).tiny)
+            changes.append(float(np.sqrt(np.mean((new_reference - reference) ** 2))) / scale)
+            reference = new_reference
+            warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+            if refine == "auto" and changes[-1] < REFINE_TOL:
+                break
+        cost = sum(
+            float(np.linalg.norm(c[p[:, 0]] - reference[p[:, 1]], axis=1).sum())
+            for c, p in zip(x, paths, strict=True)
+        )
+        return reference, warped, paths, changes, cost
 
     # -- after fitting ------------------------------------------------------------------------------------
     def log_likelihood(self, gestures: Gestures | np.ndarray, *, bar_duration: float | None = None) -> float:
