@@ -390,13 +390,13 @@ def test_open_default_refines_the_reference_until_it_stops_changing(shared_data)
     np.testing.assert_array_equal(est.fit_values_, est.warped_)
     retimed = KeypointGeneraliser(periodic=False, random_state=0, retime=True).fit(g)
     assert retimed.gesture_.method == "keypoint,retime=True" and retimed.mean_time_ is not None
-    # the open default's cut-off: SMOOTHING_OPEN harmonics over the movement (6, chosen with the learned ends)
+    # the open default's cut-off: SMOOTHING_OPEN harmonics over the movement (docs/method.md)
     from ictus.learn.spline import jerk_penalty
 
     span = float(g.t[-1] - g.t[0])
-    assert generaliser.SMOOTHING_OPEN == 6.0
+    assert est.smoothing_cutoff_ == generaliser.SMOOTHING_OPEN
     assert est.jerk_penalty_ == pytest.approx(
-        jerk_penalty(6.0 / span, g.bar_duration / g.n_samples), rel=1e-12
+        jerk_penalty(generaliser.SMOOTHING_OPEN / span, g.bar_duration / g.n_samples), rel=1e-12
     )
     assert 1 <= changes.size <= generaliser.REFINE_ROUNDS
     assert (changes[:-1] >= generaliser.REFINE_TOL).all()
@@ -443,6 +443,42 @@ def test_open_default_keeps_the_refinement_start_the_cycles_lie_closest_to(share
     none = KeypointGeneraliser(periodic=False, random_state=0, refine=0, refine_start="mean").fit(g)
     assert none.refine_start_ == "keypoint" and none.refine_costs_ == {}
     assert none.gesture_.method == "keypoint,refine=0"
+
+
+def test_open_smoothing_keeps_a_multi_start_average_close_to_its_demonstrations(shared_data):
+    # where demonstrations start from several places the refined average passes quickly from one path to the
+    # next, and the time-domain jerk penalty blurs those passages: a lighter penalty (a higher cut-off) keeps the
+    # learned path closer, under DTW, to the refined average and to the demonstrations, and pays in jerk; the
+    # open default's cut-off was raised for it (docs/method.md). Demonstrations of two single-start shapes pooled
+    from ictus import metrics
+    from ictus.compare.lasa import LasaShape, lasa_gestures, load_lasa
+    from ictus.learn import generaliser
+
+    a, b = (load_lasa(name, shared_data / "lasa_handwriting") for name in ("GShape", "CShape"))
+    picks = [(a, i) for i in range(4)] + [(b, i) for i in range(3)]
+    pooled = LasaShape(
+        name="GShape+CShape",
+        pos=[s.pos[i] for s, i in picks],
+        vel=[s.vel[i] for s, i in picks],
+        t=[s.t[i] for s, i in picks],
+    )
+    g = lasa_gestures(pooled)
+    dt = float(g.t[1] - g.t[0])
+    fits = {}
+    for cutoff in (generaliser.SMOOTHING_OPEN - 1.0, generaliser.SMOOTHING_OPEN):
+        est = KeypointGeneraliser(periodic=False, random_state=0, smoothing=cutoff).fit(g)
+        assert est.smoothing_cutoff_ == cutoff
+        pos = est.gesture_.position(g.t)
+        fits[cutoff] = (
+            metrics.tw_rmse(pos, est.reference_[:, :2]),
+            np.mean([metrics.tw_rmse(pos, c[:, :2]) for c in g.data]),
+            metrics.jerk_ms(pos, dt=dt, periodic=False),
+        )
+    smoother, default = fits[generaliser.SMOOTHING_OPEN - 1.0], fits[generaliser.SMOOTHING_OPEN]
+    assert default[0] < smoother[0] and default[1] < smoother[1]
+    assert default[2] > smoother[2]
+    default_est = KeypointGeneraliser(periodic=False, random_state=0).fit(g)
+    assert default_est.smoothing_cutoff_ == generaliser.SMOOTHING_OPEN
 
 
 def test_default_cut_off_is_read_from_the_cycles():

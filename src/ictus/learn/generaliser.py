@@ -65,10 +65,13 @@ HSMM_ROUNDS = 2  # segmentations with re-estimated durations (the second changes
 #: axis (no retiming since issue 14's fifth session) and smooths with a cut-off of SMOOTHING_OPEN harmonics per
 #: movement; chosen on ``lasa_names()[0::2]`` only (docs/method.md). The refinement starts from the key-point
 #: reference and from the plain mean, and keeps the result whose training demonstrations lie closer to it (the
-#: lower summed DTW cost), as a local optimiser is restarted (issue 14, seventh session; same tuning half)
+#: lower summed DTW cost), as a local optimiser is restarted (issue 14, seventh session; same tuning half). The
+#: cut-off went 6 -> 7 in the eighth session: where demonstrations start from several places the refined average
+#: passes quickly from one path to the next and a time-domain jerk penalty blurs those passages (lighter smoothing
+#: was closer under DTW on all 10 multi-start tuning sets, the single-start shapes unchanged; it costs jerk)
 REFINE_ROUNDS = 20
 REFINE_TOL = 3e-4
-SMOOTHING_OPEN = 6.0
+SMOOTHING_OPEN = 7.0
 #: the default's retiming for 4/4 bars: the mean of the cycles' inverse warps corrected to the inverse of their
 #: mean warp (second order, ``dtw.mean_path_time``), the cycle-time variance kept to this many harmonics per bar;
 #: chosen on tuning takes (simulator seeds 100-105, checked on 106-108; never the benchmark's seeds 0-2). Only for
@@ -302,7 +305,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         minimises Stein's unbiased estimate of the position error against the cycles' population mean
         (:func:`~ictus.learn.spline.smoothing_risk`), for bars at most ``SMOOTHING_PER_BEAT`` (2.5) per beat;
         ``smoothing_cutoff_`` records it. ``"auto"`` (default)
-        follows ``method``: ``"risk"`` for bars with ``"ictus"``, 6 per movement for open shapes, ``None`` for
+        follows ``method``: ``"risk"`` for bars with ``"ictus"``, ``SMOOTHING_OPEN`` = 7 per movement for open shapes, ``None`` for
         ``"paper"``. A fixed cut-off per bar (10 per 4/4 bar, the previous default) cannot serve a legato circle
         (no content above the 6th harmonic) and a staccato box (which needs 12): on tuning takes (not the
         benchmark's) the risk's choice took the mean squared jerk's distance to the truth's from 11 % to 6 % on
