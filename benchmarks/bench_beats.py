@@ -42,9 +42,12 @@ def devset_pieces(parts: tuple[str, ...]):
     extra tuning-only material (``benchmarks/devset_extra.py``)."""
     from benchmarks import devset, devset_extra
 
-    yield from devset.pieces(parts=tuple(p for p in parts if p != devset_extra.PART))
-    if devset_extra.PART in parts:
-        yield from devset_extra.pieces()
+    yield from devset.pieces(
+        parts=tuple(p for p in parts if p not in (devset_extra.PART, devset_extra.PART2))
+    )
+    for part in (devset_extra.PART, devset_extra.PART2):
+        if part in parts:
+            yield from devset_extra.pieces(part)
 
 
 def devset_results(parts: tuple[str, ...] = ("tune", "check")) -> dict:
@@ -537,12 +540,14 @@ def _write(result: dict) -> None:
         fh.write(_markdown(result))
 
 
-#: The extra tuning material's recorded run (``--part extra``): tuned on, never held out.
+#: The extra tuning material's recorded runs (``--part extra``, ``--part extra2``): tuned on, never held out.
 EXTRA_RESULTS = RESULTS / "bench_beats_extra.json"
+EXTRA2_RESULTS = RESULTS / "bench_beats_extra2.json"
 
 
-def _write_extra(dev: dict, *, wall_s: float, cpu_s: float) -> None:
-    """The extra material's scores as ``bench_beats_extra.json`` (atomically), with the machine and its load."""
+def _write_extra(dev: dict, *, wall_s: float, cpu_s: float, path: Path = EXTRA_RESULTS) -> None:
+    """The extra material's scores as ``bench_beats_extra.json`` (or ``path``; atomically), with the machine and
+    its load."""
     import librosa
 
     from ictus.io.atomic import atomic_open
@@ -556,7 +561,7 @@ def _write_extra(dev: dict, *, wall_s: float, cpu_s: float) -> None:
         **dev,
     }
     RESULTS.mkdir(parents=True, exist_ok=True)
-    with atomic_open(EXTRA_RESULTS) as fh:
+    with atomic_open(path) as fh:
         json.dump(doc, fh, indent=2)
 
 
@@ -568,10 +573,11 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--readme", action="store_true", help="rewrite README's beat table from the results")
     parser.add_argument("--from-json", action="store_true", help="with --readme: use the recorded results")
     parser.add_argument(
-        "--part", choices=("tune", "check", "extra", "tune+extra", "both"), default="both",
-        help="development-set part to run (extra: the tuning-only material of benchmarks/devset_extra.py, whose "
-        "run is recorded in results/bench_beats_extra.json); the others only print their summary (the results "
-        "file keeps tune and check)",
+        "--part", choices=("tune", "check", "extra", "extra2", "tune+extra", "tune+extra+extra2", "both"),
+        default="both",
+        help="development-set part to run (extra, extra2: the tuning-only material of benchmarks/devset_extra.py, "
+        "whose runs are recorded in results/bench_beats_extra.json and bench_beats_extra2.json); the others only "
+        "print their summary (the results file keeps tune and check)",
     )  # fmt: skip
     parser.add_argument(
         "--speed-only", action="store_true",
@@ -603,8 +609,9 @@ def main(argv: list[str] | None = None) -> dict:
         print(
             json.dumps({"summary": dev["summary"], "meter_calibration": dev["meter_calibration"]}, indent=2)
         )
-        if args.part == "extra" and not args.no_write:
-            _write_extra(dev, wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0)
+        if args.part in ("extra", "extra2") and not args.no_write:
+            path = EXTRA_RESULTS if args.part == "extra" else EXTRA2_RESULTS
+            _write_extra(dev, wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0, path=path)
         return dev
     result = {
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, Python {platform.python_version()}, "

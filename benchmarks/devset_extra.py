@@ -15,6 +15,12 @@ alterations that broke the check part:
 
 Each piece gets its original and 4 altered versions (``devset.alter``, cycling through its kind's list); a
 concatenation its original and 2. Audio is cached like the development set's (``devset._cached``).
+
+A second batch (part ``"extra2"``, names ``extra2:…``, seeds from 4000; ``FAMILIES2``) was made later for the
+kinds the first batch still failed on, with more pieces of each: sudden changes in every style (×0.7–1.4, among
+them the ×1.4 the path can follow at 2/3 of the new tempo), 2/4 and 4/4 in every style (2/4 against 4/4 at the
+right tempo), 3/4 glides to 145–180 BPM, high-passed 3/4 drums, and 6/8 in every style (to see what a rule for
+the others breaks there). The first batch is unchanged.
 """
 
 from __future__ import annotations
@@ -28,6 +34,9 @@ from benchmarks import devset
 
 PART = "extra"
 SEED = 3000
+#: The second batch of tuning-only material.
+PART2 = "extra2"
+SEED2 = 4000
 
 #: (kind, styles, meters, number of pieces, alterations cycled through)
 FAMILIES: tuple[tuple[str, tuple[str, ...], tuple[str, ...], int, tuple[str, ...]], ...] = (
@@ -39,6 +48,20 @@ FAMILIES: tuple[tuple[str, tuple[str, ...], tuple[str, ...], int, tuple[str, ...
      ("highpass500", "pitch+3", "pitch-3", "noise10dB", "lowpass2k", "stretch0.9", "stretch1.25")),
     ("drums34", ("percussive",), ("3/4",), 4,
      ("highpass500", "level+20dB", "noise10dB", "stretch1.1", "pitch-3", "stretch0.8")),
+    ("compound", devset.STYLES, ("6/8",), 6,
+     ("pitch+3", "stretch0.8", "highpass500", "noise10dB", "lowpass2k", "stretch1.25", "pitch-3")),
+)  # fmt: skip
+
+#: The second batch (part :data:`PART2`): (kind, styles, meters, number of pieces, alterations cycled through).
+FAMILIES2: tuple[tuple[str, tuple[str, ...], tuple[str, ...], int, tuple[str, ...]], ...] = (
+    ("sudden", devset.STYLES, ("2/4", "3/4", "4/4"), 16,
+     ("stretch0.8", "stretch1.25", "pitch-3", "highpass500", "noise10dB", "level+20dB", "pitch+3", "lowpass2k")),
+    ("duple", devset.STYLES, ("2/4", "4/4"), 12,
+     ("highpass500", "pitch+3", "pitch-3", "noise10dB", "lowpass2k", "stretch0.9", "stretch1.25", "level+20dB")),
+    ("glide", devset.STYLES, ("3/4",), 6,
+     ("stretch0.9", "stretch1.1", "pitch+3", "noise10dB", "lowpass2k", "level+20dB", "highpass500")),
+    ("drums34", ("percussive",), ("3/4",), 4,
+     ("highpass500", "level+20dB", "noise10dB", "stretch1.1", "pitch-3", "stretch0.8", "pitch+3")),
     ("compound", devset.STYLES, ("6/8",), 6,
      ("pitch+3", "stretch0.8", "highpass500", "noise10dB", "lowpass2k", "stretch1.25", "pitch-3")),
 )  # fmt: skip
@@ -86,24 +109,29 @@ def _spec(kind: str, style: str, meter: str, seed: int, rng: np.random.Generator
     return spec
 
 
-def specs() -> list[tuple[str, dict[str, Any], tuple[str, ...]]]:
-    """``(base name, spec, alterations)`` of every synthesised extra piece, in a fixed order."""
-    rng = np.random.default_rng(20261218)
+def specs(part: str = PART) -> list[tuple[str, dict[str, Any], tuple[str, ...]]]:
+    """``(base name, spec, alterations)`` of every synthesised piece of ``part`` (:data:`PART` or
+    :data:`PART2`), in a fixed order."""
+    if part not in (PART, PART2):
+        raise ValueError(f"unknown part {part!r}")
+    first = part == PART
+    rng = np.random.default_rng(20261218 if first else 20261220)
     out = []
-    seed = SEED
-    for kind, styles, meters, n, alts in FAMILIES:
+    seed = SEED if first else SEED2
+    for kind, styles, meters, n, alts in FAMILIES if first else FAMILIES2:
         for i in range(n):
             style, meter = styles[i % len(styles)], meters[(i // len(styles)) % len(meters)]
             spec = _spec(kind, style, meter, seed, rng)
             seed += 1
-            name = f"extra:{kind}-{style}-{meter.replace('/', '')}-{spec['law']}-{spec['bpm']:g}"
+            name = f"{part}:{kind}-{style}-{meter.replace('/', '')}-{spec['law']}-{spec['bpm']:g}"
             out.append((name, spec, tuple(alts[(4 * i + j) % len(alts)] for j in range(4))))
     return out
 
 
-def pieces() -> Iterator[devset.Piece]:
-    """Every version of every extra piece (part ``"extra"``), in a fixed order."""
-    for base, spec, alts in specs():
+def pieces(part: str = PART) -> Iterator[devset.Piece]:
+    """Every version of every piece of ``part`` (:data:`PART`: the first batch, with its concatenations;
+    :data:`PART2`: the second), in a fixed order."""
+    for base, spec, alts in specs(part):
 
         def make(spec=spec):
             music = devset._synth(spec)
@@ -111,15 +139,17 @@ def pieces() -> Iterator[devset.Piece]:
 
         y0, t0, b0 = devset._cached(f"{base}/original", spec, make)
         sections = [(0.0, spec["meter"])]
-        yield devset.Piece(f"{base}/original", base, PART, y0, devset.SR, t0, b0, sections, False, dict(spec))
+        yield devset.Piece(f"{base}/original", base, part, y0, devset.SR, t0, b0, sections, False, dict(spec))
         for how in alts:
             y, t, b = devset._cached(
                 f"{base}/{how}",
                 {**spec, "alt": how},
                 lambda y0=y0, t0=t0, b0=b0, how=how, spec=spec: (*devset.alter(y0, devset.SR, t0, how, seed=spec["seed"]), b0),
             )  # fmt: skip
-            yield devset.Piece(f"{base}/{how}", base, PART, y, devset.SR, t, b, sections, False,
+            yield devset.Piece(f"{base}/{how}", base, part, y, devset.SR, t, b, sections, False,
                                {**spec, "alteration": how})  # fmt: skip
+    if part != PART:
+        return
     rng = np.random.default_rng(20261219)
     for i, (ma, mb) in enumerate(CONCATENATIONS):
         styles = rng.choice(devset.STYLES, size=2)

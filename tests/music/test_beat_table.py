@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -57,6 +59,20 @@ def test_extra_material_is_new_pieces_with_new_seeds_and_only_for_tuning():
     assert {name.split(":")[1].split("-")[0] for name in names} == {k for k, *_ in devset_extra.FAMILIES}
     assert all(len(alts) == 4 and set(alts) <= set(devset.ALTERATIONS) for _, _, alts in extra)
     assert devset_extra.PART not in {"tune", "check"}
+    # the second batch: new names and seeds too (from 4000), none of the first batch's or the development set's
+    second = devset_extra.specs(devset_extra.PART2)
+    names2 = [name for name, _, _ in second]
+    assert len(set(names2)) == len(names2) and all(n.startswith("extra2:") for n in names2)
+    seeds2 = {spec["seed"] for _, spec, _ in second}
+    assert min(seeds2) >= devset_extra.SEED2 == 4000
+    assert not seeds2 & (
+        dev_seeds | {spec["seed"] for _, spec, _ in extra} | set(range(3600, 3606)) | set(range(3700, 3706))
+    )
+    assert {name.split(":")[1].split("-")[0] for name in names2} == {k for k, *_ in devset_extra.FAMILIES2}
+    assert all(len(alts) == 4 and set(alts) <= set(devset.ALTERATIONS) for _, _, alts in second)
+    assert devset_extra.PART2 not in {"tune", "check", devset_extra.PART}
+    with pytest.raises(ValueError, match="unknown part"):
+        devset_extra.specs("check")
 
 
 def test_docs_quote_the_recorded_extra_run():
