@@ -196,6 +196,7 @@ def test_ictus_beats_prints_every_rule_with_the_thresholds_in_use():
     ):
         assert f"{value:.2f}" in text
     assert f"±{100 * octave.OCTAVE_TOLERANCE:.0f} %" in text
+    assert f">= {octave.MIN_SECTION_BEATS} beats or >= {octave.MIN_SECTION_SECONDS:.0f} s" in text
 
 
 @pytest.mark.parametrize(
@@ -239,3 +240,42 @@ def test_fast_bare_beats_are_halved_on_weaker_evidence(inside, fast_path, expect
     choice, _, evidence = octave_choice(onset, frames, None, True, None, fast_path=fast_path)
     assert choice == expected
     assert ("halve_below" in evidence) == (fast_path and not inside)
+
+
+def test_tempo_sections_keep_a_slow_section_that_is_long_in_seconds():
+    """After a change to a slow tempo, 12 s hold only 12 beats: cut on their own (they span over
+    MIN_SECTION_SECONDS), not merged into the other section, whose level they would then take; a short stretch
+    (under 16 beats and under the span) is still merged."""
+    from ictus.music.octave import tempo_sections
+
+    times = np.arange(48) * 0.5  # 24 s of 0.5-s windows
+    path = np.r_[np.full(24, 60), np.full(24, 40)]  # a jump of 0.56 octave at 12 s
+    beat_times = np.r_[np.arange(0.0, 12.0, 0.5), np.arange(12.0, 24.0, 1.0)]  # 24 beats, then 12 beats
+    assert beat_times[beat_times >= 12].size < octave.MIN_SECTION_BEATS
+    assert tempo_sections(path, times, beat_times, bins_per_octave=36) == [(-np.inf, 11.75), (11.75, np.inf)]
+    assert len(tempo_sections(path, times, beat_times, bins_per_octave=36, min_seconds=np.inf)) == 1
+    short = np.r_[np.full(40, 60), np.full(8, 40)]  # 4 beats over 4 s after the jump: merged
+    beats_short = np.r_[np.arange(0.0, 20.0, 0.5), np.arange(20.0, 24.0, 1.0)]
+    assert len(tempo_sections(short, times, beats_short, bins_per_octave=36)) == 1
+
+
+@pytest.mark.parametrize(
+    ("piece_level", "expected"), [("path", "path"), ("halved", "halved"), (None, "halved")]
+)
+def test_divided_beats_kept_unless_the_whole_piece_was_halved(piece_level, expected):
+    """A section favoured towards halving only by the nearer-tempo hysteresis (``prefer="halved"``) keeps beats
+    that divide in two at the path's level; a section of a piece that was halved as a whole stays halved."""
+    onset, frames = _pulses(40, 24, 0.3, (0.5,))
+    assert compound_strength(onset, frames) <= -octave.DIVIDED_MIN
+    choice, _, _ = octave_choice(onset, frames, None, True, None, prefer="halved", piece_level=piece_level)
+    assert choice == expected
+
+
+def test_halvable_bounds_skip_sections_too_slow_to_halve_and_empty_ones():
+    times = np.arange(0.0, 30.0, 0.5)
+    bpm = np.where(times < 10, 100.0, np.where(times < 20, 70.0, 120.0))
+    sections = [(-np.inf, 10.0), (10.0, 20.0), (20.0, np.inf)]
+    bounds = [(0, 430), (430, 861), (861, 1292)]
+    assert octave.halvable_bounds(sections, bounds, bpm, times, 40.0) == [(0, 430), (861, 1292)]
+    assert octave.halvable_bounds(sections, bounds, bpm, times, 30.0) == bounds
+    assert octave.halvable_bounds([(40.0, 50.0)], [(0, 10)], bpm, times, 40.0) == []  # no window inside

@@ -39,7 +39,8 @@ def describe_octave(beats) -> str:
         f"threes, or <= -{octave.DIVIDED_MIN:.2f}: beats in twos; below {octave.BARE_HALVE_THRESHOLD:.2f} for bare beats "
         f"from {octave.THIRD_MIN_BPM:.0f} BPM); doubled (bars) if the faster beats fit the bar "
         f"templates by >= {tracker.BAR_FIT_DOUBLE:.2f} "
-        f"nats/beat; a section leaves the piece's level only beyond these by {octave.SECTION_MARGIN:.2f} (or within them, for "
+        f"nats/beat; sections cut where the path jumps, each of >= {octave.MIN_SECTION_BEATS} beats or "
+        f">= {octave.MIN_SECTION_SECONDS:.0f} s, leave the piece's level only beyond these by {octave.SECTION_MARGIN:.2f} (or within them, for "
         f"the level nearer the previous section's tempo when the path lands over 3:2 from it); sections "
         f"an octave apart (±{100 * octave.OCTAVE_TOLERANCE:.0f} %) are put on one level, the one nearer the tempo prior"
     )

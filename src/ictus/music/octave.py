@@ -51,8 +51,13 @@ MIN_PARITY_BEATS = 8
 #: Two adjacent sections whose tempi (at their chosen levels) are within this fraction of a 2:1 ratio are one
 #: tempo at two metrical levels (the same tolerance as :func:`ictus.music.evaluate.is_octave_error`).
 OCTAVE_TOLERANCE = 0.08
-#: Sections between sudden tempo jumps get their own octave check when they hold at least this many beats.
+#: Sections between sudden tempo jumps get their own octave check when they hold at least this many beats …
 MIN_SECTION_BEATS = 16
+#: … or span at least this many seconds (a slow tempo held for 12 s after a change is 10–13 beats: 16 beats
+#: would merge it into its neighbour, whose level it then takes). Tune part and the tuning-only material
+#: (``benchmarks/devset_extra.py``, both batches), octave errors: without 7 / 26 / 24; 8 s 7 / 24 / 19 (one tune
+#: version wrong for 8 s); 10 s 7 / 23 / 19; 12 s 7 / 25 / 22 (docs/beats.md).
+MIN_SECTION_SECONDS = 10.0
 #: … and leave the whole piece's octave level only when their parity ratio clears the threshold by this much.
 SECTION_MARGIN = 0.1
 #: … except that the hysteresis favours, instead of the piece's level, the level nearest in tempo to the previous
@@ -164,8 +169,10 @@ def tempo_sections(
     jump_octaves: float = 0.15,
     glide_octaves: float = 0.18,
     min_beats: int = MIN_SECTION_BEATS,
+    min_seconds: float = MIN_SECTION_SECONDS,
 ) -> list[tuple[float, float]]:
-    """Split a piece at the tempo path's sudden jumps into sections of at least ``min_beats`` beats.
+    """Split a piece at the tempo path's sudden jumps into sections of at least ``min_beats`` beats (or
+    ``min_seconds`` from their first beat to their last).
 
     Parameters
     ----------
@@ -181,7 +188,9 @@ def tempo_sections(
         A step of the path by at least this much between two windows (0.5 s apart) is a jump (gradual
         changes such as the 90↔140 BPM glide move by under 0.03 octave per window).
     min_beats : int
-        A section with fewer beats is merged into the previous one (or, for the first, into the next).
+        A section with fewer beats is merged into the previous one (or, for the first, into the next) …
+    min_seconds : float
+        … unless its beats span at least this long (a slow tempo has few beats in a long section).
 
     Returns
     -------
@@ -202,12 +211,16 @@ def tempo_sections(
                 cuts.append(cut)
         cuts = sorted(cuts)
     edges = [-np.inf, *cuts, np.inf]
+
+    def long_enough(a: float, b: float) -> bool:
+        inside = beat_times[(beat_times >= a) & (beat_times < b)]
+        return inside.size >= min_beats or (inside.size >= 2 and inside[-1] - inside[0] >= min_seconds)
+
     merged = [edges[0]]
     for k in range(1, len(edges) - 1):
-        n_prev = int(np.sum((beat_times >= merged[-1]) & (beat_times < edges[k])))
-        if n_prev >= min_beats:
+        if long_enough(merged[-1], edges[k]):
             merged.append(edges[k])
-    if len(merged) > 1 and np.sum(beat_times >= merged[-1]) < min_beats:
+    if len(merged) > 1 and not long_enough(merged[-1], np.inf):
         merged.pop()  # the last section is too short: join it to the one before
     merged.append(np.inf)
     return list(itertools.pairwise(merged))
@@ -224,6 +237,7 @@ def octave_choice(
     can_third: bool = False,
     compound: float | None = None,
     fast_path: bool = False,
+    piece_level: str | None = None,
 ) -> tuple[str, int, dict[str, float]]:
     """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity,
     evidence)``.
@@ -238,7 +252,9 @@ def octave_choice(
     :data:`THIRD_MIN_BPM`) halves bare beats, neither divided nor compound, below :data:`BARE_HALVE_THRESHOLD`
     instead of :data:`HALVE_THRESHOLD` (``halve_below`` in the evidence). ``evidence`` holds the measured ratios
     (``double_ratio``: weaker/stronger parity at twice the tempo; ``parity_ratio``, ``standout``, ``timbre``
-    at the path's tempo; absent when not measured).
+    at the path's tempo; absent when not measured). ``piece_level`` (the whole piece's level, default
+    ``prefer``) decides whether divided beats are kept: a section of a piece that was halved stays halved even
+    when its beats divide in two, but a section only favoured towards halving (:func:`nearest_level`) is not.
     """
     h = SECTION_MARGIN if prefer is not None else 0.0
     evidence: dict[str, float] = {}
@@ -257,7 +273,7 @@ def octave_choice(
         # have their own subdivision, so they are the beat. Neither is moved to the slower level (a section of
         # a piece that was halved stays halved: the rule keeps a level, it does not move one)
         evidence["compound"] = c = compound_strength(onset, frames) if compound is None else compound
-        kept = c >= COMPOUND_MIN or (c <= -DIVIDED_MIN and prefer != "halved")
+        kept = c >= COMPOUND_MIN or (c <= -DIVIDED_MIN and (piece_level or prefer) != "halved")
         threshold = HALVE_THRESHOLD
         if fast_path and -DIVIDED_MIN < c < COMPOUND_MIN:
             # fast bare beats: nothing inside them, so most likely the subdivisions of a slower beat
@@ -427,6 +443,33 @@ def sectionwise_compound(onset: np.ndarray, frames: np.ndarray, bounds: list[tup
     )
 
 
+def halvable_bounds(
+    sections: list[tuple[float, float]],
+    bounds: list[tuple[int, int]],
+    bpm_path: np.ndarray,
+    times: np.ndarray,
+    min_bpm: float,
+) -> list[tuple[int, int]]:
+    """The frame bounds of the sections whose median tempo, halved, is still at least ``min_bpm`` (2 % slack).
+
+    The piece's beats count as divided (:func:`sectionwise_compound`) only if every section that could be halved
+    is divided: a section too slow to be halved has no say in whether the others are.
+
+    Examples
+    --------
+    >>> times = np.arange(0.0, 24.0, 0.5)
+    >>> bpm = np.where(times < 12, 90.0, 63.0)  # 63 BPM halved is below 40
+    >>> halvable_bounds([(-np.inf, 12.0), (12.0, np.inf)], [(0, 516), (516, 1033)], bpm, times, 40.0)
+    [(0, 516)]
+    """
+    return [
+        b
+        for (t0, t1), b in zip(sections, bounds, strict=True)
+        if ((times >= t0) & (times < t1)).any()
+        and float(np.median(bpm_path[(times >= t0) & (times < t1)])) / 2 >= min_bpm * 0.98
+    ]
+
+
 @dataclass(frozen=True, eq=False)
 class OctaveDecision:
     """The beat level chosen for a piece, with what it was decided on.
@@ -507,7 +550,10 @@ def decide_octave(
         fast_bpm = np.minimum(2 * bpm_path, max_bpm)
         fast = dp_beats(onset, period_frames(fast_bpm, sal.times, n, fps), tightness=tightness)
     bounds = [_frame_range(t0, t1, fps, n) for t0, t1 in sections]
-    piece_compound = sectionwise_compound(onset, frames, bounds) if len(sections) > 1 else None
+    piece_compound = None
+    if len(sections) > 1:
+        halvable = halvable_bounds(sections, bounds, bpm_path, sal.times, min_bpm)
+        piece_compound = sectionwise_compound(onset, frames, halvable or bounds)
     choice, strong, evidence = octave_choice(
         onset, frames, fast if may_double else None, bool(np.median(bpm_path) / 2 >= min_bpm * 0.98), band_flux,
         can_third=bool(np.median(bpm_path) >= THIRD_MIN_BPM and np.median(bpm_path) / 3 >= min_bpm * 0.98),
@@ -544,6 +590,7 @@ def decide_octave(
                 sec_band,
                 prefer=favoured,
                 fast_path=sec_bpm >= THIRD_MIN_BPM,
+                piece_level=choice,
             )
             if favoured != choice:
                 sec_evidence["nearer_factor"] = _FACTOR[favoured]
