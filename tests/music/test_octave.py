@@ -183,6 +183,7 @@ def test_ictus_beats_prints_every_rule_with_the_thresholds_in_use():
         "octave": "halved+path",
         "octave_evidence": [{"parity_ratio": 1.0}, {"parity_ratio": 1.0, "octave_unified": 0.5}, {}],
         "octave_sections": [[-np.inf, 14.6], [14.6, np.inf]],
+        "tempo_moves": [[16.25, 23.5, 1.5]],
     }
     text = describe_octave(SimpleNamespace(metadata=meta))
     assert text.startswith("octave decision: halved+path (piece: parity ratio 1.00; section start–14.6 s: ")
@@ -197,6 +198,11 @@ def test_ictus_beats_prints_every_rule_with_the_thresholds_in_use():
         assert f"{value:.2f}" in text
     assert f"±{100 * octave.OCTAVE_TOLERANCE:.0f} %" in text
     assert f">= {octave.MIN_SECTION_BEATS} beats or >= {octave.MIN_SECTION_SECONDS:.0f} s" in text
+    from ictus.music import tempo
+
+    assert "tempo path moved x1.50 at 16.2–23.5 s" in text
+    assert f"for >= {tempo.HEMIOLA_MIN_S:.0f} s its salience is <= {tempo.HEMIOLA_PATH:.2f}" in text
+    assert f"3:2 or 2:3 of it >= {tempo.HEMIOLA_ALT:.2f}" in text
 
 
 @pytest.mark.parametrize(

@@ -22,7 +22,7 @@ def parse_meter(text: str | None):
 def describe_octave(beats) -> str:
     """The tempo-octave decision and the evidence it rests on, in one line."""
     from ictus.music import beats as tracker
-    from ictus.music import octave
+    from ictus.music import octave, tempo
 
     meta = beats.metadata
     parts = []
@@ -33,6 +33,8 @@ def describe_octave(beats) -> str:
             where = f"section {'start' if not math.isfinite(a) else f'{a:.1f} s'}–{'end' if not math.isfinite(b) else f'{b:.1f} s'}"
         items = ", ".join(f"{k.replace('_', ' ')} {v:.2f}" for k, v in ev.items() if math.isfinite(v))
         parts.append(f"{where}: {items or 'too few beats to check'}")
+    for a, b, factor in meta.get("tempo_moves", []):
+        parts.append(f"tempo path moved x{factor:.2f} at {a:.1f}–{b:.1f} s")
     rule = (
         f"doubled if double ratio >= {octave.DOUBLE_THRESHOLD:.2f}, halved if parity ratio < "
         f"{octave.HALVE_THRESHOLD:.2f} (unless a metronome, or compound >= {octave.COMPOUND_MIN:.2f}: beats in "
@@ -42,7 +44,9 @@ def describe_octave(beats) -> str:
         f"nats/beat; sections cut where the path jumps, each of >= {octave.MIN_SECTION_BEATS} beats or "
         f">= {octave.MIN_SECTION_SECONDS:.0f} s, leave the piece's level only beyond these by {octave.SECTION_MARGIN:.2f} (or within them, for "
         f"the level nearer the previous section's tempo when the path lands over 3:2 from it); sections "
-        f"an octave apart (±{100 * octave.OCTAVE_TOLERANCE:.0f} %) are put on one level, the one nearer the tempo prior"
+        f"an octave apart (±{100 * octave.OCTAVE_TOLERANCE:.0f} %) are put on one level, the one nearer the tempo prior; "
+        f"the path is moved by 3:2 where for >= {tempo.HEMIOLA_MIN_S:.0f} s its salience is <= {tempo.HEMIOLA_PATH:.2f} "
+        f"and that at 3:2 or 2:3 of it >= {tempo.HEMIOLA_ALT:.2f}"
     )
     return f"octave decision: {meta.get('octave')} ({'; '.join(parts)}; rule: {rule})"
 

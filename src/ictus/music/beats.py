@@ -23,7 +23,7 @@ from ictus.music.dp import strength_at
 from ictus.music.features import FPS, spectral_features
 from ictus.music.octave import decide_octave
 from ictus.music.onsets import refine_to_onsets
-from ictus.music.tempo import TempoPrior, tempo_salience, viterbi_tempo
+from ictus.music.tempo import TempoPrior, hemiola_path, tempo_salience, viterbi_tempo
 from ictus.music.types import Beats
 
 logger = logging.getLogger(__name__)
@@ -232,7 +232,9 @@ def track_beats(
         is from :func:`beat_confidence`; ``metadata``
         holds ``octave`` (the level decision: ``path``, ``doubled``, ``halved``, or one per tempo section
         joined by ``+`` such as ``path+halved`` when sections differ, see :func:`tempo_sections`),
-        ``bar_phase``, ``snapped_fraction``, ``subdivision_ratio`` and ``tightness`` (the one used).
+        ``bar_phase``, ``snapped_fraction``, ``subdivision_ratio``, ``tightness`` (the one used) and
+        ``tempo_moves`` (``[start_s, end_s, factor]`` of each stretch of the tempo path moved by 3:2 or 2:3:
+        :func:`ictus.music.tempo.hemiola_path`).
 
     Raises
     ------
@@ -298,6 +300,8 @@ def track_beats(
 
     sal = tempo_salience(onset_n, fps=fps, min_bpm=min_bpm, max_bpm=max_bpm)
     path = viterbi_tempo(sal, prior=prior)
+    # a path stuck at 2:3 or 3:2 of a clearly stronger tempo (after a sudden change) is moved onto it
+    path, hemiola = hemiola_path(sal, path)
     if progress:
         progress("tracking beats", 2, 4)
     decision = decide_octave(
@@ -387,6 +391,7 @@ def track_beats(
             "octave": octave,
             "octave_evidence": decision.evidence,
             "octave_sections": [[float(a), float(b)] for a, b in decision.sections],
+            "tempo_moves": [list(m) for m in hemiola],
             "time_signature": main.time_signature.label,
             "meter_source": "given" if given is not None else "estimated",
             "meter_confidence": bars.confidence if given is None else 1.0,

@@ -245,3 +245,58 @@ def viterbi_tempo(
     for w in range(n_w - 1, 0, -1):
         path[w - 1] = back[w, path[w]]
     return path
+
+
+#: A stretch of the tempo path at least this long (s) …
+HEMIOLA_MIN_S = 4.0
+#: … where the salience at 3:2 or 2:3 of the path is at least this …
+HEMIOLA_ALT = 0.95
+#: … and at the path itself at most this, is moved to that tempo (see :func:`hemiola_path`). Chosen on the
+#: tune part and the tuning-only material (543 versions): it moves two versions of one piece (3/4 strings,
+#: 81 → 114 BPM, path at 76), both right, and nothing else; 6 s gives the same; 3 s / 0.9 / 0.8 also moves a
+#: ×1.25 version of it wrongly (to 2:3 of its double); 2 s / 0.9 / 0.85 breaks nine right versions.
+HEMIOLA_PATH = 0.7
+
+
+def hemiola_path(
+    sal: TempoSalience,
+    path: np.ndarray,
+    *,
+    min_s: float = HEMIOLA_MIN_S,
+    alt_min: float = HEMIOLA_ALT,
+    path_max: float = HEMIOLA_PATH,
+) -> tuple[np.ndarray, list[tuple[float, float, float]]]:
+    """Move stretches of the tempo path that sit at 2:3 or 3:2 of a clearly stronger tempo onto it.
+
+    After a sudden change by about 3:2 the Viterbi path can glide to a tempo at 2:3 (or 3:2) of the new one and
+    stay there (a smooth step costs less than a jump, and that tempo keeps some salience: every third beat of
+    the new tempo is every other beat of the path's). The octave check cannot mend a 3:2 error, so where, for at
+    least ``min_s``, the salience at 3/2 or 2/3 of the path is at least ``alt_min`` and at the path at most
+    ``path_max``, the path is moved to the stronger tempo (the nearest salience peak within a bin).
+
+    Returns ``(path, moves)``: the new path (indices into ``sal.bpm``) and each move as ``(start_s, end_s,
+    factor)``.
+    """
+    n_w, n_b = sal.salience.shape
+    if n_w < 2 or n_b < 3:
+        return path, []
+    bpo = 1.0 / np.log2(sal.bpm[1] / sal.bpm[0])
+    step_s = float(np.median(np.diff(sal.times)))
+    rows = np.arange(n_w)
+    here = sal.salience[rows, path]
+    out = path.copy()
+    moves = []
+    for factor in (1.5, 1 / 1.5):
+        target = np.rint(path + np.log2(factor) * bpo).astype(int)
+        valid = (target >= 1) & (target <= n_b - 2)
+        t = np.clip(target, 1, n_b - 2)
+        near = np.stack([sal.salience[rows, t + d] for d in (-1, 0, 1)])
+        alt = np.where(valid, near.max(axis=0), 0.0)
+        best = t + np.argmax(near, axis=0) - 1
+        cond = (alt >= alt_min) & (here <= path_max)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], cond.astype(int), [0]])))
+        for a, b in zip(edges[0::2], edges[1::2], strict=True):
+            if (b - a) * step_s >= min_s:
+                out[a:b] = best[a:b]
+                moves.append((float(sal.times[a]), float(sal.times[b - 1]), float(factor)))
+    return out, moves
