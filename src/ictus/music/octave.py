@@ -55,8 +55,8 @@ OCTAVE_TOLERANCE = 0.08
 MIN_SECTION_BEATS = 16
 #: … or span at least this many seconds (a slow tempo held for 12 s after a change is 10–13 beats: 16 beats
 #: would merge it into its neighbour, whose level it then takes). Tune part and the tuning-only material
-#: (``benchmarks/devset_extra.py``, both batches), octave errors: without 7 / 26 / 24; 8 s 7 / 24 / 19 (one tune
-#: version wrong for 8 s); 10 s 7 / 23 / 19; 12 s 7 / 25 / 22 (docs/beats.md).
+#: (``benchmarks/devset_extra.py``, both batches), octave errors: without 7 / 26 / 24; 8 s 7 / 24 / 19 (and one tune
+#: version at a wrong level in one 8-s window); 10 s 7 / 23 / 19; 12 s 7 / 25 / 22 (docs/beats.md).
 MIN_SECTION_SECONDS = 10.0
 #: … and leave the whole piece's octave level only when their parity ratio clears the threshold by this much.
 SECTION_MARGIN = 0.1
