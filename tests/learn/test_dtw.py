@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ictus.errors import DataError, ParameterError
-from ictus.learn.dtw import dtw_brute_force, dtw_path, warp_to_reference
+from ictus.learn.dtw import dtw_brute_force, dtw_path, feature_weights, warp_to_reference
 
 
 def _path_cost(x, y, path, slope=0.0):
@@ -203,3 +203,43 @@ def test_mean_path_time_bad_bias_harmonics(bad):
     identity = np.column_stack([np.arange(6), np.arange(6)])
     with pytest.raises(ParameterError, match="bias_harmonics"):
         mean_path_time([identity], 6, bias_harmonics=bad)
+
+
+def test_feature_weights_give_each_group_unit_total_variance():
+    rng = np.random.default_rng(4)
+    x = np.concatenate([rng.normal(0, 0.05, (6, 40, 2)), rng.normal(0, 1.5, (6, 40, 2))], axis=2)
+    w = feature_weights(x, 2)
+    assert w[0] == w[1] and w[2] == w[3] and w[2] < w[0]  # one weight per group: the geometry is kept
+    var = (x * w).reshape(-1, 4).var(axis=0)
+    assert var[:2].sum() == pytest.approx(1.0) and var[2:].sum() == pytest.approx(1.0)
+    # rotating the positions in their plane changes nothing (one weight for both position channels)
+    c, s = np.cos(0.7), np.sin(0.7)
+    rot = x.copy()
+    rot[..., :2] = x[..., :2] @ np.array([[c, -s], [s, c]])
+    np.testing.assert_allclose(feature_weights(rot, 2), w, rtol=1e-12)
+    np.testing.assert_array_equal(feature_weights(x[..., :2], 2), w[:2])  # positions only: one group
+    np.testing.assert_array_equal(feature_weights(np.zeros((2, 5, 2)), 1), [1.0, 1.0])  # no variance
+    with pytest.raises(DataError, match="n_spatial=5"):
+        feature_weights(x, 5)
+
+
+def test_weighted_warp_aligns_the_weighted_channels_and_returns_the_originals():
+    rng = np.random.default_rng(5)
+    cycles = np.cumsum(rng.normal(size=(3, 30, 3)), axis=1)
+    reference = np.cumsum(rng.normal(size=(30, 3)), axis=0)
+    w = np.array([1.0, 0.2, 5.0])
+    warped, paths = warp_to_reference(cycles, reference, weights=w)
+    for c, path in enumerate(paths):
+        expected, _ = dtw_path(cycles[c] * w, reference * w)
+        np.testing.assert_array_equal(path, expected)
+        means = np.array([cycles[c][path[path[:, 1] == j, 0]].mean(axis=0) for j in range(30)])
+        np.testing.assert_allclose(warped[c], means, rtol=1e-12, atol=1e-12)  # in the cycles' own units
+    uniform, upaths = warp_to_reference(cycles, reference, weights=np.full(3, 2.5))
+    plain, ppaths = warp_to_reference(cycles, reference)
+    np.testing.assert_allclose(uniform, plain, rtol=1e-12)
+    for a, b in zip(upaths, ppaths, strict=True):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ParameterError, match="positive"):
+        warp_to_reference(cycles, reference, weights=np.array([1.0, 0.0, 1.0]))
+    with pytest.raises(DataError, match="weights"):
+        warp_to_reference(cycles, reference, weights=np.ones(2))

@@ -160,6 +160,7 @@ def test_one_component_needs_n_states():
         ({"refine_start": "medoid"}, "refine_start"),
         ({"retime_bias": 0}, "retime_bias"),
         ({"retime_bias": "always"}, "retime_bias"),
+        ({"dtw_features": "zscore"}, "dtw_features"),
     ],
 )
 def test_bad_parameters(kwargs, match):
@@ -533,8 +534,44 @@ def test_default_retiming_corrects_the_inverse_warp_bias_on_four_four_bars(model
         knots, knots_off = est.gesture_.knots, off.gesture_.knots
         assert knots.shape != knots_off.shape or not np.allclose(knots, knots_off)
     paper = KeypointGeneraliser(method="paper", retime=True, random_state=0).fit(g)
-    np.testing.assert_array_equal(paper.mean_time_, plain)
+    # (its own paths: the paper's DTW distance is the unweighted one)
+    np.testing.assert_array_equal(paper.mean_time_, mean_path_time(paper.paths_, g.n_samples))
     assert paper.gesture_.method == "keypoint_paper,retime=True"
     three = KeypointGeneraliser(random_state=0, retime_bias=3).fit(g)
     np.testing.assert_array_equal(three.mean_time_, mean_path_time(est.paths_, g.n_samples, bias_harmonics=3))
     assert three.gesture_.method == "keypoint,retime_bias=3"
+
+
+def test_default_balances_positions_and_velocities_in_the_dtw():
+    # bars with method="ictus": the DTW's local distance on positions and velocities each scaled to unit total
+    # variance (dtw.feature_weights), so the alignment does not depend on the velocities' units; the paper's
+    # method, open shapes and dtw_features="raw" keep the unweighted distance (docs/method.md)
+    from ictus.learn.dtw import feature_weights, warp_to_reference
+    from ictus.preprocess import preprocess
+    from ictus.simulate import simulate
+
+    g = preprocess(simulate(model=5, n_bars=10, random_state=3).recording)
+    est = KeypointGeneraliser(random_state=0).fit(g)
+    assert est.gesture_.method == "keypoint"
+    x = np.asarray(g.data)
+    np.testing.assert_array_equal(est.dtw_weights_, feature_weights(x, g.n_spatial))
+    warped, paths = warp_to_reference(x, est.reference_, weights=est.dtw_weights_)
+    np.testing.assert_array_equal(est.warped_, warped)
+    for mine, theirs in zip(est.paths_, paths, strict=True):
+        np.testing.assert_array_equal(mine, theirs)
+    # velocities in other units (x 7): the same alignment with the balanced distance, not with the raw one
+    units = np.r_[np.ones(g.n_spatial), np.full(x.shape[2] - g.n_spatial, 7.0)]
+    _, same = warp_to_reference(
+        x * units, est.reference_ * units, weights=feature_weights(x * units, g.n_spatial)
+    )
+    for mine, theirs in zip(est.paths_, same, strict=True):
+        np.testing.assert_array_equal(mine, theirs)
+    _, raw = warp_to_reference(x, est.reference_)
+    _, raw7 = warp_to_reference(x * units, est.reference_ * units)
+    assert any(a.shape != b.shape or (a != b).any() for a, b in zip(raw, raw7, strict=True))
+    raw_est = KeypointGeneraliser(random_state=0, dtw_features="raw").fit(g)
+    assert raw_est.dtw_weights_ is None and raw_est.gesture_.method == "keypoint,dtw_features=raw"
+    paper = KeypointGeneraliser(method="paper", random_state=0).fit(g)
+    assert paper.dtw_weights_ is None and paper.gesture_.method == "keypoint_paper"
+    balanced_paper = KeypointGeneraliser(method="paper", dtw_features="balanced", random_state=0).fit(g)
+    assert balanced_paper.gesture_.method == "keypoint_paper,dtw_features=balanced"

@@ -12,7 +12,15 @@ import numpy as np
 from ictus._validate import as_float_array, positive_int
 from ictus.errors import DataError, ParameterError
 
-__all__ = ["dtw_brute_force", "dtw_path", "mean_path_time", "retime", "warp_to_reference", "warping_paths"]
+__all__ = [
+    "dtw_brute_force",
+    "dtw_path",
+    "feature_weights",
+    "mean_path_time",
+    "retime",
+    "warp_to_reference",
+    "warping_paths",
+]
 
 
 def _check_pair(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -185,12 +193,56 @@ def dtw_brute_force(
     return _backtrack(acc, penalty), float(acc[-1, -1])
 
 
+def feature_weights(cycles: np.ndarray, n_spatial: int) -> np.ndarray:
+    """Per-channel weights that give positions and velocities equal say in the DTW's local distance.
+
+    The gestures carry positions (metres) and velocities (metres per second) side by side; unweighted, the
+    Euclidean distance is ruled by whichever group has the larger numbers, and which one that is depends on the
+    units, the tempo and the pattern's size (on the simulator at 120 BPM the velocities' variance is ~20 times the
+    positions'). Each group is divided by the root of its summed variance over every sample of every cycle, so
+    both groups have unit total variance; within a group every channel gets the same weight, so the geometry
+    (and a rotation of the pattern in its plane) is left as it is.
+
+    Parameters
+    ----------
+    cycles : array, shape (n_cycles, n, d)
+        The cycles to align (positions first, then velocities).
+    n_spatial : int
+        How many leading channels are positions (the rest are velocities; none is fine).
+
+    Returns
+    -------
+    array, shape (d,)
+        Weights to multiply the channels by before the distance (1 for a group with no variance).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> x = np.concatenate([rng.normal(0, 0.1, (5, 50, 2)), rng.normal(0, 2.0, (5, 50, 2))], axis=2)
+    >>> w = feature_weights(x, 2)
+    >>> [round(float(np.sum((x * w)[..., g].var(axis=(0, 1)))), 2) for g in (slice(0, 2), slice(2, 4))]
+    [1.0, 1.0]
+    """
+    cycles = as_float_array(cycles, "cycles", ndim=3)
+    n_spatial = positive_int(n_spatial, "n_spatial")
+    if n_spatial > cycles.shape[2]:
+        raise DataError(f"n_spatial={n_spatial} but the cycles have {cycles.shape[2]} channels")
+    variance = cycles.reshape(-1, cycles.shape[2]).var(axis=0)
+    weights = np.ones(cycles.shape[2])
+    for group in (slice(0, n_spatial), slice(n_spatial, cycles.shape[2])):
+        total = float(variance[group].sum())
+        if total > 0:
+            weights[group] = 1.0 / np.sqrt(total)
+    return weights
+
+
 def warp_to_reference(
     cycles: np.ndarray,
     reference: np.ndarray,
     *,
     window: int | None = None,
     slope: float | None = None,
+    weights: np.ndarray | None = None,
     progress: Callable[[str, int, int], None] | None = None,
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Warp every cycle onto the reference's time axis by DTW (paper §3.4).
@@ -205,7 +257,10 @@ def warp_to_reference(
     cycles : array, shape (n_cycles, n, d)
     reference : array, shape (m, d)
     window, slope
-        As in :func:`dtw_path`.
+        As in :func:`dtw_path` (``slope`` in units of the weighted distance).
+    weights : array, shape (d,), optional
+        Channel weights of the local distance (e.g. :func:`feature_weights`): the paths are those of the
+        weighted cycles and reference; the warped cycles are returned in their own units. ``None``: unweighted.
     progress : callable, optional
         ``progress(description, completed, total)`` after each cycle.
 
@@ -220,6 +275,15 @@ def warp_to_reference(
     reference = as_float_array(reference, "reference", ndim=2)
     if cycles.shape[2] != reference.shape[1]:
         raise DataError(f"cycles have {cycles.shape[2]} channels but the reference has {reference.shape[1]}")
+    if weights is not None:
+        w = as_float_array(weights, "weights", shape=(cycles.shape[2],))
+        if not (w > 0).all():
+            raise ParameterError("DTW channel weights must be positive")
+        # the warped cycles are averages of cycle samples, linear in them: warp the weighted ones, unweight
+        warped, paths = warp_to_reference(
+            cycles * w, reference * w, window=window, slope=slope, progress=progress
+        )
+        return warped / w, paths
     m = reference.shape[0]
     band, penalty = _check_options(window, slope, cycles.shape[1], m)
     if not band:  # one compiled pass over every cycle: the same paths and averages as the loop below (tests)

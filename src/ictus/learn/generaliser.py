@@ -19,7 +19,7 @@ from ictus.data import Gestures
 from ictus.errors import DataError, ParameterError
 from ictus.learn.base import BaseGeneraliser, Progress, as_gestures
 from ictus.learn.dpgmm import best_gesture, fit_dpgmm, merge_flicker, segments_of
-from ictus.learn.dtw import mean_path_time, warp_to_reference
+from ictus.learn.dtw import feature_weights, mean_path_time, warp_to_reference
 from ictus.learn.dtw import retime as retime_cycles
 from ictus.learn.gesture import VELOCITY_SOURCES
 from ictus.learn.hmm import HMMParams, bakis_transmat, baum_welch, cycle_log_likelihood, viterbi
@@ -78,6 +78,11 @@ SMOOTHING_OPEN = 7.0
 #: bars of RETIME_BIAS_METER beats: on the 3/4 and 2/4 patterns it cost shape or extrema timing (docs/method.md)
 RETIME_BIAS_HARMONICS = 2
 RETIME_BIAS_METER = 4
+#: the DTW's local distance for the default on bars: positions and velocities each scaled to unit total variance
+#: (``dtw.feature_weights``). Unweighted, the velocities (m/s) outweigh the positions (m) ~20:1 at 120 BPM, and the
+#: alignment follows the velocity's amplitude, which changes with each bar's local tempo; chosen on tuning takes
+#: (simulator seeds 100-105, checked on 109-114; never the benchmark's seeds 0-2; docs/method.md)
+DTW_FEATURES = ("raw", "balanced")
 
 
 def _extrema(mean: np.ndarray, n_spatial: int, *, periodic: bool) -> list[tuple[int, int, np.ndarray]]:
@@ -123,6 +128,7 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
             "refine": 0,
             "refine_start": "keypoint",
             "retime_bias": None,
+            "dtw_features": "raw",
         }
     if periodic:
         return {
@@ -132,6 +138,7 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
             "refine": 0,
             "refine_start": "keypoint",
             "retime_bias": RETIME_BIAS_HARMONICS if meter == RETIME_BIAS_METER else None,
+            "dtw_features": "balanced",
         }
     return {
         "retime": False,
@@ -140,6 +147,7 @@ def _method_defaults(paper: bool, periodic: bool, meter: int = 4) -> dict[str, A
         "refine": "auto",
         "refine_start": "best",
         "retime_bias": None,
+        "dtw_features": "raw",
     }
 
 
@@ -155,6 +163,7 @@ def _gesture_method(
     meter: int = 4,
     retime_bias: Any = None,
     refine_start: str = "keypoint",
+    dtw_features: str | None = None,
 ) -> str:
     """The gesture's method name: ``keypoint`` (ictus's default), ``keypoint_paper`` or what was changed."""
     defaults = _method_defaults(paper, periodic, meter)
@@ -167,6 +176,7 @@ def _gesture_method(
         "refine_start": refine_start if refine != 0 else defaults["refine_start"],
         # without retiming there is no timing to correct: not a change of the method
         "retime_bias": retime_bias if retime else defaults["retime_bias"],
+        "dtw_features": defaults["dtw_features"] if dtw_features is None else dtw_features,
     }
     changed = [f"{k}={v}" for k, v in used.items() if v != defaults[k]]
     if duration_model != "hmm":
@@ -231,7 +241,15 @@ class KeypointGeneraliser(BaseGeneraliser):
     dtw_window : int, optional
         Sakoe–Chiba band in samples for the DTW (``None`` = unconstrained).
     dtw_slope : float, optional
-        Non-diagonal step penalty of the DTW (soft slope constraint); ``None`` = 0.
+        Non-diagonal step penalty of the DTW (soft slope constraint), in units of its local distance (so of the
+        weighted one with ``dtw_features="balanced"``); ``None`` = 0.
+    dtw_features : {"auto", "raw", "balanced"}
+        The DTW's local distance. ``"raw"``: Euclidean over the channels as they are (the paper; positions in m,
+        velocities in m/s, so the velocities rule it). ``"balanced"``: positions and velocities each scaled to
+        unit total variance over the cycles (:func:`~ictus.learn.dtw.feature_weights`). ``"auto"`` (default):
+        ``"balanced"`` for bars with ``method="ictus"``, ``"raw"`` for ``"paper"`` and for open shapes (not
+        measured on LASA). On the simulator's tuning takes it brought the peak jerk to within one sd of the
+        best baseline's on every model with shape and goal points better (``docs/method.md``).
     velocity_source : {"fitted", "derivative"}
         Velocity target the gesture gives a robot: the separately fitted velocity channels (default, as in the
         paper) or the time derivative of the position spline. On the simulator the fitted channels are 30–50 %
@@ -338,6 +356,8 @@ class KeypointGeneraliser(BaseGeneraliser):
         (with refinement: the last refined reference, which every cycle is aligned to).
     warped_ : array, shape (n_cycles, n_samples, n_dims)
         Every cycle DTW-warped onto the reference; ``paths_`` the DTW paths.
+    dtw_weights_ : array, shape (n_dims,) or None
+        The channel weights of the DTW's local distance (``dtw_features="balanced"``), None when unweighted.
     mean_time_ : array, shape (n_samples,) or None
         With ``retime``: the population's mean time (samples) of every reference sample (with ``retime_bias``,
         corrected to the inverse of the mean warp).
@@ -372,6 +392,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         "min_segment": [Interval(Integral, 1, None, closed="left")],
         "dtw_window": [Interval(Integral, 0, MAX_DTW_WINDOW, closed="both"), None],
         "dtw_slope": [Interval(Real, 0, None, closed="left"), None],
+        "dtw_features": [StrOptions({"auto", *DTW_FEATURES})],
         "velocity_source": [StrOptions(set(VELOCITY_SOURCES))],
         "periodic": ["boolean"],
         "hmm_iter": [Interval(Integral, 1, None, closed="left")],
@@ -397,6 +418,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         min_segment: int = 3,
         dtw_window: int | None = None,
         dtw_slope: float | None = None,
+        dtw_features: str = "auto",
         velocity_source: str = "fitted",
         periodic: bool = True,
         hmm_iter: int = 50,
@@ -418,6 +440,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.min_segment = min_segment
         self.dtw_window = dtw_window
         self.dtw_slope = dtw_slope
+        self.dtw_features = dtw_features
         self.velocity_source = velocity_source
         self.periodic = periodic
         self.hmm_iter = hmm_iter
@@ -463,6 +486,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         refine_start = auto["refine_start"] if self.refine_start == "auto" else str(self.refine_start)
         retime_bias = auto["retime_bias"] if self.retime_bias == "auto" else self.retime_bias
         retime_bias = None if retime_bias is None else int(retime_bias)
+        dtw_features = auto["dtw_features"] if self.dtw_features == "auto" else str(self.dtw_features)
         hmm_iter = int(self.hmm_iter)
         if self.n_states is not None:
             if self.n_states > g.n_samples // 2:
@@ -561,14 +585,17 @@ class KeypointGeneraliser(BaseGeneraliser):
         # 5. DTW of every cycle onto the reference (refined: the aligned mean becomes the reference, as DBA
         # updates its average); then the population's mean timing (retime) and the DTW key points
         costs: dict[str, float] = {}
+        weights = feature_weights(x, g.n_spatial) if dtw_features == "balanced" else None
         if refine == 0:
-            warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+            warped, paths = warp_to_reference(
+                x, reference, window=self.dtw_window, slope=self.dtw_slope, weights=weights
+            )
             changes: list[float] = []
             start_kept = "keypoint"
         else:
             starts = {"keypoint": reference, "mean": x.mean(axis=0)}
             names = ["keypoint", "mean"] if refine_start == "best" else [refine_start]
-            results = {name: self._refine(x, starts[name], refine) for name in names}
+            results = {name: self._refine(x, starts[name], refine, weights) for name in names}
             costs = {name: results[name][4] for name in names}
             start_kept = min(names, key=lambda name: costs[name])  # ties keep the key-point reference
             reference, warped, paths, changes, _ = results[start_kept]
@@ -639,6 +666,7 @@ class KeypointGeneraliser(BaseGeneraliser):
                 meter=int(g.meter),
                 retime_bias=retime_bias,
                 refine_start=refine_start,
+                dtw_features=dtw_features,
             ),
             metadata={
                 "n_cycles": n_cycles,
@@ -674,6 +702,7 @@ class KeypointGeneraliser(BaseGeneraliser):
         self.reference_ = reference
         self.warped_ = warped
         self.paths_ = paths
+        self.dtw_weights_ = weights
         self.mean_time_ = mean_time
         self.fit_values_ = fit_values
         self.refine_changes_ = np.asarray(changes)
@@ -686,26 +715,32 @@ class KeypointGeneraliser(BaseGeneraliser):
         logger.info("learned %d states from %d cycles in %.3f s", n_states, n_cycles, times["total"])
 
     def _refine(
-        self, x: np.ndarray, reference: np.ndarray, refine: int | str
+        self, x: np.ndarray, reference: np.ndarray, refine: int | str, w: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], list[float], float]:
         """Refine ``reference``: the aligned mean becomes the reference and every cycle is aligned to it again
         (DBA's update), ``refine`` times or (``"auto"``) until it changes by less than ``REFINE_TOL``.
 
         Returns the last reference, the cycles warped onto it, their paths, each round's relative RMS change
-        and the summed DTW cost of the cycles to the last reference (local distances along the paths, Eq. 5).
+        and the summed DTW cost of the cycles to the last reference (local distances along the paths, Eq. 5;
+        with the channel weights ``w`` when given).
         """
-        warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+        warped, paths = warp_to_reference(
+            x, reference, window=self.dtw_window, slope=self.dtw_slope, weights=w
+        )
         changes: list[float] = []
         for _ in range(REFINE_ROUNDS if refine == "auto" else int(refine)):
             new_reference = warped.mean(axis=0)
             scale = max(float(np.sqrt(np.mean(reference**2))), np.finfo(float).tiny)
             changes.append(float(np.sqrt(np.mean((new_reference - reference) ** 2))) / scale)
             reference = new_reference
-            warped, paths = warp_to_reference(x, reference, window=self.dtw_window, slope=self.dtw_slope)
+            warped, paths = warp_to_reference(
+                x, reference, window=self.dtw_window, slope=self.dtw_slope, weights=w
+            )
             if refine == "auto" and changes[-1] < REFINE_TOL:
                 break
+        scale = 1.0 if w is None else w
         cost = sum(
-            float(np.linalg.norm(c[p[:, 0]] - reference[p[:, 1]], axis=1).sum())
+            float(np.linalg.norm((c[p[:, 0]] - reference[p[:, 1]]) * scale, axis=1).sum())
             for c, p in zip(x, paths, strict=True)
         )
         return reference, warped, paths, changes, cost
