@@ -272,3 +272,23 @@ def test_the_beat_pointer_follows_a_sudden_tempo_change(a, b):
     scores = live_scores(times, est, est)
     assert tracker.state.bpm == pytest.approx(b, rel=0.03)
     assert scores["lock_changes"] and scores["lock_changes"][0] is not None and scores["lock_changes"][0] <= 6
+
+
+@pytest.mark.parametrize("method", ["score", "pointer"])
+@pytest.mark.parametrize(("a", "b"), [(60.0, 100.0), (100.0, 70.0)])
+def test_the_streamed_hand_is_not_much_jerkier_than_the_gesture_at_its_fastest_tempo(method, a, b):
+    # a prediction corrected late and far (the pointer fixing a beat much earlier than its first guess, the
+    # bar phase's skipped goal point) used to make single strokes of 70 000 (score, 100→70) and 480 000 m/s³
+    # (pointer, 60→100) here: the time map's corrections are now bounded, so the hand's jerk stays within a
+    # multiple of what the gesture itself has when played at the fastest tempo of the piece (jerk scales with
+    # the cube of the time stretch)
+    g = make_gesture()
+    phase = np.arange(0.0, g.period, 1e-3)
+    own = np.linalg.norm(np.diff(g.position(phase), 3, axis=0), axis=1).max() / 1e-9
+    stretch = (g.period / g.meter) / (60.0 / max(a, b))  # gesture time per music time at the fastest tempo
+    y, _ = _subito_clicks(a, b)
+    c = LiveConductor(g, sr=SR, rate=100.0, method=method)
+    for i in range(0, y.size, 512):
+        c.process(y[i : i + 512])
+    c.finish()
+    assert c.stats.jerk_peak < 150 * own * stretch**3

@@ -37,6 +37,13 @@ _REST_STRETCH = 1.5
 _TABLE_SAMPLES = 4096
 #: Fritsch–Carlson bound on the end slopes of a piece, relative to its secant (3 is the limit).
 _MONOTONE = 2.9
+#: A correction of the time map may make the hand at most this many times as jerky as the gesture itself at the
+#: predicted tempo (the hand's jerk is at most V·|τ‴| + 3A·τ′·|τ″| + J·τ′³ with the gesture's peak speed V,
+#: acceleration A and jerk J); a prediction the hand could reach only with a faster stroke (a beat fixed much
+#: earlier than first guessed, a skipped goal point) is reached later, and caught up with over the next beats.
+#: 32: chosen on bench_live's tune cases (16 made goal points later, 64 left strokes twice as jerky; docs/live.md);
+#: a 5 % correction a quarter beat ahead still lands on its beat (tests/conduct/test_live.py).
+_JERK_RATIO = 32.0
 
 
 # -- the anticipating stepper ------------------------------------------------------------------------------
@@ -68,6 +75,19 @@ class _Piece:
             return tau, rate
         acc = (2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))) / h**2
         return tau, rate, np.where(after, 0.0, acc)
+
+    def derivatives(self, n: int = 33) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """dτ/dt, d²τ/dt² and d³τ/dt³ at ``n`` evenly spaced points of the polynomial part."""
+        h = self.t1 - self.t0
+        if h <= 0:
+            z = np.zeros(1)
+            return np.full(1, self.r1), z, z
+        _, c1, c2, c3, c4, c5 = self.coefs
+        s = np.linspace(0.0, 1.0, n)
+        rate = (c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))) / h
+        acc = (2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))) / h**2
+        jerk = (6 * c3 + s * (24 * c4 + s * 60 * c5)) / h**3
+        return rate, acc, jerk
 
     def at1(self, t: float) -> tuple[float, float]:
         """:meth:`at` for one time, in plain floats (a control tick's cost: no array is made)."""
@@ -163,6 +183,12 @@ class LiveGesture:
         self._table = np.hstack([gesture.position(self._phase), gesture.velocity(self._phase)])
         self._dtable = np.diff(self._table, axis=0)  # row i → i + 1, for the linear interpolation
         self._per_sample = n / gesture.period
+        # the gesture's own peak speed, acceleration and jerk (m/s^k at its learned tempo), from the table
+        d = gesture.period / n
+        vel = self._table[:, gesture.n_spatial :]
+        acc = np.gradient(vel, d, axis=0)
+        jrk = np.gradient(acc, d, axis=0)
+        self._own_jerk = tuple(float(np.linalg.norm(x, axis=1).max()) for x in (vel, acc, jrk))
         # at rest on the last beat's goal point, so that the first beat (a downbeat) is one beat ahead: the
         # conductor's preparation
         self._piece = _rest_piece(0.0, -self.step_tau)
@@ -207,8 +233,23 @@ class LiveGesture:
         else:
             if beat_time <= now + 1e-3:  # the prediction is late: get there soon, at most at the new tempo
                 beat_time = now + max(0.02, (tau1 - tau0) / max(r1, r0, 1e-6))
-            self._piece = monotone_piece(now, tau0, r0, beat_time, tau1, r1, a0)
+            piece = monotone_piece(now, tau0, r0, beat_time, tau1, r1, a0)
+            # a prediction moved far at the last moment would make a stroke far faster than the gesture:
+            # arrive later instead (the next beats catch up)
+            lim = _JERK_RATIO * self._own_jerk[2] * r1**3
+            for _ in range(16):
+                if self._jerk_of(piece) <= lim:
+                    break
+                beat_time = now + 1.25 * (beat_time - now)
+                piece = monotone_piece(now, tau0, r0, beat_time, tau1, r1, a0)
+            self._piece = piece
         self.resting = False
+
+    def _jerk_of(self, piece: _Piece) -> float:
+        """Upper bound of the hand's jerk along ``piece`` (gain 1): V·|τ‴| + 3A·τ′·|τ″| + J·τ′³."""
+        rate, acc, jerk = piece.derivatives()
+        v, a, j = self._own_jerk
+        return float((v * np.abs(jerk) + 3 * a * np.abs(rate * acc) + j * np.abs(rate) ** 3).max())
 
     def settled(self, t: float) -> bool:
         """Whether the hand stands still from ``t`` on (at rest and past the end of its last piece)."""
