@@ -4,9 +4,10 @@
 - ``extra``: tuning-only pieces with seeds the development set never uses (9000+; the set uses 100–131,
   500–505, 600–605, 700–705): 20 sudden changes, 8 glides, 6 rubato and 6 steady pieces of
   :func:`ictus.music.styles.synthesise_style`, cycling through its styles and meters, each with two of the set's
-  alterations (``devset.alter``) — the development set's tune part has 2 sudden-change pieces, its check part 8.
+  alterations (``devset.alter``) — the development set's tune part has 2 sudden-change pieces, its check part 8;
+- ``extra2``: 24 more tuning-only pieces (seeds 9500+, :func:`extra2_specs`), three versions each as above.
 
-``python -m benchmarks.live_tune [--method score|pll|pointer] [--set tune,extra]`` prints mean F, CMLt, passes
+``python -m benchmarks.live_tune [--method score|pll|pointer] [--set tune,extra,extra2]`` prints mean F, CMLt, passes
 (F ≥ .85 and CMLt ≥ .75), locks within 4 beats, locks never reached and octave errors per group (the tracker
 alone: no gesture, no goal points). Audio is cached under ``benchmarks/_scratch/live_tune/`` (git-ignored).
 """
@@ -39,15 +40,31 @@ def extra_specs() -> list[dict]:
     return out
 
 
-def extra_pieces() -> list[dict]:
-    """Every version of the tuning-only pieces: name, group (tempo law), y, sr, ref (beat times)."""
+def extra2_specs() -> list[dict]:
+    """A second set of tuning-only pieces (seeds 9500+; made for the beat pointer's level decision and lock):
+    12 sudden changes, 4 glides, 4 rubato and 4 steady pieces, styles and meters cycled as in :func:`extra_specs`."""
+    import devset
+
+    rng = np.random.default_rng(9501)
+    out, k = [], 0
+    for law, n in (("sudden", 12), ("glide", 4), ("rubato", 4), ("steady", 4)):
+        for _ in range(n):
+            style, meter = devset.STYLES[k % 4], devset.METERS[(k // 4 + k) % 4]
+            out.append(devset.draw_spec(style, meter, law, 9500 + k, rng))
+            k += 1
+    return out
+
+
+def extra_pieces(specs: list[dict] | None = None) -> list[dict]:
+    """Every version of the tuning-only pieces (``specs``, by default :func:`extra_specs`): name, group (tempo
+    law), y, sr, ref (beat times)."""
     import soundfile as sf
 
     import devset
 
     out = []
     alts = devset.ALTERATIONS
-    for j, spec in enumerate(extra_specs()):
+    for j, spec in enumerate(extra_specs() if specs is None else specs):
         name = f"extra:{spec['style']}-{spec['meter']}-{spec['law']}-{spec['bpm']}"
         for how in ("original", alts[(3 * j) % len(alts)], alts[(3 * j + 7) % len(alts)]):
             key = hashlib.sha256(f"{name}/{how}/{devset.VERSION}".encode()).hexdigest()[:16]
@@ -111,12 +128,13 @@ def main(argv: list[str] | None = None) -> dict:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--method", default="score", choices=("score", "pll", "pointer"))
-    parser.add_argument("--set", default="tune,extra", help="comma-separated: tune, extra")
+    parser.add_argument("--set", default="tune,extra", help="comma-separated: tune, extra, extra2")
     args = parser.parse_args(argv)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     res = {}
     for which in args.set.split(","):
-        pieces = {"tune": tune_pieces, "extra": extra_pieces}[which]()
+        sets = {"tune": tune_pieces, "extra": extra_pieces, "extra2": lambda: extra_pieces(extra2_specs())}
+        pieces = sets[which]()
         rows = []
         for p in pieces:
             r = live_scores(p["ref"], track(p, args.method), np.zeros(0))
