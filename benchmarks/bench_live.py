@@ -273,9 +273,8 @@ def realtime(seconds: float = 30.0) -> dict:
     path = RESULTS / ".bench_live_rt.wav"
     sf.write(path, music.y, music.sr)
     try:
-        c = LiveConductor(
-            _gesture(), sr=music.sr, rate=100.0, sinks=[OscSink("127.0.0.1", server.server_address[1])]
-        )
+        c = LiveConductor(_gesture(), sr=music.sr, rate=100.0, method="score",
+                          sinks=[OscSink("127.0.0.1", server.server_address[1])])  # fmt: skip
         s = LiveSession(c, FileSource(path), speed=1.0, realtime=True)  # as `ictus live` runs
         try:
             s.run()
@@ -359,6 +358,12 @@ def main(argv: list[str] | None = None) -> dict:
         "--cost-only", action="store_true", help="re-measure cost and latency, keep the accuracy rows"
     )
     parser.add_argument("--no-devset", action="store_true", help="skip the development set's check part")
+    parser.add_argument(
+        "--keep-devset",
+        action="store_true",
+        help="re-measure the cases, cost and latency, keep the development set's rows of the previous run "
+        "(when the tracker is unchanged: no extra look at its check part)",
+    )
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     res: dict = {"benchmark": "bench_live", "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
@@ -371,7 +376,12 @@ def main(argv: list[str] | None = None) -> dict:
                 res[key] = prev[key]
     else:
         res["accuracy"] = accuracy()
-        if not args.no_devset:
+        if args.keep_devset:
+            prev = json.loads((RESULTS / "bench_live.json").read_text())
+            for key in ("devset", "devset_tune"):
+                if key in prev:
+                    res[key] = {**prev[key], "from_previous_run": True}
+        elif not args.no_devset:
             rows = devset_rows("check")
             res["devset"] = {"part": "check", "rows": rows, "summary": devset_summary(rows)}
             tune = devset_rows("tune")

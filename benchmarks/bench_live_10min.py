@@ -163,7 +163,7 @@ def _markdown(r: dict) -> str:
         f"{rep['latency_ms_median']:.3f} ms, p99 {rep['latency_ms_p99']:.3f} ms (scheduling: "
         f"{rep.get('scheduling', 'normal')})\n"
         f"- {r['hand_messages_received']} hand messages received at {r['hand_rate_hz_received']:.2f} Hz\n"
-        f"- online beats against the exact ones: F {rep['f_measure']:.3f}, CMLt {rep['cmlt']:.3f}, lock "
+        f"- online beats against the exact ones (phase tracker `{rep.get('method', 'score')}`): F {rep['f_measure']:.3f}, CMLt {rep['cmlt']:.3f}, lock "
         f"{rep['lock_beats']} beats, goal |error| median {rep['goal_error_ms_median']:.1f} ms\n"
     )
 

@@ -112,9 +112,10 @@ def conduct_speed() -> list[str]:
 
 # -- live (bench_live.json) ----------------------------------------------------------------------------------
 def live_accuracy() -> list[str]:
-    """The live accuracy rows: GTZAN, the synthesised tune/check cases, both parts of the development set."""
-    d = _load("bench_live.json")
-    score = [r for r in d["accuracy"] if r["method"] == "score"]
+    """The live accuracy rows of the default tracker (the beat pointer, ``bench_live_pointer.json``): GTZAN, the
+    synthesised tune/check cases, both parts of the development set."""
+    d = _load("bench_live_pointer.json")
+    score = [r for r in d["accuracy"] if r["method"] == "pointer"]
     g = next(r for r in score if r["case"].startswith("GTZAN"))
     lock = "never" if g["lock_beats"] is None else f"after {g['lock_beats']} beats"
     rows = [
@@ -156,8 +157,8 @@ def live_accuracy() -> list[str]:
 
 
 def live_speed() -> list[str]:
-    d = _load("bench_live.json")
-    c, r = d["cost"], d["realtime"]
+    c = _load("bench_live_pointer.json")["cost"]  # the default tracker's replay
+    r = _load("bench_live.json")["realtime"]  # the score tracker's 30 s paced run
     ten = _load("bench_live_10min.json")
     rep = ten["report"]
     return [
@@ -170,7 +171,7 @@ def live_speed() -> list[str]:
         f"{ten['rss_mib_last_while_playing']:.1f} MiB over the piece (peak {ten['peak_rss_mib']:.1f} MiB); "
         f"{ten['hand_rate_hz_received']:.2f} Hz of `/ictus/hand`; latency p99 {rep['latency_ms_p99']:.1f} ms "
         f"({rep.get('scheduling', 'normal')}) |",
-        f"| {r['seconds']:.0f} s at real-time pace, OSC to a local listener | latency p99 "
+        f"| {r['seconds']:.0f} s at real-time pace, OSC to a local listener (`--method score`) | latency p99 "
         f"{r['latency_ms_p99']:.1f} ms ({r.get('scheduling', 'normal')}); {r['hand_rate_hz_received']:.1f} Hz of "
         f"`/ictus/hand` received |",
     ]
@@ -238,8 +239,8 @@ CLAIMS: dict[str, Callable[[], list[str]]] = {
     "benchmark_simulated.json: fit times of GMR, DBA and the rest": fit_times,
     "bench_beats.json: beat table and tracking speed": beats_speed,
     "bench_conduct.json, bench_video.json: conducting and video": conduct_speed,
-    "bench_live.json: live accuracy": live_accuracy,
-    "bench_live.json: live cost and latency": live_speed,
+    "bench_live_pointer.json: live accuracy (the default tracker)": live_accuracy,
+    "bench_live_pointer.json, bench_live.json: live cost and latency": live_speed,
     "batch.json: Dask overhead and throughput": batch_speed,
     "bench_robot.json: robot realtime factors": robot_speed,
     "bad_input_sweep.json: the sweep's counts": sweep_counts,

@@ -58,12 +58,18 @@ def test_replay_writes_trajectory_beats_and_report(files, tmp_path, capsys):
     assert "F " in capsys.readouterr().out
 
 
-def test_the_beat_pointer_method_runs_from_the_command_line(files, tmp_path, capsys):
+@pytest.mark.parametrize("method", [None, "pointer", "score"])
+def test_each_phase_tracker_runs_from_the_command_line_and_the_pointer_is_the_default(
+    files, tmp_path, capsys, method
+):
     report = tmp_path / "r.json"
-    argv = ["live", files["song"], "-g", files["gesture"], "--replay", "--no-osc", "--method", "pointer",
+    argv = ["live", files["song"], "-g", files["gesture"], "--replay", "--no-osc",
             "--reference", files["beats"], "--report", report]  # fmt: skip
+    if method is not None:
+        argv += ["--method", method]
     assert main([str(a) for a in argv]) == 0
-    assert json.loads(report.read_text())["f_measure"] > 0.9
+    doc = json.loads(report.read_text())
+    assert doc["f_measure"] > 0.9 and doc["method"] == (method or "pointer")
 
 
 @pytest.mark.parametrize(("speed", "flag"), [("1", []), ("1", ["--no-realtime"]), ("8", [])])

@@ -155,7 +155,7 @@ def test_a_sudden_tempo_change_is_followed_by_a_switch(a, b):
 
     y, times = _subito_clicks(a, b)
     stream = OnsetStream(sr=SR)
-    tracker = LiveBeatTracker(fps=stream.fps)
+    tracker = LiveBeatTracker(fps=stream.fps, method="score")
     for i in range(0, y.size, 512):
         tracker.process(stream.process(y[i : i + 512]))
     est = np.array([e.time for e in tracker.state.beats])
@@ -167,7 +167,7 @@ def test_a_sudden_tempo_change_is_followed_by_a_switch(a, b):
     # no switch while the tempo holds
     y2, _ = clicks(a, 20.0)
     stream = OnsetStream(sr=SR)
-    steady = LiveBeatTracker(fps=stream.fps)
+    steady = LiveBeatTracker(fps=stream.fps, method="score")
     for i in range(0, y2.size, 512):
         steady.process(stream.process(y2[i : i + 512]))
     assert steady.n_switches == 0

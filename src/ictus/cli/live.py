@@ -42,7 +42,7 @@ def register(app: typer.Typer) -> None:
         ),
         first_downbeat: float | None = typer.Option(None, "--first-downbeat", help="Time (s) of a downbeat."),
         method: str = typer.Option(
-            "score", "--method", help="Phase tracker: score (default), pll or pointer."
+            "pointer", "--method", help="Phase tracker: pointer (default), score or pll."
         ),
         no_loudness: bool = typer.Option(False, "--no-loudness", help="Keep the amplitude constant."),
         mute: bool = typer.Option(False, "--mute", help="Do not play the file on the sound card."),

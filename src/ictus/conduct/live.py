@@ -23,7 +23,7 @@ from ictus._validate import positive_float
 from ictus.conduct.adapt import pattern_centre
 from ictus.errors import ParameterError
 from ictus.learn.gesture import GeneralisedGesture
-from ictus.music.live_beats import BeatEvent, LiveBeatTracker
+from ictus.music.live_beats import DEFAULT_METHOD, BeatEvent, LiveBeatTracker
 from ictus.music.loudness_stream import CausalGain
 from ictus.music.onset_stream import OnsetStream
 
@@ -419,8 +419,8 @@ class LiveConductor:
         Scale the amplitude by the causal loudness gain (0.6–1×).
     first_downbeat : float, optional
         Time (s) of a downbeat, else estimated.
-    method : {"score", "pll", "pointer"}
-        Phase tracker (docs/live.md).
+    method : {"pointer", "score", "pll"}
+        Phase tracker (default :data:`~ictus.music.live_beats.DEFAULT_METHOD`; docs/live.md).
     record : bool
         Keep every tick (for ``--out``; memory grows with the length), else only running statistics.
     """
@@ -434,7 +434,7 @@ class LiveConductor:
         sinks: Sequence[Sink] = (),
         loudness: bool = True,
         first_downbeat: float | None = None,
-        method: str = "score",
+        method: str = DEFAULT_METHOD,
         record: bool = False,
     ) -> None:
         rate = positive_float(rate, "rate")

@@ -1,12 +1,13 @@
 """Causal beat, tempo and bar tracking for live conducting: onset frames in, *predicted* beats out.
 
-Nothing looks beyond the current frame. The tempo comes from the recent onset strength (autocorrelation ×
-Fourier salience as off-line, a conducting-range log-normal prior, and a forward tempo filter that allows
-sudden changes, with a competing tempo from the last 1.5 s alone that takes over when it keeps winning: the
-re-acquisition after a sudden change); the phase from a cumulative beat score (Ellis's recursion run forward only, as in Stark et
-al.'s real-time BTrack) that predicts each next beat half a beat ahead, or — for comparison — from a
-phase-locked loop. The predictions are what a conductor needs: the hand must reach a beat before it sounds.
-docs/live.md compares the two phase trackers.
+Nothing looks beyond the current frame. By default (``method="pointer"``) tempo and phase come together from
+a forward beat-pointer filter (:mod:`ictus.music.beat_pointer`). With ``method="score"`` the tempo comes from
+the recent onset strength (autocorrelation × Fourier salience as off-line, a conducting-range log-normal prior,
+and a forward tempo filter that allows sudden changes, with a competing tempo from the last 1.5 s alone that
+takes over when it keeps winning: the re-acquisition after a sudden change) and the phase from a cumulative beat
+score (Ellis's recursion run forward only, as in Stark et al.'s real-time BTrack) that predicts each next beat
+half a beat ahead; ``method="pll"`` uses a phase-locked loop instead. The predictions are what a conductor
+needs: the hand must reach a beat before it sounds. docs/live.md compares the three.
 """
 
 from __future__ import annotations
@@ -26,6 +27,9 @@ from ictus.music.tempo import TempoPrior
 logger = logging.getLogger(__name__)
 
 METHODS = ("score", "pll", "pointer")
+#: The phase tracker used unless another is asked for: the beat pointer (better than the cumulative score on
+#: the tuning material and meeting the real-clip bars; docs/live.md, "The choice of the default").
+DEFAULT_METHOD = "pointer"
 #: Onset history kept for tempo and phase (s): bounded memory whatever the length of the piece.
 HISTORY_S = 8.0
 #: Recent-weighted tempo window: weights fall as exp(-age / TEMPO_DECAY_S) over the history.
@@ -164,9 +168,11 @@ class LiveBeatTracker:
         Tempo range (BPM), the conducting range by default.
     prior : TempoPrior
         Log-normal tempo prior (centred at 90 BPM).
-    method : {"score", "pll", "pointer"}
-        Phase tracker: forward cumulative beat score (default), phase-locked loop, or the beat-pointer filter
-        (:class:`~ictus.music.beat_pointer.BeatPointerFilter`, tempo and phase jointly; no tempo filter).
+    method : {"pointer", "score", "pll"}
+        Phase tracker: the beat-pointer filter (:data:`DEFAULT_METHOD`;
+        :class:`~ictus.music.beat_pointer.BeatPointerFilter`, tempo and phase jointly; no tempo filter), the
+        forward cumulative beat score (tempo filter, competing tempo, timing feedback, bass check), or a
+        phase-locked loop.
 
     Examples
     --------
@@ -185,7 +191,7 @@ class LiveBeatTracker:
         min_bpm: float = 40.0,
         max_bpm: float = 200.0,
         prior: TempoPrior | None = None,
-        method: str = "score",
+        method: str = DEFAULT_METHOD,
     ) -> None:
         if not isinstance(method, str) or method not in METHODS:
             raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
