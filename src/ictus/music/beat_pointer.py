@@ -7,7 +7,8 @@ tracking", ISMIR) restricted to one beat: for every beat period ``P`` (whole fra
 boundary), with ``exp(−λ |P'/P − 1|)`` plus a small chance of a jump anywhere (weighted by the tempo prior). The
 observation is the onset strength scaled by its running maximum: a frame with an onset is likely in the first
 ``1/obs_lambda`` of a beat and unlikely elsewhere. Only the forward (filtering) recursion runs, so nothing looks
-ahead. docs/live.md compares it with the default phase tracker.
+ahead. It is the live default (``LiveBeatTracker(method="pointer")``); docs/live.md compares it with the other
+phase trackers.
 """
 
 from __future__ import annotations
