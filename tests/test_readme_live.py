@@ -1,4 +1,5 @@
-"""The README's live-conducting numbers are the ones recorded in benchmarks/results (bench_live, bench_live_10min)."""
+"""The README's live-conducting numbers are the ones recorded in benchmarks/results (bench_live_pointer for the
+default tracker, bench_live, bench_live_10min)."""
 
 import json
 from pathlib import Path
@@ -11,9 +12,11 @@ def _readme() -> str:
 
 
 def test_live_accuracy_and_cost_claims_match_the_recorded_benchmark():
-    res = json.loads((ROOT / "benchmarks" / "results" / "bench_live.json").read_text())
+    # the README's table is the default tracker's (the beat pointer, bench_live_pointer); the 30 s paced run is
+    # bench_live's
+    res = json.loads((ROOT / "benchmarks" / "results" / "bench_live_pointer.json").read_text())
     readme = _readme()
-    gtzan = next(r for r in res["accuracy"] if r["case"].startswith("GTZAN") and r["method"] == "score")
+    gtzan = next(r for r in res["accuracy"] if r["case"].startswith("GTZAN") and r["method"] == "pointer")
     assert (
         f"F {gtzan['f_measure']:.3f}, CMLt {gtzan['cmlt']:.3f}, AMLt {gtzan['amlt']:.3f}, "
         f"lock after {gtzan['lock_beats']} beats, goal error median {gtzan['goal_error_ms_median']:.1f} ms"
@@ -28,7 +31,8 @@ def test_live_accuracy_and_cost_claims_match_the_recorded_benchmark():
         f"{c['x_real_time_cpu']:.0f}× real time by CPU time, {c['x_real_time']:.0f}× by the wall clock; "
         f"per block CPU p99 {c['cpu_block_ms_p99']:.2f} ms, wall p99 {c['block_ms_p99']:.1f} ms"
     ) in readme
-    assert f"latency p99 {res['realtime']['latency_ms_p99']:.1f} ms" in readme
+    paced = json.loads((ROOT / "benchmarks" / "results" / "bench_live.json").read_text())["realtime"]
+    assert f"latency p99 {paced['latency_ms_p99']:.1f} ms" in readme
 
 
 def test_ten_minute_claim_matches_the_recorded_run():
@@ -43,12 +47,10 @@ def test_ten_minute_claim_matches_the_recorded_run():
     assert f"latency p99 {rep['latency_ms_p99']:.1f} ms" in readme
 
 
-def test_beat_pointer_claim_matches_the_recorded_run():
-    res = json.loads((ROOT / "benchmarks" / "results" / "bench_live_pointer.json").read_text())
-    o = next(g for g in res["devset"]["summary"] if g["group"] == "all")
-    gtzan = next(r for r in res["accuracy"] if r["case"].startswith("GTZAN"))
-    n_pass = round(o["share_f85_cmlt75"] * o["n"])
+def test_score_tracker_claim_matches_the_recorded_run():
+    res = json.loads((ROOT / "benchmarks" / "results" / "bench_live.json").read_text())
+    gtzan = next(r for r in res["accuracy"] if r["case"].startswith("GTZAN") and r["method"] == "score")
     assert (
-        f"mean F {o['f_mean']:.3f}, CMLt {o['cmlt_mean']:.3f}, {n_pass} of {o['n']} passing, {o['locks_never']} of "
-        f"{o['n_locks']} locks never reached; but on GTZAN CMLt {gtzan['cmlt']:.3f}"
+        f"the score tracker there: F {gtzan['f_measure']:.3f}, CMLt {gtzan['cmlt']:.3f}, lock after "
+        f"{gtzan['lock_beats']} beats"
     ) in _readme()
