@@ -4,7 +4,9 @@ of the beat development set (``benchmarks/devset.py``), and the cost of a long r
 
 The pointer's constants were chosen on tune material only (the development set's tune part, tuning-only pieces
 with other seeds, and ``bench_live``'s tune cases); every full run is a look at the check part (counted in
-docs/beats.md). ``--cost-only`` re-measures the replay's cost and keeps the other rows (no look).
+docs/beats.md). ``--cost-only`` re-measures the replay's cost and keeps the other rows (no look);
+``--keep-check`` re-measures everything but the check part, whose rows are kept from the previous run and marked
+(``from_previous_run``: measured on the tracker as it was then; no look).
 ``python -m benchmarks.bench_live_pointer`` writes ``benchmarks/results/bench_live_pointer.json`` and ``.md``.
 """
 
@@ -32,6 +34,11 @@ def main(argv: list[str] | None = None) -> dict:
         action="store_true",
         help="re-measure the replay's cost, keep the accuracy and devset rows",
     )
+    parser.add_argument(
+        "--keep-check",
+        action="store_true",
+        help="re-measure the cases, the tune part and the cost, keep the check part's rows (no look)",
+    )
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     res: dict = {"benchmark": "bench_live_pointer", "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
@@ -43,7 +50,12 @@ def main(argv: list[str] | None = None) -> dict:
         res["accuracy_run"] = prev.get("accuracy_run", {"machine": prev["machine"], **prev["run"]})
     else:
         res["accuracy"] = bl.accuracy(methods=("pointer",))
+        if args.keep_check:
+            prev = json.loads((RESULTS / "bench_live_pointer.json").read_text())
+            res["devset"] = {**prev["devset"], "from_previous_run": True}
         for key, part in (("devset", "check"), ("devset_tune", "tune")):
+            if key in res:
+                continue
             rows = bl.devset_rows(part, method="pointer")
             res[key] = {"part": part, "rows": rows, "summary": bl.devset_summary(rows)}
     res["cost"] = bl.cost(args.minutes, method="pointer")
@@ -56,6 +68,9 @@ def main(argv: list[str] | None = None) -> dict:
         a = res["accuracy_run"]
         md += (f"\nAccuracy and development-set rows from the previous run ({a['machine']}; {a['wall_s']:.0f} s wall, "
                f"{a['cpu_s']:.0f} s CPU); this run re-measured the cost only.\n")  # fmt: skip
+    if res["devset"].get("from_previous_run"):
+        md += ("\nThe check part's rows are from an earlier run, on the tracker before its level check (held out: "
+               "not re-run).\n")  # fmt: skip
     md += f"\nWhole run: {res['run']['wall_s']:.0f} s wall, {res['run']['cpu_s']:.0f} s CPU.\n"
     (RESULTS / "bench_live_pointer.md").write_text(md)
     return res

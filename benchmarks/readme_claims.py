@@ -145,6 +145,8 @@ def live_accuracy() -> list[str]:
     )
     for key, what in (("devset", "check part (never tuned on)"), ("devset_tune", "tune part (tuned on)")):
         dev = d[key]
+        if dev.get("from_previous_run"):  # held out: kept from the run before the tracker's last change
+            what = what.replace(")", "; the tracker before its level check, not re-run)")
         a = next(x for x in dev["summary"] if x["group"] == "all")
         n_pass = round(a["share_f85_cmlt75"] * a["n"])
         rows.append(

@@ -274,6 +274,27 @@ def test_the_beat_pointer_follows_a_sudden_tempo_change(a, b):
     assert scores["lock_changes"] and scores["lock_changes"][0] is not None and scores["lock_changes"][0] <= 6
 
 
+@pytest.mark.parametrize("seed", [11, 13])
+def test_the_beat_pointer_relocks_at_the_beat_level_after_a_sudden_slowing_down(seed):
+    # music with eighth notes slowing 100 → 70 BPM: the pointer follows the eighths (140 BPM) after the change;
+    # the off-line octave check on its recent beats (every other one weak) declares every second one again
+    from ictus.music.live_beats import LiveBeatTracker
+    from ictus.music.onset_stream import OnsetStream
+    from ictus.music.synth import synthesise_demo
+
+    tempo = ((0, 100.0), (0.5, 100.0), (0.5001, 70.0), (1, 70.0))
+    m = synthesise_demo(duration=40, sr=22050, tempo=tempo, tempo_span=40, random_state=seed)
+    stream = OnsetStream(sr=m.sr)
+    tracker = LiveBeatTracker(fps=stream.fps, method="pointer")
+    for i in range(0, m.y.size, 512):
+        tracker.process(stream.process(m.y[i : i + 512]))
+    est = np.array([e.time for e in tracker.state.beats])
+    scores = live_scores(m.beats.times, est, est)
+    assert tracker.state.bpm == pytest.approx(70.0, rel=0.03)
+    assert 60.0 / np.median(np.diff(est[est > 30.0])) == pytest.approx(70.0, rel=0.03)
+    assert scores["lock_changes"] and scores["lock_changes"][0] is not None
+
+
 @pytest.mark.parametrize("method", ["score", "pointer"])
 @pytest.mark.parametrize(("a", "b"), [(60.0, 100.0), (100.0, 70.0)])
 def test_the_streamed_hand_is_not_much_jerkier_than_the_gesture_at_its_fastest_tempo(method, a, b):

@@ -285,3 +285,14 @@ def test_halvable_bounds_skip_sections_too_slow_to_halve_and_empty_ones():
     assert octave.halvable_bounds(sections, bounds, bpm, times, 40.0) == [(0, 430), (861, 1292)]
     assert octave.halvable_bounds(sections, bounds, bpm, times, 30.0) == bounds
     assert octave.halvable_bounds([(40.0, 50.0)], [(0, 10)], bpm, times, 40.0) == []  # no window inside
+
+
+def test_an_accented_metronome_is_halved_only_without_the_metronome_exception():
+    """Pulses, every other one weak, over a low noise floor (the weak ones stand out 8× above it): a metronome's for
+    the off-line check, halved when the caller has no timbre to tell (the live tracker: ``standout_threshold=inf``)."""
+    frames = np.arange(40) * 24 + 5
+    onset = 0.05 * np.random.default_rng(2).random(frames[-1] + 24)
+    onset[frames[0::2]], onset[frames[1::2]] = 1.0, 0.4
+    assert octave_choice(onset, frames, None, True, None)[0] == "path"
+    choice, strong, _ = octave_choice(onset, frames, None, True, None, standout_threshold=np.inf)
+    assert (choice, strong) == ("halved", 0)

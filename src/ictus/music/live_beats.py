@@ -1,7 +1,8 @@
 """Causal beat, tempo and bar tracking for live conducting: onset frames in, *predicted* beats out.
 
 Nothing looks beyond the current frame. By default (``method="pointer"``) tempo and phase come together from
-a forward beat-pointer filter (:mod:`ictus.music.beat_pointer`). With ``method="score"`` the tempo comes from
+a forward beat-pointer filter (:mod:`ictus.music.beat_pointer`), whose level the off-line octave check
+(:func:`ictus.music.octave.octave_choice`) on its recent beats may halve. With ``method="score"`` the tempo comes from
 the recent onset strength (autocorrelation × Fourier salience as off-line, a conducting-range log-normal prior,
 and a forward tempo filter that allows sudden changes, with a competing tempo from the last 1.5 s alone that
 takes over when it keeps winning: the re-acquisition after a sudden change) and the phase from a cumulative beat
@@ -21,6 +22,7 @@ import numpy as np
 from ictus._validate import positive_int
 from ictus.errors import ParameterError
 from ictus.music.beat_pointer import BeatPointerFilter
+from ictus.music.octave import MIN_PARITY_BEATS, octave_choice
 from ictus.music.onset_stream import OnsetFrames
 from ictus.music.tempo import TempoPrior
 
@@ -101,6 +103,12 @@ POINTER_OBS_POWER = 3.0
 POINTER_TEMPO_LAMBDA = 60.0
 POINTER_JUMP = 1e-3
 POINTER_FLOOR = 0.01
+#: The beat pointer's level: every this many seconds the off-line octave check (:func:`ictus.music.octave.
+#: octave_choice`: every other beat weak makes the slower level the beat, unless the beats divide in two or three;
+#: with its hysteresis, and without the metronome exception, which needs per-band flux) runs on the pointer's beats
+#: kept in the history; when it says the same on :data:`CHALLENGE_UPDATES` checks in a row, only every second
+#: pointer beat (the stronger parity) is declared, or every beat again (never below :data:`MIN_HALVED_BPM`).
+LEVEL_EVERY_S = 1.0
 #: Bar phase is decided once after this many beats (then kept, so the hand never skips a bar later).
 BAR_DECISION_BEATS = 12
 #: … from the beats after the first few (which come before the tracker has locked).
@@ -247,6 +255,11 @@ class LiveBeatTracker:
                 obs_power=POINTER_OBS_POWER, tempo_lambda=POINTER_TEMPO_LAMBDA, jump=POINTER_JUMP, floor=POINTER_FLOOR,
             )  # fmt: skip
         self._frozen: int | None = None  # pointer: the next beat's frame, once fixed
+        self._pointer_beats: list[tuple[float, int]] = []  # pointer: (frame, index) of its recent beats
+        self._pointer_count = 0  # pointer beats so far (declared or not)
+        self._pointer_half: int | None = None  # at half the pointer's level: the parity of the beats declared
+        self._level_run: tuple[bool, int] = (False, 0)  # the octave check's last verdict (halve?) and its run
+        self._since_level = 0
 
         self.state = TrackerState()
 
@@ -661,15 +674,15 @@ class LiveBeatTracker:
             return None
         self.state.active = True
         self.state.stopped = False
-        ev = None
+        ev, hit = None, False
         if self._frozen is not None and now >= self._frozen:
-            ev = self._declare(self._frozen, POINTER_LATENCY_S)
+            ev, hit = self._pointer_beat(self._frozen), True
             self._frozen = None
         if self._frozen is None:
             last = self._last_beat if math.isfinite(self._last_beat) else -math.inf
             if to_beat <= POINTER_FREEZE * p and now + to_beat - last > POINTER_REFRACTORY * p:
-                if to_beat == 0 and ev is None:
-                    ev = self._declare(now, POINTER_LATENCY_S)
+                if to_beat == 0 and not hit:
+                    ev = self._pointer_beat(now)
                 else:
                     self._frozen = now + to_beat
         if self._frozen is not None:
@@ -679,8 +692,57 @@ class LiveBeatTracker:
             self._next = self._last_beat + p
         else:
             self._next = float(now + max(to_beat, 1))
+        if self._pointer_half is not None and self._pointer_count % 2 != self._pointer_half:
+            self._next += p  # the next pointer beat is not declared at half level: the one after it is
+        self._since_level += 1
+        if self._since_level >= LEVEL_EVERY_S * self.fps:
+            self._since_level = 0
+            self._pointer_level(now)
         self._collect_features(now)
         return ev
+
+    def _pointer_beat(self, frame: int) -> BeatEvent | None:
+        """A beat of the pointer at ``frame``: kept for the octave check, declared unless the tracker is at half
+        the pointer's level and it is of the other parity."""
+        index = self._pointer_count
+        self._pointer_count += 1
+        self._pointer_beats.append((float(frame), index))
+        oldest = self._n - self.n_hist
+        while self._pointer_beats[0][0] < oldest:
+            self._pointer_beats.pop(0)
+        self._last_beat = float(frame)
+        if self._pointer_half is not None and index % 2 != self._pointer_half:
+            return None
+        return self._declare(frame, POINTER_LATENCY_S)
+
+    def _pointer_level(self, now: int) -> None:
+        """The off-line octave check on the pointer's beats of the history (:data:`LEVEL_EVERY_S`): halve when
+        every other beat is weak, back when no longer, each after :data:`CHALLENGE_UPDATES` same verdicts."""
+        n = min(self._n, self.n_hist)
+        start = now - n + 1
+        beats = [(f, i) for f, i in self._pointer_beats if start + 2 <= f < now - 2]  # their onsets are in
+        if len(beats) < MIN_PARITY_BEATS:
+            return
+        half = self._pointer_half is not None
+        strong = 0
+        if 60.0 * self.fps / self._period / 2 < MIN_HALVED_BPM:
+            halve = False
+        else:
+            frames = np.array([round(f) - start for f, _ in beats])
+            level = "halved" if half else "path"
+            choice, strong, _ = octave_choice(
+                self._onset.view[-n:], frames, None, True, None, prefer=level, standout_threshold=math.inf
+            )
+            halve = choice == "halved"
+        run = self._level_run[1] + 1 if self._level_run[0] == halve else 1
+        self._level_run = (halve, run)
+        if run >= CHALLENGE_UPDATES and halve != half:
+            self._pointer_half = (beats[0][1] + strong) % 2 if halve else None
+            logger.debug("pointer level: %s at %.1f s", "halved" if halve else "the pointer's", self._t(now))
+
+    def _beat_period(self) -> float:
+        """The declared beats' period (frames): the tracker's, or twice the pointer's at half level."""
+        return self._period * (2 if self._pointer_half is not None else 1)
 
     def _declare(self, beat_frame: float, latency: float) -> BeatEvent:
         """Record a beat at ``beat_frame``, heard ``latency`` s after the sound: its bar label, its event and the
@@ -688,9 +750,9 @@ class LiveBeatTracker:
         index = len(self.state.beats)
         time = self._t(beat_frame) - latency
         self._decide_bar(index, time)
-        ev = BeatEvent(index, time, self._label(index), 60.0 * self.fps / self._period)
+        ev = BeatEvent(index, time, self._label(index), 60.0 * self.fps / self._beat_period())
         self.state.beats.append(ev)
-        self._feature_due.append((round(beat_frame), round(beat_frame - self._period / 2)))
+        self._feature_due.append((round(beat_frame), round(beat_frame - self._beat_period() / 2)))
         self._last_beat = float(beat_frame)
         return ev
 
@@ -710,7 +772,7 @@ class LiveBeatTracker:
         st = self.state
         if frames.times.size:
             st.time = float(frames.times[-1])
-        p = self._period
+        p = self._beat_period()
         if np.isfinite(p):
             st.bpm = 60.0 * self.fps / p
             st.period_s = p / self.fps

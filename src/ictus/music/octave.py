@@ -238,6 +238,7 @@ def octave_choice(
     compound: float | None = None,
     fast_path: bool = False,
     piece_level: str | None = None,
+    standout_threshold: float = STANDOUT_THRESHOLD,
 ) -> tuple[str, int, dict[str, float]]:
     """The octave check of docs/beats.md on one stretch of beats: ``("path" | "doubled" | "halved", parity,
     evidence)``.
@@ -255,6 +256,8 @@ def octave_choice(
     at the path's tempo; absent when not measured). ``piece_level`` (the whole piece's level, default
     ``prefer``) decides whether divided beats are kept: a section of a piece that was halved stays halved even
     when its beats divide in two, but a section only favoured towards halving (:func:`nearest_level`) is not.
+    ``standout_threshold`` (default :data:`STANDOUT_THRESHOLD`; ``inf``: never) is where weak beats that sound
+    like the strong ones count as a metronome's (the live tracker has no per-band flux to compare the sounds).
     """
     h = SECTION_MARGIN if prefer is not None else 0.0
     evidence: dict[str, float] = {}
@@ -267,7 +270,7 @@ def octave_choice(
         ratio, strong, standout = parity_ratio(onset, frames)
         timbre = parity_timbre(band_flux, onset, frames)
         evidence.update(parity_ratio=ratio, standout=standout, timbre=timbre)
-        metronome = standout >= STANDOUT_THRESHOLD and timbre >= TIMBRE_THRESHOLD
+        metronome = standout >= standout_threshold and timbre >= TIMBRE_THRESHOLD
         # beats that divide in three are dotted quarters (6/8, beaten in 2): their weak every-other beat is
         # the bar's second beat, not a subdivision, and halving would beat whole bars; beats that divide in two
         # have their own subdivision, so they are the beat. Neither is moved to the slower level (a section of
