@@ -205,3 +205,13 @@ def test_meter_is_checked_before_it_is_compared_with_the_file(written, fmt, mete
     paths, beats = written
     with pytest.raises(ParameterError, match="meter must be"):
         read_recording(paths[fmt], beats=None if fmt == "npz" else beats, meter=meter)
+
+
+@pytest.mark.parametrize("fmt", [fmt for _, fmt in WRITERS])
+@pytest.mark.parametrize("unit", [np.array([1.0, 2.0]), 1000, ("mm",)])
+def test_unit_override_that_is_not_a_name_is_refused_by_name(written, fmt, unit):
+    # found by the bad-input sweep (seed 9): an array reached `unit or default` and raised numpy's
+    # "ambiguous truth value" instead of a ParameterError
+    paths, _ = written
+    with pytest.raises(ParameterError, match=r"unit must be a length unit name \(mm, cm, m, inch\), not "):
+        read_take(paths[fmt], unit=unit)

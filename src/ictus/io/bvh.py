@@ -18,7 +18,7 @@ import numpy as np
 from ictus.errors import FormatError, ParameterError
 from ictus.io._table import at, read_text
 from ictus.io.atomic import atomic_open
-from ictus.io.take import Take, canonical_unit, unit_scale, up_metadata
+from ictus.io.take import Take, canonical_unit, unit_override, unit_scale, up_metadata
 
 logger = logging.getLogger(__name__)
 
@@ -342,6 +342,7 @@ def read_bvh(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     }
     if ns:
         meta["joint_namespace"] = ns[:-1]
+    unit = None if unit is None else unit_override(unit, "")
     if unit is None:
         rest = np.zeros((len(bvh.joints), 3))
         for i, j in enumerate(bvh.joints):

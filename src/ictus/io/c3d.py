@@ -16,7 +16,7 @@ import numpy as np
 from ictus.errors import FormatError
 from ictus.io.atomic import atomic_path
 from ictus.io.inputs import require_file
-from ictus.io.take import Take, canonical_unit, parse_up, unit_scale, up_metadata
+from ictus.io.take import Take, canonical_unit, parse_up, unit_override, unit_scale, up_metadata
 
 logger = logging.getLogger(__name__)
 
@@ -136,8 +136,8 @@ def read_c3d(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     if not np.isfinite(rate) or rate <= 0:
         raise FormatError(f"{path}: POINT:RATE is {rate:g}; the frame rate is missing")
     units = _param(params, "POINT", "UNITS")
-    file_unit = unit or (
-        str(units[0]).strip() if units is not None and len(units) and str(units[0]).strip() else "mm"
+    file_unit = unit_override(
+        unit, str(units[0]).strip() if units is not None and len(units) and str(units[0]).strip() else "mm"
     )
     scale = unit_scale(file_unit, source=f"{source} (POINT:UNITS)")
     xyz = np.transpose(points[:3], (2, 1, 0)) * scale  # (4, n_points, n_frames) -> (n_frames, n_points, 3)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ictus.errors import FormatError, ParameterError
 from ictus.io.atomic import atomic_path
-from ictus.io.take import Take, canonical_unit, unit_scale, up_metadata
+from ictus.io.take import Take, canonical_unit, unit_override, unit_scale, up_metadata
 
 logger = logging.getLogger(__name__)
 
@@ -212,7 +212,7 @@ def read_mocap_toolbox(path: str | os.PathLike, *, unit: str | None = None, take
     if np.isinf(data).any():
         frame = int(np.argwhere(np.isinf(data))[0, 0])
         raise FormatError(f"{source}: 'data' is infinite in frame {frame + 1}")
-    file_unit = unit or "mm"
+    file_unit = unit_override(unit, "mm")
     xyz = data.astype(np.float64).reshape(data.shape[0], len(names), 3) * unit_scale(file_unit, source=source)
     meta: dict[str, Any] = {"take": take, "takes": others}
     for field in ("filename", "type"):

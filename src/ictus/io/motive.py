@@ -15,7 +15,7 @@ import numpy as np
 from ictus.errors import FormatError
 from ictus.io._table import at, check_times, check_times_match_rate, csv_rows, numeric_block, read_text
 from ictus.io.atomic import atomic_open
-from ictus.io.take import Take, parse_up, unit_scale, up_metadata
+from ictus.io.take import Take, parse_up, unit_override, unit_scale, up_metadata
 
 logger = logging.getLogger(__name__)
 
@@ -95,7 +95,7 @@ def read_motive(path: str | os.PathLike, *, unit: str | None = None) -> Take:
     settings = _settings(rows[0], source)
     version = _version(settings, source)
     rate = _rate(settings, source)
-    file_unit = unit or settings.get("Length Units", "Meters")
+    file_unit = unit_override(unit, settings.get("Length Units", "Meters"))
     scale = unit_scale(file_unit, source=source)
 
     header: dict[str, list[str]] = {}

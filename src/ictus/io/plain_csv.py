@@ -28,7 +28,7 @@ from ictus.io._table import (
     read_text,
 )
 from ictus.io.atomic import atomic_open
-from ictus.io.take import Take, canonical_unit, parse_up, unit_scale, up_metadata
+from ictus.io.take import Take, canonical_unit, parse_up, unit_override, unit_scale, up_metadata
 
 _AXIS = re.compile(r"^(?P<name>.+?)[_ .](?P<axis>[xyzXYZ])$")
 _DIRECTIVE = re.compile(r"^#\s*(?P<key>[A-Za-z_ ]+?)\s*[:=]\s*(?P<value>.*)$")
@@ -158,7 +158,7 @@ def read_plain_csv(path: str | os.PathLike, *, unit: str | None = None) -> Take:
         frames = values[:, lead.index("frame")]
         check_times(frames, source=source, first_line=first_line, what="frame number")
         first_frame = int(frames[0])
-    file_unit = unit or directives.get("unit", "m")
+    file_unit = unit_override(unit, directives.get("unit", "m"))
     xyz = values[:, len(lead) :].reshape(len(rows), len(names), 3) * unit_scale(file_unit, source=source)
     meta = {k: v for k, v in directives.items() if k not in ("rate", "unit", "first_frame", "up")}
     if directives.get("up", "").strip():

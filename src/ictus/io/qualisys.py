@@ -15,7 +15,7 @@ import numpy as np
 from ictus.errors import FormatError
 from ictus.io._table import at, check_times, check_times_match_rate, numeric_block, read_text
 from ictus.io.atomic import atomic_open
-from ictus.io.take import Take, unit_scale, up_metadata
+from ictus.io.take import Take, unit_override, unit_scale, up_metadata
 
 _KEY = re.compile(r"^[A-Z][A-Z0-9_]*$")
 
@@ -173,7 +173,7 @@ def read_qualisys(path: str | os.PathLike, *, unit: str | None = None) -> Take:
             raise FormatError(
                 f"{source}: NO_OF_FRAMES says {n_said} but only {len(rows)} frames follow; the file is truncated"
             )
-    file_unit = unit or "mm"
+    file_unit = unit_override(unit, "mm")
     xyz = values[:, len(lead_kept) :].reshape(len(rows), len(names), 3) * unit_scale(file_unit, source=source)
     xyz[(xyz == 0).all(axis=-1)] = np.nan
     meta = {

@@ -39,6 +39,24 @@ LENGTH_UNITS: dict[str, float] = {
 MAX_ABS_POSITION_M = 1000.0
 
 
+def unit_override(unit: Any, default: str) -> str:
+    """The length unit a reader uses: ``unit`` (a caller's override) if given, else ``default`` (the file's).
+
+    Raises
+    ------
+    ParameterError
+        If the override is not a unit name (a number, an array …); an unknown name is refused by
+        :func:`unit_scale`.
+    """
+    if unit is None:
+        return default
+    if not isinstance(unit, str):
+        raise ParameterError(
+            f"unit must be a length unit name (mm, cm, m, inch), not {type(unit).__name__} {unit!r:.40}"
+        )
+    return unit or default
+
+
 def unit_scale(unit: str, *, source: str = "file") -> float:
     """Metres per ``unit`` (``"mm"``, ``"Millimeters"``, ``"cm"``, ``"m"`` …).
 
