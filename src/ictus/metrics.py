@@ -7,6 +7,7 @@ or of one movement (``periodic=False``); the benchmark passes the position chann
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -500,11 +501,18 @@ def jerk_rel_error(estimate: Any, truth: Any, *, dt: float, periodic: bool = Tru
     >>> round(jerk_rel_error(0.5 * y, y, dt=1 / 200), 6)
     0.75
     """
+    return _jerk_vs_truth(jerk_ms, estimate, truth, dt=dt, periodic=periodic)
+
+
+def _jerk_vs_truth(
+    measure: Callable[..., float], estimate: Any, truth: Any, *, dt: float, periodic: bool
+) -> float:
+    """``|measure(estimate) / measure(truth) - 1|`` for a jerk measure (:func:`jerk_ms`, :func:`jerk_peak`)."""
     est, ref = _pair(estimate, truth)
-    reference = jerk_ms(ref, dt=dt, periodic=periodic)
+    reference = measure(ref, dt=dt, periodic=periodic)
     if not reference > 0:
         raise DataError("the truth has no jerk (constant or linear); the relative jerk error is undefined")
-    return float(abs(jerk_ms(est, dt=dt, periodic=periodic) / reference - 1.0))
+    return float(abs(measure(est, dt=dt, periodic=periodic) / reference - 1.0))
 
 
 def jerk_peak_rel_error(estimate: Any, truth: Any, *, dt: float, periodic: bool = True) -> float:
@@ -542,11 +550,7 @@ def jerk_peak_rel_error(estimate: Any, truth: Any, *, dt: float, periodic: bool 
     >>> round(jerk_peak_rel_error(0.5 * y, y, dt=1 / 200), 6), round(jerk_peak_rel_error(0 * y, y, dt=1 / 200), 6)
     (0.5, 1.0)
     """
-    est, ref = _pair(estimate, truth)
-    reference = jerk_peak(ref, dt=dt, periodic=periodic)
-    if not reference > 0:
-        raise DataError("the truth has no jerk (constant or linear); the relative jerk error is undefined")
-    return float(abs(jerk_peak(est, dt=dt, periodic=periodic) / reference - 1.0))
+    return _jerk_vs_truth(jerk_peak, estimate, truth, dt=dt, periodic=periodic)
 
 
 def fit_seconds(estimator: Any) -> float:
