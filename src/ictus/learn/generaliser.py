@@ -32,11 +32,10 @@ from ictus.learn.keypoints import (
     time_vector,
 )
 from ictus.learn.spline import (
+    SmoothingBasis,
     fit_periodic_spline,
-    fit_smoothing_spline,
     gesture_from_spline,
     jerk_penalty,
-    smoothing_risk,
     spread_about,
 )
 
@@ -202,19 +201,12 @@ def _fill_knots(knots: np.ndarray, span: float, spacing: float) -> np.ndarray:
 
 
 def _risk_cutoff(
-    g: Gestures, cycles: np.ndarray, knots: np.ndarray, period: float, dt: float, *, periodic: bool
+    basis: SmoothingBasis, cycles: np.ndarray, n_spatial: int, period: float, dt: float
 ) -> float:
-    """SMOOTHING_RISK_FACTOR x the grid cut-off (harmonics per ``period``) of least estimated position error."""
+    """SMOOTHING_RISK_FACTOR x the grid cut-off (harmonics per ``period``) of least estimated position error
+    (:func:`~ictus.learn.spline.smoothing_risk` on ``basis``, the spline fit's own)."""
     lams = [jerk_penalty(c / period, dt) for c in SMOOTHING_RISK_GRID]
-    risk = smoothing_risk(
-        g.t,
-        cycles,
-        knots + g.t[0],
-        g.bar_duration if periodic else None,
-        lams=lams,
-        periodic=periodic,
-        channels=slice(0, g.n_spatial),
-    )
+    risk = basis.risk(cycles, lams, channels=slice(0, n_spatial))
     return SMOOTHING_RISK_FACTOR * float(SMOOTHING_RISK_GRID[int(np.argmin(risk))])
 
 
@@ -621,26 +613,25 @@ class KeypointGeneraliser(BaseGeneraliser):
         params = self.get_params(deep=False)
         if not isinstance(params["random_state"], int | None):
             params["random_state"] = None  # a Generator is not JSON
+        knot_span = g.bar_duration if self.periodic else None
         if smoothing is None:  # the paper's least-squares fit on the key-point knots
-            fit, lam = fit_periodic_spline, None
+            lam = None
+            knots, coefs = fit_periodic_spline(
+                g.t, fit_values, spline_knots + g.t[0], knot_span, periodic=self.periodic
+            )
         else:
             if self.knot_spacing is not None:
                 spline_knots = _fill_knots(spline_knots, period, int(self.knot_spacing) * dt)
+            # one Demmler-Reinsch basis serves the risk (when the cut-off is read from it) and the fit
+            basis = SmoothingBasis(g.t, spline_knots + g.t[0], knot_span, periodic=self.periodic)
             if smoothing == "risk":  # the cut-off the cycles' spread supports, then a little more detail
-                cutoff = _risk_cutoff(g, fit_values, spline_knots, period, dt, periodic=bool(self.periodic))
+                cutoff = _risk_cutoff(basis, fit_values, g.n_spatial, period, dt)
                 if self.periodic:
                     cutoff = min(cutoff, SMOOTHING_PER_BEAT * int(g.meter))
             else:
                 cutoff = float(smoothing)
-            fit, lam = fit_smoothing_spline, jerk_penalty(cutoff / period, dt)
-        knots, coefs = fit(
-            g.t,
-            fit_values,
-            spline_knots + g.t[0],
-            g.bar_duration if self.periodic else None,
-            periodic=self.periodic,
-            **({} if lam is None else {"lam": lam}),
-        )
+            lam = jerk_penalty(cutoff / period, dt)
+            knots, coefs = basis.fit(fit_values, lam)
         self.jerk_penalty_ = 0.0 if lam is None else lam
         self.smoothing_cutoff_ = None if lam is None else cutoff
         # variance along the gesture: the aligned cycles' spread around the trajectory, per sample and channel

@@ -16,6 +16,7 @@ from ictus.errors import DataError, ParameterError
 from ictus.learn.gesture import DEFAULT_VELOCITY_SOURCE, GeneralisedGesture
 
 __all__ = [
+    "SmoothingBasis",
     "clean_knots",
     "evaluate_spline",
     "fit_periodic_spline",
@@ -298,17 +299,9 @@ def fit_smoothing_spline(
     >>> bool(np.allclose(coefs, fit_periodic_spline(t, y, [0.25, 0.5, 0.75], 1.0)[1]))
     True
     """
-    lam = float(lam)
-    if not np.isfinite(lam) or lam < 0:
-        raise ParameterError(f"lam must be a finite number >= 0, got {lam!r}")
+    lam = _check_lam(lam)
     cycles = _as_cycles(values, np.size(t))
-    knots, n_free, design, inv_l, s, u = _demmler_reinsch(
-        t, cycles.shape[1], interior_knots, period, periodic, min_gap
-    )
-    z = u.T @ (inv_l @ (design.T @ cycles.mean(axis=0)))  # (n_free, n_dims)
-    free = inv_l.T @ (u @ (z / (1.0 + lam * s[:, None])))
-    n_coef = knots.size - DEGREE - 1
-    return knots, free[np.arange(n_coef) % n_free]
+    return SmoothingBasis(t, interior_knots, period, periodic=periodic, min_gap=min_gap)._fit(cycles, lam)
 
 
 def jerk_penalty(cutoff: float, sample_period: float) -> float:
@@ -325,15 +318,98 @@ def jerk_penalty(cutoff: float, sample_period: float) -> float:
     return 1.0 / (dt * (2 * np.pi * positive_float(cutoff, "cutoff")) ** 6)
 
 
-def _demmler_reinsch(
-    t: Any, n: int, interior_knots: Any, period: float | None, periodic: bool, min_gap: float | None
-) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Knots, free coefficients, design ``B``, ``L^-1``, penalty eigenvalues ``s`` (>= 0) and ``U``.
+def _check_lam(lam: Any) -> float:
+    lam = float(lam)
+    if not np.isfinite(lam) or lam < 0:
+        raise ParameterError(f"lam must be a finite number >= 0, got {lam!r}")
+    return lam
 
-    gram = B'B = L L', L^-1 penalty L^-T = U diag(s) U': in the coordinates ``Q' y`` (``Q = B L^-T U``,
-    orthonormal columns) the penalised fit is a diagonal shrinkage by ``1 / (1 + lam s)``.
+
+def _check_spread(cycles: np.ndarray) -> None:
+    if cycles.shape[0] < 2:
+        raise DataError(f"the risk needs at least 2 cycles for their spread, got {cycles.shape[0]}")
+
+
+def _check_lams(lams: Any) -> np.ndarray:
+    lams = as_float_array(lams, "lams", ndim=1)
+    if not np.isfinite(lams).all() or (lams < 0).any():
+        raise ParameterError(f"lams must be finite numbers >= 0, got {lams.tolist()!r}")
+    return lams
+
+
+class SmoothingBasis:
+    """The Demmler–Reinsch basis of a jerk-penalised cubic spline on given knots, built once for many fits.
+
+    With the design ``B`` (B-splines at the samples) and the jerk penalty ``P``: ``B'B = L L'`` and
+    ``L^-1 P L^-T = U diag(s) U'``; in the coordinates ``Q' y`` (``Q = B L^-T U``, orthonormal columns) the
+    penalised fit is a diagonal shrinkage by ``1 / (1 + lam s)``. :func:`fit_smoothing_spline` and
+    :func:`smoothing_risk` each build one; a caller that first reads the risk and then fits (the key-point
+    generaliser's ``smoothing="risk"``) builds it once and calls :meth:`risk` and :meth:`fit`.
+
+    Parameters
+    ----------
+    t, interior_knots, period, periodic, min_gap
+        As :func:`fit_periodic_spline`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(100) / 100
+    >>> y = np.sin(2 * np.pi * t)
+    >>> basis = SmoothingBasis(t, [0.25, 0.5, 0.75], 1.0)
+    >>> knots, coefs = basis.fit(y, lam=1e-6)
+    >>> bool(np.allclose(coefs, fit_smoothing_spline(t, y, [0.25, 0.5, 0.75], 1.0, lam=1e-6)[1]))
+    True
     """
-    t = as_float_array(t, "t", ndim=1)
+
+    def __init__(
+        self,
+        t: Any,
+        interior_knots: Any,
+        period: float | None = None,
+        *,
+        periodic: bool = True,
+        min_gap: float | None = None,
+    ) -> None:
+        t = as_float_array(t, "t", ndim=1)
+        self.n_samples = t.size
+        self.knots, self.n_free, self.design, self.inv_l, self.s, self.u = _demmler_reinsch(
+            t, interior_knots, period, periodic, min_gap
+        )
+
+    def fit(self, values: Any, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        """Knots and coefficients of :func:`fit_smoothing_spline` on this basis."""
+        lam = _check_lam(lam)
+        return self._fit(_as_cycles(values, self.n_samples), lam)
+
+    def risk(self, values: Any, lams: Any, *, channels: Any = None) -> np.ndarray:
+        """:func:`smoothing_risk` on this basis."""
+        lams = _check_lams(lams)
+        cycles = _as_cycles(values, self.n_samples)
+        _check_spread(cycles)
+        return self._risk(cycles, lams, channels)
+
+    def _fit(self, cycles: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        z = self.u.T @ (self.inv_l @ (self.design.T @ cycles.mean(axis=0)))  # (n_free, n_dims)
+        free = self.inv_l.T @ (self.u @ (z / (1.0 + lam * self.s[:, None])))
+        n_coef = self.knots.size - DEGREE - 1
+        return self.knots, free[np.arange(n_coef) % self.n_free]
+
+    def _risk(self, cycles: np.ndarray, lams: np.ndarray, channels: Any) -> np.ndarray:
+        cycles = cycles[..., slice(None) if channels is None else channels]
+        # (n_cycles, n_free, n_channels); a broadcast matmul, 60x faster than the same einsum (3 ms at 38 cycles)
+        zc = (self.design @ (self.inv_l.T @ self.u)).T @ cycles
+        z2 = zc.mean(axis=0) ** 2
+        v = zc.var(axis=0, ddof=1) / cycles.shape[0]
+        d = 1.0 / (1.0 + lams[:, None, None] * self.s[None, :, None])  # (n_lams, n_free, 1)
+        return np.sum((1.0 - d) ** 2 * (z2 - v) + d**2 * v, axis=(1, 2))
+
+
+def _demmler_reinsch(
+    t: np.ndarray, interior_knots: Any, period: float | None, periodic: bool, min_gap: float | None
+) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Knots, free coefficients, design ``B``, ``L^-1``, penalty eigenvalues ``s`` (>= 0) and ``U``."""
+    n = t.size
     if t.size > 1 and (np.diff(t) <= 0).any():
         raise DataError("t must be strictly increasing")
     step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
@@ -419,19 +495,8 @@ def smoothing_risk(
     >>> bool(risk[1] < risk[0])  # smoothing the noise away beats the unpenalised fit
     True
     """
-    lams = as_float_array(lams, "lams", ndim=1)
-    if not np.isfinite(lams).all() or (lams < 0).any():
-        raise ParameterError(f"lams must be finite numbers >= 0, got {lams.tolist()!r}")
+    lams = _check_lams(lams)
     cycles = _as_cycles(values, np.size(t))
-    if cycles.shape[0] < 2:
-        raise DataError(f"the risk needs at least 2 cycles for their spread, got {cycles.shape[0]}")
-    cycles = cycles[..., slice(None) if channels is None else channels]
-    _, _, design, inv_l, s, u = _demmler_reinsch(
-        t, cycles.shape[1], interior_knots, period, periodic, min_gap
-    )
-    # (n_cycles, n_free, n_channels); a broadcast matmul, 60x faster than the same einsum (3 ms at 38 cycles)
-    zc = (design @ (inv_l.T @ u)).T @ cycles
-    z2 = zc.mean(axis=0) ** 2
-    v = zc.var(axis=0, ddof=1) / cycles.shape[0]
-    d = 1.0 / (1.0 + lams[:, None, None] * s[None, :, None])  # (n_lams, n_free, 1)
-    return np.sum((1.0 - d) ** 2 * (z2 - v) + d**2 * v, axis=(1, 2))
+    _check_spread(cycles)  # before the basis is built: the cheaper refusal first
+    basis = SmoothingBasis(t, interior_knots, period, periodic=periodic, min_gap=min_gap)
+    return basis._risk(cycles, lams, channels)
