@@ -370,6 +370,11 @@ def unify_octaves(
     return choices
 
 
+def _slower_fits(bpm: float, factor: float, min_bpm: float) -> bool:
+    """Whether ``bpm`` slowed by ``factor`` (2: halved, 3: thirded) is still in the tracked range (2 % slack)."""
+    return bool(bpm / factor >= min_bpm * 0.98)
+
+
 def nearest_level(bpm: float, previous: float | None, levels: list[str], *, prefer: str) -> str:
     """The level a section's hysteresis favours: ``prefer`` (the whole piece's level), unless moving the section
     to another of ``levels`` brings its tempo nearer the previous section's by at least :data:`NEARER_OCTAVES`.
@@ -469,7 +474,7 @@ def halvable_bounds(
         b
         for (t0, t1), b in zip(sections, bounds, strict=True)
         if ((times >= t0) & (times < t1)).any()
-        and float(np.median(bpm_path[(times >= t0) & (times < t1)])) / 2 >= min_bpm * 0.98
+        and _slower_fits(float(np.median(bpm_path[(times >= t0) & (times < t1)])), 2, min_bpm)
     ]
 
 
@@ -557,10 +562,11 @@ def decide_octave(
     if len(sections) > 1:
         halvable = halvable_bounds(sections, bounds, bpm_path, sal.times, min_bpm)
         piece_compound = sectionwise_compound(onset, frames, halvable or bounds)
+    piece_bpm = float(np.median(bpm_path))
     choice, strong, evidence = octave_choice(
-        onset, frames, fast if may_double else None, bool(np.median(bpm_path) / 2 >= min_bpm * 0.98), band_flux,
-        can_third=bool(np.median(bpm_path) >= THIRD_MIN_BPM and np.median(bpm_path) / 3 >= min_bpm * 0.98),
-        compound=piece_compound, fast_path=bool(np.median(bpm_path) >= THIRD_MIN_BPM),
+        onset, frames, fast if may_double else None, _slower_fits(piece_bpm, 2, min_bpm), band_flux,
+        can_third=piece_bpm >= THIRD_MIN_BPM and _slower_fits(piece_bpm, 3, min_bpm),
+        compound=piece_compound, fast_path=piece_bpm >= THIRD_MIN_BPM,
     )  # fmt: skip
     choices, evidences = [choice], [evidence]
     if len(sections) > 1:
@@ -577,8 +583,8 @@ def decide_octave(
             if fast is not None and np.all(2 * bpm_path[win] <= max_bpm * 1.02):
                 sec_fast = fast[(fast >= f0) & (fast < f1)] - f0
             sec_band = band_flux[:, f0:f1] if band_flux is not None else None
-            can_halve = bool(np.median(bpm_path[win]) / 2 >= min_bpm * 0.98)
-            sec_bpm = float(np.median(bpm_path[win])) if win.any() else float(np.median(bpm_path))
+            can_halve = _slower_fits(float(np.median(bpm_path[win])), 2, min_bpm)
+            sec_bpm = float(np.median(bpm_path[win])) if win.any() else piece_bpm
             levels = [
                 "path",
                 *(["halved"] if can_halve else []),
