@@ -635,9 +635,8 @@ class LiveBeatTracker:
             ):
                 self._timing_feedback(now, self._beat_exact.pop(0))
             due = self._collect_features(now)
-            if (
-                due is not None
-            ):  # and the low band around the midpoint before the beat, for the metrical check
+            # and the low band around the midpoint before the beat, for the metrical check
+            if due is not None:
                 low_beat, mid_f = due
                 self._metric.append((low_beat, self._window_max(self._low, now, mid_f)))
                 if (
